@@ -1,0 +1,80 @@
+"""A small publish/subscribe bus that records every message.
+
+``Bus`` is the interface; :class:`InProcessBus` is the one transport built
+so far.  A networked transport (Zenoh is the plan) can implement the same
+four methods later without any node noticing.
+
+Delivery is queued, not immediate: ``publish`` appends, ``spin`` delivers
+in publication order.  That keeps one run single-threaded and deterministic
+and means a handler never re-enters the code that published.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any, Callable, Protocol
+
+from .clock import SimClock
+
+Handler = Callable[[str, dict], None]
+
+
+@dataclass(frozen=True)
+class Message:
+    sim_t: float
+    wall_t: float
+    topic: str
+    payload: dict = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        return {"sim_t": round(self.sim_t, 6), "wall_t": round(self.wall_t, 6), "topic": self.topic, "payload": self.payload}
+
+
+class Bus(Protocol):
+    messages: list[Message]
+
+    def publish(self, topic: str, payload: dict) -> None: ...
+
+    def subscribe(self, pattern: str, handler: Handler) -> None: ...
+
+    def spin(self) -> int: ...
+
+
+class InProcessBus:
+    """Queued, recorded, in-process delivery; topic patterns use fnmatch."""
+
+    def __init__(self, clock: SimClock | None = None, max_rounds: int = 1000) -> None:
+        self.clock = clock or SimClock()
+        self.messages: list[Message] = []
+        self._subscriptions: list[tuple[str, Handler]] = []
+        self._pending: deque[Message] = deque()
+        self._max_rounds = max_rounds
+        self._wall0 = time.perf_counter()
+
+    def publish(self, topic: str, payload: dict) -> None:
+        message = Message(self.clock.now, time.perf_counter() - self._wall0, topic, dict(payload))
+        self.messages.append(message)
+        self._pending.append(message)
+
+    def subscribe(self, pattern: str, handler: Handler) -> None:
+        self._subscriptions.append((pattern, handler))
+
+    def spin(self) -> int:
+        """Deliver everything pending, including what handlers publish."""
+        delivered = 0
+        while self._pending:
+            if delivered >= self._max_rounds:
+                raise RuntimeError(f"bus: more than {self._max_rounds} messages in one spin; a handler loop?")
+            message = self._pending.popleft()
+            for pattern, handler in list(self._subscriptions):
+                if fnmatch.fnmatchcase(message.topic, pattern):
+                    handler(message.topic, message.payload)
+            delivered += 1
+        return delivered
+
+    def on(self, topic_pattern: str) -> list[Message]:
+        """The recorded messages whose topic matches, in order."""
+        return [m for m in self.messages if fnmatch.fnmatchcase(m.topic, topic_pattern)]

@@ -1,0 +1,65 @@
+"""The fault interface's message vocabulary: topic names and payloads.
+
+Every component that takes part in fault recovery speaks only these:
+a leaf's fault monitor publishes an :class:`Issue` on ``<node>/issue``, the
+leaf forwards it on ``dialogue``, and the dialogue answers with a
+resolution on ``<node>/resolution``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+DIALOGUE_TOPIC = "dialogue"
+
+HUMAN_FINISH = "human_finish"
+ROBOT_FINISH = "robot_finish"
+COLLAB_FINISH = "collab_finish"
+ROBOT_RETRY = "robot_retry"
+RESOLUTIONS = (HUMAN_FINISH, ROBOT_FINISH, COLLAB_FINISH, ROBOT_RETRY)
+
+
+def issue_topic(node: str) -> str:
+    return f"{node}/issue"
+
+
+def resolution_topic(node: str) -> str:
+    return f"{node}/resolution"
+
+
+def state_topic(node: str) -> str:
+    return f"{node}/state"
+
+
+@dataclass(frozen=True)
+class Issue:
+    """A fault seen while a leaf runs.
+
+    ``pauses`` is False for minor issues (positioning): the dialogue still
+    happens but the tree keeps running.
+    """
+
+    issue: str
+    object: str
+    step: int
+    pauses: bool = True
+    node: str = ""
+
+    def to_payload(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_payload(cls, payload: dict) -> "Issue":
+        return cls(
+            issue=str(payload["issue"]),
+            object=str(payload["object"]),
+            step=int(payload["step"]),
+            pauses=bool(payload.get("pauses", True)),
+            node=str(payload.get("node", "")),
+        )
+
+
+def resolution_payload(node: str, resolution: str, **extra) -> dict:
+    if resolution not in RESOLUTIONS:
+        raise ValueError(f"unknown resolution {resolution!r}; expected one of {', '.join(RESOLUTIONS)}")
+    return {"node": node, "resolution": resolution, **extra}

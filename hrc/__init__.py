@@ -1,0 +1,1 @@
+"""Command line and the wiring of one run."""
