@@ -1,0 +1,156 @@
+"""A dry run of a tree with fake behaviours and a fake dialogue.
+
+``FakeBehavior`` and ``FakeDialogue`` stand in for the PR2 world and the
+spoken dialogue at a boundary the dry run is not about: they let the
+tree's spreading and fault interface be exercised in milliseconds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .behavior import Behavior, ReportIssue, Status
+from .bus import InProcessBus
+from .checker import check_run, events_from_messages
+from .errors import InputError
+from .loader import TreeSpec, build_tree
+from .messages import COLLAB_FINISH, DIALOGUE_TOPIC, RESOLUTIONS, ROBOT_RETRY, Issue, resolution_topic
+from .tree import TaskTree
+
+#: the PickAndPlace step at which each fault type shows itself (0 = before step 1)
+FAULT_STEPS = {"unreachable": 0, "missed": 3, "dropped": 4, "positioning": 5}
+MINOR_ISSUES = {"positioning"}
+PICK_AND_PLACE_STEPS = 8
+
+
+@dataclass(frozen=True)
+class FaultPlan:
+    leaf: str
+    issue: str
+    resolution: str
+
+
+class FakeBehavior(Behavior):
+    """Completes in ``steps`` cycles; may raise one fault on its first activation."""
+
+    def __init__(self, object_name: str, potential: float = 1.0, fault: str | None = None, steps: int = PICK_AND_PLACE_STEPS) -> None:
+        super().__init__(object_name)
+        self._potential = potential
+        self.fault = fault
+        self.fault_step = FAULT_STEPS.get(fault, 1) if fault else None
+        self.steps = steps
+        self.step_index = 0
+        self.waiting = False
+        self.fault_fired = False
+        self._report: ReportIssue | None = None
+
+    def potential(self) -> float:
+        return self._potential
+
+    def start(self, report_issue: ReportIssue) -> None:
+        self._report = report_issue
+        self.step_index = 0
+        self.waiting = False
+
+    def step(self) -> Status:
+        if self.waiting:
+            return Status.RUNNING
+        if self.fault and not self.fault_fired and self.step_index >= self.fault_step:
+            self.fault_fired = True
+            pauses = self.fault not in MINOR_ISSUES
+            self.waiting = pauses
+            self._report(Issue(self.fault, self.object_name, self.step_index, pauses))
+            if pauses:
+                return Status.RUNNING
+        self.step_index += 1
+        return Status.SUCCESS if self.step_index >= self.steps else Status.RUNNING
+
+    def resolve(self, resolution: str) -> None:
+        self.waiting = False
+
+    def reset(self) -> None:
+        self.step_index = 0
+        self.waiting = False
+
+
+class FakeDialogue:
+    """Answers every issue on ``dialogue`` with the resolution planned for it."""
+
+    def __init__(self, bus, plans: dict[str, str]) -> None:
+        self.bus = bus
+        self.plans = plans
+        self.answered: list[tuple[str, str, str]] = []
+        bus.subscribe(DIALOGUE_TOPIC, self._on_issue)
+
+    def _on_issue(self, topic: str, payload: dict) -> None:
+        issue = Issue.from_payload(payload)
+        default = COLLAB_FINISH if issue.issue in MINOR_ISSUES else ROBOT_RETRY
+        resolution = self.plans.get(issue.node, default)
+        self.answered.append((issue.node, issue.issue, resolution))
+        self.bus.publish(resolution_topic(issue.node), {"node": issue.node, "resolution": resolution, "issue": issue.issue})
+
+
+@dataclass
+class DryRunResult:
+    order: list[str]
+    done: bool
+    violations: list[str]
+    cycles: int
+    faults: list[tuple[str, str, str]] = field(default_factory=list)
+
+    def to_json(self) -> dict:
+        return {
+            "order": self.order,
+            "done": self.done,
+            "violations": len(self.violations),
+            "violation_details": self.violations,
+            "cycles": self.cycles,
+            "faults": [{"leaf": l, "issue": i, "resolution": r} for l, i, r in self.faults],
+        }
+
+
+def parse_potentials(text: str | None, leaves: set[str]) -> dict[str, float]:
+    potentials: dict[str, float] = {}
+    for item in filter(None, (text or "").split(",")):
+        name, sep, value = item.partition("=")
+        if not sep or name not in leaves:
+            raise InputError(f"--potentials: {item!r} is not LEAF=VALUE with a leaf of the tree ({', '.join(sorted(leaves))})")
+        try:
+            potentials[name] = float(value)
+        except ValueError:
+            raise InputError(f"--potentials: {value!r} for {name} is not a number") from None
+    return potentials
+
+
+def parse_faults(text: str | None, leaves: set[str]) -> list[FaultPlan]:
+    plans: list[FaultPlan] = []
+    for item in filter(None, (text or "").split(",")):
+        parts = item.split(":")
+        if len(parts) != 3 or parts[0] not in leaves:
+            raise InputError(f"--faults: {item!r} is not LEAF:ISSUE:RESOLUTION with a leaf of the tree")
+        leaf, issue, resolution = parts
+        if issue not in FAULT_STEPS:
+            raise InputError(f"--faults: unknown issue {issue!r} in {item!r}; use one of {', '.join(FAULT_STEPS)}")
+        if resolution not in RESOLUTIONS:
+            raise InputError(f"--faults: unknown resolution {resolution!r} in {item!r}; use one of {', '.join(RESOLUTIONS)}")
+        plans.append(FaultPlan(leaf, issue, resolution))
+    return plans
+
+
+def dry_run(spec: TreeSpec, potentials: dict[str, float] | None = None, faults: list[FaultPlan] | None = None, max_cycles: int = 100_000) -> DryRunResult:
+    potentials = potentials or {}
+    by_leaf = {plan.leaf: plan for plan in faults or []}
+    leaf_names = {leaf.object: leaf.name for leaf in spec.root.leaves()}
+
+    def fake(object_name: str) -> FakeBehavior:
+        name = leaf_names[object_name]
+        plan = by_leaf.get(name)
+        return FakeBehavior(object_name, potentials.get(name, 1.0), plan.issue if plan else None)
+
+    factories = {leaf.behavior: fake for leaf in spec.root.leaves()}
+    bus = InProcessBus()
+    tree = TaskTree(build_tree(spec, factories), bus)
+    dialogue = FakeDialogue(bus, {plan.leaf: plan.resolution for plan in faults or []})
+    done = tree.run(max_cycles)
+    violations = check_run(spec.root, events_from_messages(bus.messages), claimed_done=done)
+    return DryRunResult(tree.done_order, done, violations, tree.cycles, dialogue.answered)

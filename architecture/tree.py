@@ -1,0 +1,157 @@
+"""A task tree in motion: the spreading cycle and the fault interface.
+
+One cycle is one call of :meth:`TaskTree.tick`; nothing waits on wall time.
+The fault interface (the paper's contribution) lives here:
+
+- a running leaf's behaviour reports an issue, which goes out on
+  ``<node>/issue``;
+- the leaf forwards it on ``dialogue``; if the issue pauses, the leaf holds:
+  it stays active and keeps its arm, and the whole tree stops changing;
+- the resolution comes back on ``<node>/resolution`` and is applied.
+"""
+
+from __future__ import annotations
+
+from .behavior import Status
+from .bus import Bus
+from .clock import SimClock
+from .messages import (
+    COLLAB_FINISH,
+    DIALOGUE_TOPIC,
+    HUMAN_FINISH,
+    ROBOT_FINISH,
+    ROBOT_RETRY,
+    Issue,
+    issue_topic,
+    resolution_topic,
+    state_topic,
+)
+from .nodes import ACTIVATION_THRESHOLD, Leaf, Node, NodeState
+from .resources import ResourceLocks
+
+FAILURE_ISSUE = "failure"
+
+
+class TaskTree:
+    def __init__(self, root: Node, bus: Bus, clock: SimClock | None = None, cycle_s: float = 0.05) -> None:
+        self.root = root
+        self.bus = bus
+        self.clock = clock or getattr(bus, "clock", None) or SimClock()
+        self.cycle_s = cycle_s
+        self.locks = ResourceLocks()
+        self.cycles = 0
+        self.leaves = {leaf.name: leaf for leaf in root.leaves()}
+        self.done_order: list[str] = []
+        for leaf in self.leaves.values():
+            bus.subscribe(issue_topic(leaf.name), self._on_issue)
+            bus.subscribe(resolution_topic(leaf.name), self._on_resolution)
+
+    # -- the cycle -------------------------------------------------------
+
+    @property
+    def done(self) -> bool:
+        return self.root.done
+
+    @property
+    def paused(self) -> bool:
+        return any(leaf.paused for leaf in self.leaves.values())
+
+    def tick(self) -> None:
+        """One spreading cycle; while a fault is discussed nothing changes."""
+        self.bus.spin()
+        if not self.paused and not self.root.done:
+            self.root.update_bottom_up()
+            self.root.receive_level(1.0)
+            self._activate_nominee()
+            self._step_running_leaves()
+            self.root.update_bottom_up()
+            self.bus.spin()
+        self.cycles += 1
+        self.clock.advance(self.cycle_s)
+
+    def run(self, max_cycles: int = 100_000) -> bool:
+        while not self.root.done and self.cycles < max_cycles:
+            self.tick()
+        return self.root.done
+
+    def _activate_nominee(self) -> None:
+        leaf = self.root.nominee()
+        if leaf is None or leaf.active or leaf.activation_level <= ACTIVATION_THRESHOLD:
+            return
+        if not self.locks.acquire(leaf.behavior.resource, leaf.name):
+            return
+        leaf.state_at_activation = leaf.state()
+        leaf.active = True
+        self._publish_state(leaf, "started")
+        leaf.behavior.start(lambda issue, leaf=leaf: self._report(leaf, issue))
+
+    def _step_running_leaves(self) -> None:
+        for leaf in self.leaves.values():
+            if not leaf.active or leaf.paused:
+                continue
+            status = leaf.behavior.step()
+            if status is Status.SUCCESS:
+                self._finish(leaf, "done")
+            elif status is Status.FAILURE:
+                self._report(leaf, Issue(FAILURE_ISSUE, leaf.object_name, getattr(leaf.behavior, "step_index", 0)))
+            if self.paused:
+                return
+
+    # -- the fault interface ----------------------------------------------
+
+    def _report(self, leaf: Leaf, issue: Issue) -> None:
+        # Delivered at the next spin, never inside the behaviour's own step.
+        self.bus.publish(issue_topic(leaf.name), {**issue.to_payload(), "node": leaf.name})
+
+    def _on_issue(self, topic: str, payload: dict) -> None:
+        leaf = self.leaves[topic.rsplit("/", 1)[0]]
+        issue = Issue.from_payload(payload)
+        if not leaf.active:
+            return
+        if issue.pauses:
+            leaf.paused = True
+            self._publish_state(leaf, "paused", issue=issue.issue)
+        self.bus.publish(DIALOGUE_TOPIC, {**issue.to_payload(), "node": leaf.name})
+
+    def _on_resolution(self, topic: str, payload: dict) -> None:
+        leaf = self.leaves[topic.rsplit("/", 1)[0]]
+        resolution = payload.get("resolution")
+        if not leaf.active:
+            return
+        leaf.paused = False
+        if resolution == HUMAN_FINISH:
+            leaf.behavior.stop()
+            self._finish(leaf, "done", by="human")
+        elif resolution in (ROBOT_FINISH, COLLAB_FINISH):
+            leaf.behavior.resolve(resolution)
+            self._publish_state(leaf, "resumed", resolution=resolution)
+        elif resolution == ROBOT_RETRY:
+            leaf.behavior.reset()
+            self._deactivate(leaf)
+        else:
+            raise ValueError(f"{topic}: unknown resolution {resolution!r}")
+        self.root.update_bottom_up()
+
+    def _finish(self, leaf: Leaf, event: str, **extra) -> None:
+        leaf.active = False
+        leaf.done = True
+        leaf.activation_level = 0.0
+        self.locks.release(leaf.behavior.resource, leaf.name)
+        self.done_order.append(leaf.name)
+        self._publish_state(leaf, event, **extra)
+
+    def _deactivate(self, leaf: Leaf) -> None:
+        """robot_retry: back exactly to the state before activation."""
+        saved: NodeState = leaf.state_at_activation
+        leaf.activation_level = saved.activation_level
+        leaf.activation_potential = saved.activation_potential
+        leaf.active = saved.active
+        leaf.done = saved.done
+        self.locks.release(leaf.behavior.resource, leaf.name)
+        self._publish_state(leaf, "reset")
+
+    def _publish_state(self, leaf: Leaf, event: str, **extra) -> None:
+        self.bus.publish(
+            state_topic(leaf.name),
+            {"node": leaf.name, "object": leaf.object_name, "event": event, "cycle": self.cycles, **extra},
+        )
