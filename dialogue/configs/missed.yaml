@@ -1,0 +1,33 @@
+# The gripper closed but the part is not in it (steps 1-4).  Figure 3:
+# "should I do it?" yes -> the human puts the part back, the robot retries.
+issue: missed
+description: The gripper closed on nothing; the part is not in the hand.
+initial: should_i
+max_turns: 12
+retry:
+  max_tries: 3
+  fallback: gave_up
+  not_understood: "Sorry, I did not understand. {question} Please answer yes or no."
+  no_speech: "I did not hear an answer. {question} Please answer yes or no."
+states:
+  should_i:
+    say: "I missed the {part}. Should I try to pick it up again?"
+  put_back:
+    say: "Please put the {part} back where it was. I will try again later."
+    resolution: robot_retry
+  will_you:
+    say: "Will you place the {part} yourself?"
+  thank:
+    say: "Thank you. I will leave the {part} to you."
+    resolution: human_finish
+  later:
+    say: "All right. I will try again later."
+    resolution: robot_retry
+  gave_up:
+    say: "I did not get a clear answer. I will try again later."
+    resolution: robot_retry
+transitions:
+  - {trigger: yes, source: should_i, dest: put_back}
+  - {trigger: no, source: should_i, dest: will_you}
+  - {trigger: yes, source: will_you, dest: thank}
+  - {trigger: no, source: will_you, dest: later}

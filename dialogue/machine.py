@@ -1,0 +1,222 @@
+"""Build a `transitions` state machine from a dialogue config and run it.
+
+The config names callbacks by string; :class:`DialogueSession` is the model
+that implements them, and it is the only code a dialogue has.  The machine
+is queued: ``listen`` fires the trigger named by the answer from inside a
+callback, and the machine takes it once the current transition is over, so
+a whole conversation runs from one ``begin()`` call without recursion.
+
+Answers that do not count (not understood, no speech) get generated
+transitions: re-prompt while the question has tries left, then go to the
+config's fallback state.  A cap on turns and ``ignore_invalid_triggers``
+mean a conversation always ends, and one that ends without a resolution
+takes the fallback's.  Nothing waits forever.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Callable
+
+from transitions import Machine
+
+from architecture.clock import SimClock
+from dialogue.answers import Answer, Listener, Speaker
+from dialogue.config import NEXT, RETRY_TRIGGERS, DialogueConfig, PromptFields
+
+BEGIN = "begin"
+GIVE_UP = "give_up"
+IDLE = "idle_before_dialogue"
+
+
+@dataclass
+class Turn:
+    """What the robot said, then what it heard (None: nothing was asked)."""
+
+    robot: str
+    heard: str | None
+    confidence: float = 0.0
+    latency_ms: float = 0.0
+    text: str = ""                       # the recogniser's raw hypothesis
+    state: str = ""
+    robot_wavs: list[str] = field(default_factory=list)
+    answer_wav: str | None = None
+    sim_t: float = 0.0
+
+    def to_json(self) -> dict:
+        data = asdict(self)
+        data["confidence"] = round(self.confidence, 4)
+        data["latency_ms"] = round(self.latency_ms, 2)
+        data["sim_t"] = round(self.sim_t, 4)
+        return data
+
+
+@dataclass
+class DialogueResult:
+    issue: str
+    object: str
+    resolution: str
+    turns: list[Turn]
+    final_state: str
+    warnings: list[str] = field(default_factory=list)
+
+    def to_json(self) -> dict:
+        return {
+            "issue": self.issue,
+            "object": self.object,
+            "resolution": self.resolution,
+            "final_state": self.final_state,
+            "turns": [turn.to_json() for turn in self.turns],
+            "warnings": list(self.warnings),
+        }
+
+
+def default_on_enter(config: DialogueConfig, state: str) -> list[str]:
+    """Final states speak and resolve; questions speak and listen; others speak and go on."""
+    if config.states[state].on_enter:
+        return list(config.states[state].on_enter)
+    if config.is_final(state):
+        return ["say", "resolve"]
+    return ["say", "listen"] if config.listens(state) else ["say", "proceed"]
+
+
+def machine_transitions(config: DialogueConfig) -> list[dict]:
+    """The config's transitions plus the generated retry, give-up and begin ones, in priority order."""
+    rows = [
+        {key: list(value) if isinstance(value, tuple) else value for key, value in asdict(t).items() if value != ()}
+        for t in config.transitions
+    ]
+    for state in config.states:
+        if not config.listens(state):
+            continue
+        for trigger in RETRY_TRIGGERS:
+            rows.append({"trigger": trigger, "source": state, "dest": None, "conditions": ["tries_left"], "after": ["reprompt", "listen"]})
+            rows.append({"trigger": trigger, "source": state, "dest": config.retry.fallback})
+        rows.append({"trigger": GIVE_UP, "source": state, "dest": config.retry.fallback})
+    rows.append({"trigger": BEGIN, "source": IDLE, "dest": config.initial})
+    return rows
+
+
+class DialogueSession:
+    """The model of one conversation: implements the callbacks a config may name."""
+
+    def __init__(
+        self,
+        config: DialogueConfig,
+        object_name: str,
+        speaker: Speaker,
+        listener: Listener,
+        clock: SimClock | None = None,
+        on_turn: Callable[[Turn], None] | None = None,
+    ) -> None:
+        self.config = config
+        self.fields = PromptFields(object_name, config.issue).as_dict()
+        self.speaker = speaker
+        self.listener = listener
+        self.clock = clock
+        self.on_turn = on_turn
+        self.turns: list[Turn] = []
+        self.resolution: str | None = None
+        self.failures: dict[str, int] = {}
+        self.warnings: list[str] = []
+        self._spoken: list[str] = []
+        self._spoken_wavs: list[str] = []
+        states = [IDLE] + [{"name": name, "on_enter": default_on_enter(config, name)} for name in config.states]
+        self.machine = Machine(
+            model=self,
+            states=states,
+            transitions=machine_transitions(config),
+            initial=IDLE,
+            auto_transitions=False,
+            queued=True,
+            send_event=True,
+            ignore_invalid_triggers=True,
+        )
+
+    # -- callbacks named in configs -------------------------------------------
+
+    def say(self, event=None) -> None:
+        self._speak(self.prompt(self.state))
+
+    def reprompt(self, event) -> None:
+        template = self.config.retry.prompts[event.event.name]
+        self._speak(template.format(question=self.prompt(self.state), **self.fields))
+
+    def listen(self, event=None) -> None:
+        if len(self.turns) >= self.config.max_turns:
+            self.warnings.append(f"gave up after {self.config.max_turns} answers (max_turns)")
+            self.trigger(GIVE_UP)
+            return
+        answer = self.listener.listen()
+        self._advance(answer.audio_s)
+        self._record(answer)
+        if answer.word in RETRY_TRIGGERS:
+            self.failures[self.state] = self.failures.get(self.state, 0) + 1
+        self.trigger(answer.word)
+
+    def proceed(self, event=None) -> None:
+        self.trigger(NEXT)
+
+    def resolve(self, event=None) -> None:
+        self.resolution = self.config.states[self.state].resolution
+
+    def tries_left(self, event=None) -> bool:
+        return self.failures.get(self.state, 0) < self.config.retry.max_tries
+
+    # -- running -------------------------------------------------------------
+
+    def prompt(self, state: str) -> str:
+        return self.config.states[state].say.format(**self.fields)
+
+    def run(self) -> DialogueResult:
+        self.trigger(BEGIN)
+        self._flush_spoken()
+        if self.resolution is None:
+            self.warnings.append(f"ended in state {self.state!r} without a resolution; used the fallback")
+            self.resolution = self.config.fallback_resolution
+        return DialogueResult(self.config.issue, self.fields["object"], self.resolution, self.turns, self.state, self.warnings)
+
+    def _speak(self, text: str) -> None:
+        utterance = self.speaker.say(text)
+        self._advance(utterance.duration_s)
+        self._spoken.append(text)
+        if utterance.wav_path:
+            self._spoken_wavs.append(utterance.wav_path)
+
+    def _advance(self, seconds: float) -> None:
+        if self.clock is not None and seconds > 0:
+            self.clock.advance(seconds)
+
+    def _record(self, answer: Answer | None) -> None:
+        turn = Turn(
+            robot=" ".join(self._spoken),
+            heard=answer.word if answer else None,
+            confidence=answer.confidence if answer else 0.0,
+            latency_ms=answer.latency_ms if answer else 0.0,
+            text=answer.heard if answer else "",
+            state=self.state,
+            robot_wavs=list(self._spoken_wavs),
+            answer_wav=answer.wav_path if answer else None,
+            sim_t=self.clock.now if self.clock else 0.0,
+        )
+        self._spoken.clear()
+        self._spoken_wavs.clear()
+        self.turns.append(turn)
+        if self.on_turn:
+            self.on_turn(turn)
+
+    def _flush_spoken(self) -> None:
+        if self._spoken:
+            self._record(None)
+
+
+def run_dialogue(
+    config: DialogueConfig,
+    object_name: str,
+    speaker: Speaker,
+    listener: Listener,
+    clock: SimClock | None = None,
+    on_turn: Callable[[Turn], None] | None = None,
+) -> DialogueResult:
+    """Talk one fault through to a final state and say how it was resolved."""
+    return DialogueSession(config, object_name, speaker, listener, clock, on_turn).run()
