@@ -1,0 +1,139 @@
+"""The real PR2 model from ``example-robot-data``, made loadable by PyBullet.
+
+The package's URDF cannot be loaded as shipped: its meshes are named by
+``package://`` URLs, its frame links carry no inertia (PyBullet then gives
+each 1 kg, about 4 kg of phantom mass on the hand), and several STLs have
+all-zero normals that render pure black.  :func:`prepared_urdf` writes a
+fixed copy (URDF and meshes) once into a cache directory and returns its
+path; the package itself is never modified.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import struct
+import tempfile
+import xml.etree.ElementTree as ET
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+
+PACKAGE_PREFIX = "package://example-robot-data/"
+CACHE_FORMAT = "4"  # bump when the preparation below changes
+TINY_MASS = 0.001
+TINY_INERTIA = 1e-7
+
+
+class PR2ModelMissing(RuntimeError):
+    """The example-robot-data package is not installed where expected."""
+
+
+def package_share() -> Path:
+    """``.../cmeel.prefix/share`` of the installed example-robot-data."""
+    try:
+        dist = metadata.distribution("example-robot-data")
+    except metadata.PackageNotFoundError as err:
+        raise PR2ModelMissing("example-robot-data is not installed; run ./scripts/install.sh") from err
+    for file in dist.files or []:
+        if str(file).endswith("pr2_description/urdf/pr2.urdf"):
+            urdf = Path(dist.locate_file(file)).resolve()
+            return urdf.parents[4]
+    raise PR2ModelMissing("example-robot-data has no pr2_description/urdf/pr2.urdf")
+
+
+def source_urdf() -> Path:
+    return package_share() / "example-robot-data/robots/pr2_description/urdf/pr2.urdf"
+
+
+def cache_root() -> Path:
+    base = os.environ.get("HRC_CACHE_DIR") or os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "hrc-recovery"
+
+
+def prepared_urdf() -> Path:
+    """Path of the fixed PR2 URDF, building the cached copy on first use."""
+    source = source_urdf()
+    key = hashlib.sha1(f"{CACHE_FORMAT}:{source}:{source.stat().st_mtime_ns}".encode()).hexdigest()[:12]
+    target_dir = cache_root() / f"pr2-{key}"
+    urdf = target_dir / "pr2.urdf"
+    if urdf.exists():
+        return urdf
+    target_dir.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix="pr2-", dir=target_dir.parent))
+    try:
+        _build_copy(source, staging)
+        try:
+            staging.rename(target_dir)
+        except OSError:  # another process built it first
+            shutil.rmtree(staging, ignore_errors=True)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    return urdf
+
+
+def _build_copy(source: Path, out_dir: Path) -> None:
+    share = package_share()
+    tree = ET.parse(source)
+    robot = tree.getroot()
+    _drop_simulator_extras(robot)
+    _add_tiny_inertials(robot)
+    for mesh in robot.iter("mesh"):
+        filename = mesh.get("filename", "")
+        if filename.startswith(PACKAGE_PREFIX):
+            original = share / "example-robot-data" / filename[len(PACKAGE_PREFIX):]
+            copy = out_dir / "meshes" / original.relative_to(share / "example-robot-data/robots/pr2_description/meshes")
+            if not copy.exists():
+                copy.parent.mkdir(parents=True, exist_ok=True)
+                write_stl_with_normals(original, copy)
+            mesh.set("filename", str(copy.relative_to(out_dir)))  # relative: the staging dir is renamed
+    tree.write(out_dir / "pr2.urdf", encoding="utf-8", xml_declaration=True)
+
+
+def _drop_simulator_extras(robot: ET.Element) -> None:
+    """Gazebo plugins and transmissions mean nothing to PyBullet."""
+    for child in list(robot):
+        if child.tag in ("gazebo", "transmission"):
+            robot.remove(child)
+
+
+def _add_tiny_inertials(robot: ET.Element) -> None:
+    for link in robot.iter("link"):
+        _repair_inertia(link.find("inertial"))
+        if link.find("inertial") is None:
+            inertial = ET.SubElement(link, "inertial")
+            ET.SubElement(inertial, "mass", value=str(TINY_MASS))
+            ET.SubElement(inertial, "origin", xyz="0 0 0", rpy="0 0 0")
+            t = str(TINY_INERTIA)
+            ET.SubElement(inertial, "inertia", ixx=t, iyy=t, izz=t, ixy="0", ixz="0", iyz="0")
+
+
+def _repair_inertia(inertial: ET.Element | None) -> None:
+    """A few sensor links break the triangle inequality, which PyBullet rejects noisily."""
+    inertia = inertial.find("inertia") if inertial is not None else None
+    if inertia is None:
+        return
+    ixx, iyy, izz = (float(inertia.get(k, "0")) for k in ("ixx", "iyy", "izz"))
+    if ixx + iyy < izz or ixx + izz < iyy or iyy + izz < ixx:
+        m = max(ixx, iyy, izz)
+        for k in ("ixx", "iyy", "izz"):
+            inertia.set(k, str(m))
+
+
+def write_stl_with_normals(source: Path, target: Path) -> None:
+    """Copy a binary STL with every facet normal recomputed from its vertices."""
+    data = source.read_bytes()
+    count = struct.unpack_from("<I", data, 80)[0]
+    if len(data) != 84 + 50 * count:  # ASCII or odd STL: copy as is
+        shutil.copyfile(source, target)
+        return
+    record = np.dtype([("normal", "<f4", 3), ("vertices", "<f4", (3, 3)), ("attr", "<u2")])
+    facets = np.frombuffer(data, dtype=record, count=count, offset=84).copy()
+    v = facets["vertices"].astype(np.float64)
+    normals = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    facets["normal"] = np.where(length > 0, normals / np.where(length > 0, length, 1), 0).astype(np.float32)
+    target.write_bytes(data[:84] + facets.tobytes())

@@ -1,0 +1,244 @@
+"""The simulated world: a PR2 at a table with the EKET parts, in PyBullet.
+
+One :class:`World` owns one PyBullet client.  Time is simulated: it only
+moves when :meth:`World.step` (or :meth:`World.advance_to`) runs physics at
+240 Hz, so a run is deterministic and never depends on wall time.  The
+robot holds every movable joint with position control (otherwise its arms
+sag); motions change those targets (:meth:`World.set_joint_targets`).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pybullet as pb
+import pybullet_data
+
+from .pr2 import prepared_urdf
+from .scene import Scene, load_scene
+
+PHYSICS_HZ = 240
+DT = 1.0 / PHYSICS_HZ
+
+RIGHT_ARM_JOINTS = (
+    "r_shoulder_pan_joint", "r_shoulder_lift_joint", "r_upper_arm_roll_joint", "r_elbow_flex_joint",
+    "r_forearm_roll_joint", "r_wrist_flex_joint", "r_wrist_roll_joint",
+)
+RIGHT_FINGER_JOINTS = (
+    "r_gripper_l_finger_joint", "r_gripper_r_finger_joint", "r_gripper_l_finger_tip_joint", "r_gripper_r_finger_tip_joint",
+)
+TOOL_LINK = "r_gripper_tool_frame"
+SHOULDER_LINK = "r_shoulder_pan_link"
+#: tucked left arm, out of the head camera's view of the table
+LEFT_ARM_TUCK = {
+    "l_shoulder_pan_joint": 0.06, "l_shoulder_lift_joint": 1.25, "l_upper_arm_roll_joint": 1.79,
+    "l_elbow_flex_joint": -1.68, "l_forearm_roll_joint": -1.73, "l_wrist_flex_joint": -0.10, "l_wrist_roll_joint": -0.09,
+}
+#: the shoulder lift needs 33-45 Nm against gravity (the real PR2 has a counterbalance spring);
+#: the torso carries the whole upper body
+ARM_FORCE = {"r_shoulder_lift_joint": 150.0, "l_shoulder_lift_joint": 150.0, "torso_lift_joint": 10000.0}
+DEFAULT_FORCE = 100.0
+FINGER_FORCE = 20.0
+
+
+class World:
+    """The PR2, the table and the parts; ground truth is for tests only."""
+
+    def __init__(self, client: int, scene: Scene, seed: int = 0) -> None:
+        self.client = client
+        self.scene = scene
+        self.rng = np.random.default_rng(seed)
+        self._steps = 0
+        self._step_hooks: list = []
+        self.robot = self._load_robot()
+        self.table = self._load_table()
+        self._joint_index = self._index_joints()
+        self._link_index = {pb.getJointInfo(self.robot, j, physicsClientId=client)[12].decode(): j for j in range(self.num_joints)}
+        self._targets: dict[int, float] = {}
+        self._pose_robot()
+        self.parts = {name: self._load_part(name) for name in scene.parts}
+        self.scene.check_reach(self.reachable)
+
+    # -- construction -------------------------------------------------
+
+    @classmethod
+    def load(cls, scene_path: str | Path | None = None, gui: bool = False, seed: int = 0) -> "World":
+        """Read and validate the scene, then build it in a new PyBullet client (headless by default)."""
+        scene = load_scene(scene_path)
+        client = pb.connect(pb.GUI if gui else pb.DIRECT)
+        try:
+            pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=client)
+            pb.setGravity(0, 0, -9.81, physicsClientId=client)
+            pb.setTimeStep(DT, physicsClientId=client)
+            pb.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=client)
+            pb.loadURDF("plane.urdf", physicsClientId=client)
+            return cls(client, scene, seed)
+        except BaseException:
+            pb.disconnect(client)
+            raise
+
+    def close(self) -> None:
+        twin = getattr(self, "_arm_kinematics", None)
+        if twin is not None:
+            twin.close()
+        if self.client is not None and pb.isConnected(self.client):
+            pb.disconnect(self.client)
+        self.client = None
+
+    def __enter__(self) -> "World":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _load_robot(self) -> int:
+        return pb.loadURDF(str(prepared_urdf()), basePosition=(0, 0, 0), useFixedBase=True,
+                           flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=self.client)
+
+    def _load_table(self) -> int:
+        s = self.scene
+        return pb.loadURDF("table/table.urdf", basePosition=s.table_position,
+                           baseOrientation=pb.getQuaternionFromEuler((0, 0, s.table_yaw)),
+                           useFixedBase=True, physicsClientId=self.client)
+
+    def _index_joints(self) -> dict[str, int]:
+        self.num_joints = pb.getNumJoints(self.robot, physicsClientId=self.client)
+        return {pb.getJointInfo(self.robot, j, physicsClientId=self.client)[1].decode(): j for j in range(self.num_joints)}
+
+    def _pose_robot(self) -> None:
+        """Torso up, head looking at the table, left arm tucked, right arm at neutral."""
+        posture = {"torso_lift_joint": self.scene.torso_lift, "head_pan_joint": self.scene.head_pan,
+                   "head_tilt_joint": self.scene.head_tilt, **LEFT_ARM_TUCK}
+        for name, q in posture.items():
+            self.reset_joint(name, q)
+        from .ik import neutral_arm_configuration  # ik needs the posed torso
+        for name, q in zip(RIGHT_ARM_JOINTS, neutral_arm_configuration(self)):
+            self.reset_joint(name, q)
+        for name in RIGHT_FINGER_JOINTS:
+            self.reset_joint(name, 0.3)
+        self._hold_all_joints()
+        # the high-def camera box can hang the tiny renderer; make it invisible
+        if "high_def_frame" in self._link_index:
+            pb.changeVisualShape(self.robot, self._link_index["high_def_frame"], rgbaColor=(0, 0, 0, 0), physicsClientId=self.client)
+
+    def _hold_all_joints(self) -> None:
+        for j in range(self.num_joints):
+            info = pb.getJointInfo(self.robot, j, physicsClientId=self.client)
+            if info[2] in (pb.JOINT_REVOLUTE, pb.JOINT_PRISMATIC):
+                self._targets[j] = pb.getJointState(self.robot, j, physicsClientId=self.client)[0]
+        self._apply_targets(self._targets)
+
+    def _load_part(self, name: str) -> int:
+        spec = self.scene.parts[name]
+        half = [v / 2 for v in spec.size]
+        collision = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=half, physicsClientId=self.client)
+        visual = pb.createVisualShape(pb.GEOM_BOX, halfExtents=half, rgbaColor=(*spec.rgb, 1.0), physicsClientId=self.client)
+        body = pb.createMultiBody(spec.mass, collision, visual, basePosition=self.scene.start_xyz(name),
+                                  baseOrientation=pb.getQuaternionFromEuler((0, 0, spec.start.yaw)), physicsClientId=self.client)
+        pb.changeDynamics(body, -1, lateralFriction=1.0, spinningFriction=0.001, physicsClientId=self.client)
+        return body
+
+    # -- lookup -------------------------------------------------------
+
+    def link_index(self, name: str) -> int:
+        """Index of a robot link by name (the joint that carries it has the same index)."""
+        try:
+            return self._link_index[name]
+        except KeyError:
+            raise KeyError(f"the PR2 has no link {name!r}") from None
+
+    def joint_index(self, name: str) -> int:
+        try:
+            return self._joint_index[name]
+        except KeyError:
+            raise KeyError(f"the PR2 has no joint {name!r}") from None
+
+    def joint_limits(self, name: str) -> tuple[float, float]:
+        """(lower, upper); continuous joints report (-inf, inf)."""
+        info = pb.getJointInfo(self.robot, self.joint_index(name), physicsClientId=self.client)
+        low, high = info[8], info[9]
+        return (-math.inf, math.inf) if low > high else (low, high)
+
+    def joint_position(self, name: str) -> float:
+        return pb.getJointState(self.robot, self.joint_index(name), physicsClientId=self.client)[0]
+
+    def link_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """World position and quaternion (x, y, z, w) of a robot link frame."""
+        state = pb.getLinkState(self.robot, self.link_index(name), computeForwardKinematics=True, physicsClientId=self.client)
+        return np.array(state[4]), np.array(state[5])
+
+    def tool_position(self) -> np.ndarray:
+        return self.link_pose(TOOL_LINK)[0]
+
+    def part_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """Ground-truth position and quaternion of a part (for tests and the simulated human)."""
+        position, orientation = pb.getBasePositionAndOrientation(self.parts[name], physicsClientId=self.client)
+        return np.array(position), np.array(orientation)
+
+    def part_yaw(self, name: str) -> float:
+        return pb.getEulerFromQuaternion(self.part_pose(name)[1])[2]
+
+    def reachable(self, xyz) -> bool:
+        """Can the gripper reach ``xyz`` pointing down?  Measured: iff within the reach radius of the shoulder."""
+        shoulder = self.link_pose(SHOULDER_LINK)[0]
+        return float(np.linalg.norm(np.asarray(xyz, dtype=float) - shoulder)) <= self.scene.reach_radius
+
+    # -- control ------------------------------------------------------
+
+    def reset_joint(self, name: str, q: float) -> None:
+        j = self.joint_index(name)
+        pb.resetJointState(self.robot, j, q, 0.0, physicsClientId=self.client)
+        if j in self._targets:
+            self._targets[j] = q
+            self._apply_targets({j: q})
+
+    def set_joint_targets(self, targets: dict[str, float], max_velocity: float | None = None) -> None:
+        """New position-control targets for some joints; the others keep theirs."""
+        indexed = {self.joint_index(name): q for name, q in targets.items()}
+        self._targets.update(indexed)
+        self._apply_targets(indexed, max_velocity)
+
+    def _apply_targets(self, targets: dict[int, float], max_velocity: float | None = None) -> None:
+        for j, q in targets.items():
+            name = pb.getJointInfo(self.robot, j, physicsClientId=self.client)[1].decode()
+            force = FINGER_FORCE if "finger" in name else ARM_FORCE.get(name, DEFAULT_FORCE)
+            kwargs = {"maxVelocity": max_velocity} if max_velocity else {}
+            pb.setJointMotorControl2(self.robot, j, pb.POSITION_CONTROL, targetPosition=q, force=force,
+                                     physicsClientId=self.client, **kwargs)
+
+    def add_step_hook(self, hook) -> None:
+        """Call ``hook()`` before every physics step (the simulated human holding a part uses this)."""
+        self._step_hooks.append(hook)
+
+    def remove_step_hook(self, hook) -> None:
+        if hook in self._step_hooks:
+            self._step_hooks.remove(hook)
+
+    # -- time ---------------------------------------------------------
+
+    @property
+    def now(self) -> float:
+        """Simulated seconds since the world was built."""
+        return self._steps * DT
+
+    @property
+    def steps(self) -> int:
+        return self._steps
+
+    def step(self, n: int = 1) -> float:
+        """Run ``n`` physics steps of 1/240 s; returns the new simulated time."""
+        for _ in range(int(n)):
+            for hook in list(self._step_hooks):
+                hook()
+            pb.stepSimulation(physicsClientId=self.client)
+            self._steps += 1
+        return self.now
+
+    def advance_to(self, sim_t: float) -> float:
+        """Keep physics running until simulated time reaches ``sim_t`` (no-op if already there)."""
+        remaining = math.ceil(round((sim_t - self.now) * PHYSICS_HZ, 6))
+        if remaining > 0:
+            self.step(remaining)
+        return self.now
