@@ -33,11 +33,12 @@ class FaultPlan:
 class FakeBehavior(Behavior):
     """Completes in ``steps`` cycles; may raise one fault on its first activation."""
 
-    def __init__(self, object_name: str, potential: float = 1.0, fault: str | None = None, steps: int = PICK_AND_PLACE_STEPS) -> None:
+    def __init__(self, object_name: str, potential: float = 1.0, fault: str | None = None,
+                 steps: int = PICK_AND_PLACE_STEPS, fault_step: int | None = None) -> None:
         super().__init__(object_name)
         self._potential = potential
         self.fault = fault
-        self.fault_step = FAULT_STEPS.get(fault, 1) if fault else None
+        self.fault_step = fault_step if fault_step is not None else FAULT_STEPS.get(fault, 1)
         self.steps = steps
         self.step_index = 0
         self.waiting = False
@@ -70,6 +71,9 @@ class FakeBehavior(Behavior):
 
     def reset(self) -> None:
         self.step_index = 0
+        self.waiting = False
+
+    def stop(self) -> None:
         self.waiting = False
 
 

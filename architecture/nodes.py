@@ -46,6 +46,7 @@ class Node:
         self.activation_potential = 0.0
         self.active = False
         self.done = False
+        self._leaves: list[Leaf] | None = None
 
     def state(self) -> NodeState:
         return NodeState(self.activation_level, self.activation_potential, self.active, self.done)
@@ -56,7 +57,10 @@ class Node:
             yield from child.walk()
 
     def leaves(self) -> list["Leaf"]:
-        return [node for node in self.walk() if isinstance(node, Leaf)]
+        """The leaves below this node; the shape of a tree never changes."""
+        if self._leaves is None:
+            self._leaves = [node for node in self.walk() if isinstance(node, Leaf)]
+        return self._leaves
 
     def receive_level(self, incoming: float) -> None:
         """Top-down: keep the stronger of what arrives and what is decaying."""

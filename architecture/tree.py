@@ -70,7 +70,9 @@ class TaskTree:
         self.clock.advance(self.cycle_s)
 
     def run(self, max_cycles: int = 100_000) -> bool:
-        while not self.root.done and self.cycles < max_cycles:
+        """Tick until the task is done or ``max_cycles`` more cycles have passed."""
+        limit = self.cycles + max_cycles
+        while not self.root.done and self.cycles < limit:
             self.tick()
         return self.root.done
 

@@ -1,0 +1,71 @@
+"""``hrc tree check|show|run``: validate, draw and dry-run task trees."""
+
+from __future__ import annotations
+
+import json
+
+from architecture.display import ascii_tree, draw_tree
+from architecture.dryrun import dry_run, parse_faults, parse_potentials
+from architecture.loader import load_tree_spec
+
+
+def register(commands) -> None:
+    tree = commands.add_parser("tree", help="validate, show and dry-run task trees",
+                               description="Task trees are YAML files of THEN / AND / OR goal nodes and behaviour leaves; see data/trees/eket.yaml.")
+    actions = tree.add_subparsers(dest="tree_command", metavar="ACTION", required=True)
+
+    check = actions.add_parser("check", help="validate a tree file (exit 0, or one line and exit 2)")
+    check.add_argument("file")
+    check.set_defaults(func=check_command)
+
+    show = actions.add_parser("show", help="print the tree, or draw it with --out")
+    show.add_argument("file")
+    show.add_argument("--out", metavar="FILE.png|FILE.svg", help="draw the tree into a picture instead")
+    show.set_defaults(func=show_command)
+
+    run = actions.add_parser(
+        "run",
+        help="dry-run the tree with fake behaviours",
+        description="Runs the tree with fake behaviours (each completes in 8 steps) and a fake dialogue that "
+        "answers each listed fault with its listed resolution. Each fault fires once, on its leaf's first activation.",
+        epilog="example: hrc tree run data/trees/eket.yaml --potentials pink_bar=2,yellow_bar=1 "
+        "--faults pink_bar:dropped:human_finish,blue_leg:missed:robot_retry --json",
+    )
+    run.add_argument("file")
+    run.add_argument("--potentials", metavar="LEAF=VALUE,...", help="the potential each leaf reports (default 1.0)")
+    run.add_argument("--faults", metavar="LEAF:ISSUE:RESOLUTION,...",
+                     help="issues: unreachable, missed, dropped, positioning; resolutions: human_finish, robot_finish, collab_finish, robot_retry")
+    run.add_argument("--max-cycles", type=int, default=100_000, help="give up after this many cycles (default 100000)")
+    run.add_argument("--json", action="store_true", help="print only the result as JSON")
+    run.set_defaults(func=run_command)
+
+
+def check_command(args) -> int:
+    spec = load_tree_spec(args.file)
+    print(f"{args.file}: ok ({len(spec.root.leaves())} leaves)")
+    return 0
+
+
+def show_command(args) -> int:
+    spec = load_tree_spec(args.file)
+    if args.out:
+        print(f"wrote {draw_tree(spec.root, args.out, title=spec.name)}")
+    else:
+        print(ascii_tree(spec.root))
+    return 0
+
+
+def run_command(args) -> int:
+    spec = load_tree_spec(args.file)
+    leaves = {leaf.name for leaf in spec.root.leaves()}
+    result = dry_run(spec, parse_potentials(args.potentials, leaves), parse_faults(args.faults, leaves), args.max_cycles)
+    if args.json:
+        print(json.dumps(result.to_json()))
+    else:
+        for leaf, issue, resolution in result.faults:
+            print(f"fault  {leaf}: {issue} -> {resolution}")
+        print(f"order  {' -> '.join(result.order)}")
+        print(f"done   {result.done} after {result.cycles} cycles; constraint violations: {len(result.violations)}")
+        for violation in result.violations:
+            print(f"  violation: {violation}")
+    return 0 if result.done and not result.violations else 1
