@@ -1,0 +1,83 @@
+"""The dialogue as a bus node: issues in on ``dialogue``, resolutions out.
+
+The architecture only publishes an Issue and waits for ``<node>/resolution``
+while the leaf holds its arm, so the manager must answer every issue, even
+one it has no dialogue for or one whose conversation breaks (a device
+gone): it then publishes a safe resolution and records a warning rather
+than leave the node holding the arm forever.
+"""
+
+from __future__ import annotations
+
+import logging
+
+from architecture.bus import Bus
+from architecture.clock import SimClock
+from architecture.messages import DIALOGUE_TOPIC, ROBOT_RETRY, Issue, resolution_payload, resolution_topic
+from dialogue.answers import Listener, Speaker
+from dialogue.config import DialogueLibrary
+from dialogue.machine import DialogueResult, Turn, run_dialogue
+
+TURN_TOPIC = "dialogue/turn"
+#: the dialogue whose fallback answers an issue type nobody wrote a dialogue for
+FAILURE_ISSUE = "failure"
+
+log = logging.getLogger(__name__)
+
+
+class DialogueManager:
+    """Runs one dialogue per issue published on ``dialogue``, to a final state."""
+
+    def __init__(self, bus: Bus, library: DialogueLibrary, speaker: Speaker, listener: Listener, clock: SimClock | None = None) -> None:
+        self.bus = bus
+        self.library = library
+        self.speaker = speaker
+        self.listener = listener
+        self.clock = clock
+        self.sessions: list[dict] = []
+        self.warnings: list[str] = []
+        bus.subscribe(DIALOGUE_TOPIC, self._on_issue)
+
+    def _on_issue(self, topic: str, payload: dict) -> None:
+        issue = Issue.from_payload(payload)
+        config = self.library.get(issue.issue)
+        if config is None:
+            result = self._without_dialogue(issue)
+        else:
+            try:
+                result = run_dialogue(config, issue.object, self.speaker, self.listener, self.clock, self._turn_publisher(issue))
+            except Exception as err:  # a broken device must not leave the node holding its arm
+                result = DialogueResult(issue.issue, issue.object, config.fallback_resolution, [], "",
+                                        [f"dialogue {issue.issue!r} for {issue.object} failed ({err}); used its fallback"])
+        for warning in result.warnings:
+            self._warn(f"{issue.node or '?'}: {warning}")
+        self.sessions.append({"node": issue.node, "step": issue.step, **result.to_json()})
+        self.bus.publish(
+            resolution_topic(issue.node),
+            resolution_payload(issue.node, result.resolution, issue=issue.issue, object=issue.object, turns=len(result.turns)),
+        )
+
+    def _without_dialogue(self, issue: Issue) -> DialogueResult:
+        """Speak nothing: answer with the failure dialogue's fallback, or robot_retry."""
+        failure = self.library.get(FAILURE_ISSUE)
+        resolution = failure.fallback_resolution if failure else ROBOT_RETRY
+        warning = f"no dialogue for issue {issue.issue!r} (object {issue.object}); resolved {resolution} without speaking"
+        return DialogueResult(issue.issue, issue.object, resolution, [], "", [warning])
+
+    def _turn_publisher(self, issue: Issue):
+        def publish(turn: Turn) -> None:
+            self.bus.publish(TURN_TOPIC, {
+                "node": issue.node,
+                "issue": issue.issue,
+                "object": issue.object,
+                "robot": turn.robot,
+                "heard": turn.heard,
+                "confidence": round(turn.confidence, 4),
+                "latency_ms": round(turn.latency_ms, 2),
+                "state": turn.state,
+            })
+        return publish
+
+    def _warn(self, message: str) -> None:
+        self.warnings.append(message)
+        log.warning(message)

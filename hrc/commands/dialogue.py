@@ -1,0 +1,157 @@
+"""``hrc dialogue ...``: list, check, draw and run the fault dialogues."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+from architecture.errors import InputError
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser("dialogue", help="list, check, draw and run the spoken fault dialogues")
+    commands = parser.add_subparsers(dest="dialogue_command", metavar="SUBCOMMAND", required=True)
+
+    listing = commands.add_parser("list", help="show the dialogues found (shipped and in --dialogues folders)")
+    _add_dialogues_option(listing)
+    listing.set_defaults(func=list_command)
+
+    check = commands.add_parser("check", help="validate one dialogue config: exit 0, or one line and exit 2")
+    check.add_argument("file", help="a dialogue .yaml file")
+    check.set_defaults(func=check_command)
+
+    draw = commands.add_parser("draw", help="draw a dialogue's state machine to a PNG or SVG")
+    draw.add_argument("issue", help="an issue type (e.g. missed) or a dialogue .yaml file")
+    draw.add_argument("--out", required=True, help="FILE.png or FILE.svg")
+    _add_dialogues_option(draw)
+    draw.set_defaults(func=draw_command)
+
+    run = commands.add_parser("run", help="run one dialogue with replayed WAV answers or the microphone")
+    run.add_argument("issue", help="an issue type (e.g. missed) or a dialogue .yaml file")
+    run.add_argument("--object", required=True, help="the part the fault is about, e.g. pink_bar")
+    run.add_argument("--answers", default="", help="comma-separated WAV files, the human's answers in order")
+    run.add_argument("--mic", action="store_true", help="listen at the microphone and speak the prompts aloud")
+    run.add_argument("--device", default=None, help="input device for --mic (name or index, see 'python -m sounddevice')")
+    run.add_argument("--voice", default=None, help="TTS voice (id, name or language; see 'hrc dialogue voices')")
+    run.add_argument("--rate", type=int, default=None, help="TTS rate in words per minute")
+    run.add_argument("--text-only", action="store_true", help="print the prompts instead of synthesising them")
+    run.add_argument("--record", default=None, metavar="DIR", help="keep the robot's rendered prompts (WAVs) in DIR")
+    run.add_argument("--json", action="store_true", help="print the result as JSON")
+    _add_dialogues_option(run)
+    run.set_defaults(func=run_command)
+
+    voices = commands.add_parser("voices", help="list the TTS voices")
+    voices.add_argument("--lang", default="", help="only voices whose language starts with this, e.g. en")
+    voices.set_defaults(func=voices_command)
+
+
+def _add_dialogues_option(parser) -> None:
+    parser.add_argument("--dialogues", action="append", default=[], metavar="DIR",
+                        help="an extra folder of dialogue configs (may be repeated)")
+
+
+def _config(issue_or_file: str, dialogue_dirs: list[str]):
+    from dialogue.config import DialogueLibrary, load_config
+
+    if issue_or_file.endswith((".yaml", ".yml")):
+        return load_config(issue_or_file)
+    return DialogueLibrary(dialogue_dirs).require(issue_or_file)
+
+
+def list_command(args) -> int:
+    from dialogue.config import DialogueLibrary
+
+    library = DialogueLibrary(args.dialogues)
+    print(f"{'ISSUE':<14}{'STATES':>7}  {'FALLBACK':<14}FILE")
+    for issue in library.issues():
+        config = library.configs[issue]
+        print(f"{issue:<14}{len(config.states):>7}  {config.fallback_resolution:<14}{config.path}")
+    return 0
+
+
+def check_command(args) -> int:
+    from dialogue.config import load_config
+
+    config = load_config(args.file)
+    print(f"{args.file}: ok: dialogue '{config.issue}', {len(config.states)} states, "
+          f"{len(config.transitions)} transitions, fallback {config.retry.fallback} ({config.fallback_resolution})")
+    return 0
+
+
+def draw_command(args) -> int:
+    from dialogue.draw import draw_dialogue
+
+    out = draw_dialogue(_config(args.issue, args.dialogues), args.out)
+    print(f"wrote {out}")
+    return 0
+
+
+def voices_command(args) -> int:
+    from dialogue.tts import list_voices
+
+    for voice in list_voices():
+        if voice.language.startswith(args.lang):
+            print(f"{voice.language:<18}{voice.id:<28}{voice.name}")
+    return 0
+
+
+def _answer_paths(answers: str) -> list[str]:
+    paths = [p.strip() for p in answers.split(",") if p.strip()]
+    for path in paths:
+        if not Path(path).is_file():
+            raise InputError(f"--answers: {path}: no such WAV file; give existing WAV files separated by commas")
+    return paths
+
+
+def _listener(args):
+    from dialogue.listener import MicrophoneListener, ReplayListener
+
+    if args.mic:
+        if args.answers:
+            raise InputError("--answers and --mic both given; answer from WAV files or at the microphone, not both")
+        return MicrophoneListener(device=args.device).open()
+    return ReplayListener(_answer_paths(args.answers))
+
+
+def run_command(args) -> int:
+    from architecture.clock import SimClock
+    from dialogue.machine import run_dialogue
+    from dialogue.tts import TtsSpeaker
+
+    config = _config(args.issue, args.dialogues)
+    prompts_out = sys.stderr if args.json else sys.stdout
+    with contextlib.ExitStack() as stack:
+        listener = stack.enter_context(_listener(args))
+        record = args.record or stack.enter_context(tempfile.TemporaryDirectory(prefix="hrc-prompts-"))
+        speaker = TtsSpeaker(voice=args.voice, rate=args.rate, out_dir=record, live=args.mic,
+                             text_only=args.text_only, mute=listener.muted if args.mic else None, stream=prompts_out)
+        on_turn = None if args.json else _turn_printer(args.text_only)
+        result = run_dialogue(config, args.object, speaker, listener, clock=SimClock(), on_turn=on_turn)
+    if args.json:
+        print(json.dumps(_without_deleted_prompts(result.to_json(), keep=bool(args.record)), indent=2))
+    else:
+        for warning in result.warnings:
+            print(f"warning: {warning}")
+        print(f"resolution: {result.resolution}")
+    return 0
+
+
+def _without_deleted_prompts(data: dict, keep: bool) -> dict:
+    """Without --record the prompt WAVs were in a temporary folder, gone by now."""
+    if not keep:
+        for turn in data["turns"]:
+            turn.pop("robot_wavs", None)
+    return data
+
+
+def _turn_printer(prompts_already_printed: bool):
+    def show(turn) -> None:
+        if not prompts_already_printed:
+            print(f"robot: {turn.robot}")
+        if turn.heard is not None:
+            text = f", heard {turn.text!r}" if turn.text else ""
+            print(f"human: {turn.heard} (confidence {turn.confidence:.2f}, {turn.latency_ms:.0f} ms{text})")
+    return show
