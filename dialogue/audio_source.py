@@ -1,0 +1,194 @@
+"""Where the human's voice comes from: a WAV file or the live microphone.
+
+Both sources hand out the same thing, 30 ms frames of 16 kHz mono int16
+bytes, so the endpointer and the recogniser cannot tell them apart: a
+replayed answer goes through exactly the code a spoken one does.
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+import wave
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+
+from architecture.errors import InputError
+
+SAMPLE_RATE = 16000
+FRAME_SAMPLES = 480                   # 30 ms: what pocketsphinx.Endpointer wants
+FRAME_BYTES = FRAME_SAMPLES * 2
+
+
+class AudioFileError(InputError):
+    """A WAV answer that cannot be read; the message names the file."""
+
+
+class AudioDeviceError(InputError):
+    """A microphone that cannot be opened; the message names the device."""
+
+
+def resample(pcm: np.ndarray, from_rate: int, to_rate: int = SAMPLE_RATE) -> np.ndarray:
+    """Band-limit then interpolate: pyttsx3 writes 22,050 Hz, the model wants 16 kHz."""
+    if from_rate == to_rate or len(pcm) == 0:
+        return pcm.astype(np.int16, copy=False)
+    x = pcm.astype(np.float64)
+    if to_rate < from_rate:
+        x = np.convolve(x, _lowpass(0.5 * to_rate / from_rate), mode="same")
+    n_out = int(round(len(x) * to_rate / from_rate))
+    t_out = np.arange(n_out) * (from_rate / to_rate)
+    y = np.interp(t_out, np.arange(len(x)), x)
+    return np.clip(np.round(y), -32768, 32767).astype(np.int16)
+
+
+def _lowpass(cutoff: float, taps: int = 63) -> np.ndarray:
+    """Windowed-sinc FIR with cutoff as a fraction of the input rate."""
+    n = np.arange(taps) - (taps - 1) / 2
+    h = 2 * cutoff * np.sinc(2 * cutoff * n) * np.hamming(taps)
+    return h / h.sum()
+
+
+def read_wav(path: str | Path) -> np.ndarray:
+    """A mono 16-bit WAV at any rate, as 16 kHz int16 samples."""
+    path = Path(path)
+    if not path.is_file():
+        raise AudioFileError(f"{path}: no such answer file; give an existing WAV path")
+    try:
+        with wave.open(str(path), "rb") as wav:
+            channels, width, rate = wav.getnchannels(), wav.getsampwidth(), wav.getframerate()
+            data = wav.readframes(wav.getnframes())
+    except (wave.Error, EOFError) as err:
+        raise AudioFileError(f"{path}: not a readable WAV file ({err}); give a 16-bit PCM WAV") from None
+    if channels != 1:
+        raise AudioFileError(f"{path}: has {channels} channels; answers must be mono WAV (sox IN.wav -c 1 OUT.wav)")
+    if width != 2:
+        raise AudioFileError(f"{path}: {8 * width}-bit samples; answers must be 16-bit PCM WAV")
+    return resample(np.frombuffer(data, dtype="<i2"), rate)
+
+
+def write_wav(path: str | Path, pcm: np.ndarray, rate: int = SAMPLE_RATE) -> None:
+    """Write to a temporary name, then rename: never a half-written WAV."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".part")
+    with wave.open(str(tmp), "wb") as wav:
+        wav.setnchannels(1)
+        wav.setsampwidth(2)
+        wav.setframerate(rate)
+        wav.writeframes(np.asarray(pcm, dtype="<i2").tobytes())
+    tmp.replace(path)
+
+
+def frames_of(pcm: np.ndarray) -> Iterator[bytes]:
+    """Exact 30 ms frames; the last partial one is zero-padded (under 30 ms)."""
+    data = np.asarray(pcm, dtype="<i2").tobytes()
+    for start in range(0, len(data), FRAME_BYTES):
+        frame = data[start:start + FRAME_BYTES]
+        yield frame.ljust(FRAME_BYTES, b"\0")
+
+
+class WavSource:
+    """One WAV answer, frame by frame, then the end of the stream."""
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self.pcm = read_wav(self.path)
+
+    def frames(self) -> Iterator[bytes]:
+        return frames_of(self.pcm)
+
+
+class MicrophoneSource:
+    """The live microphone through sounddevice, 16 kHz mono int16.
+
+    Frames captured while :meth:`muted` is active are dropped, not zeroed:
+    digital silence inside a stream makes the VAD mistake the background
+    that follows for speech (see the speech notes), and the robot must not
+    hear its own voice.
+    """
+
+    def __init__(self, device: str | int | None = None, frame_timeout_s: float = 2.0) -> None:
+        self.device = device
+        self.frame_timeout_s = frame_timeout_s
+        self._frames: queue.Queue[bytes] = queue.Queue()
+        self._muted = threading.Event()
+        self._stream = None
+        self.dropped_frames = 0
+
+    def open(self) -> None:
+        if self._stream is not None:
+            return
+        import sounddevice
+
+        try:
+            self._stream = sounddevice.RawInputStream(
+                samplerate=SAMPLE_RATE, channels=1, dtype="int16", blocksize=FRAME_SAMPLES,
+                device=self.device, callback=self._on_audio)
+            self._stream.start()
+        except (sounddevice.PortAudioError, ValueError) as err:
+            self._stream = None
+            raise AudioDeviceError(describe_missing_device(self.device, err)) from None
+
+    def close(self) -> None:
+        if self._stream is not None:
+            self._stream.stop()
+            self._stream.close()
+            self._stream = None
+
+    def _on_audio(self, indata, frames, time_info, status) -> None:
+        if self._muted.is_set():
+            self.dropped_frames += 1
+            return
+        self._frames.put(bytes(indata))
+
+    @contextmanager
+    def muted(self):
+        """While the robot speaks: its own voice never reaches the recogniser."""
+        self._muted.set()
+        try:
+            yield self
+        finally:
+            self._drain()
+            self._muted.clear()
+
+    def _drain(self) -> None:
+        while True:
+            try:
+                self._frames.get_nowait()
+            except queue.Empty:
+                return
+
+    def frames(self) -> Iterator[bytes]:
+        """Frames from now on; what was heard before the question is discarded."""
+        self.open()
+        self._drain()
+        pending = b""
+        while True:
+            try:
+                pending += self._frames.get(timeout=self.frame_timeout_s)
+            except queue.Empty:
+                raise AudioDeviceError(
+                    f"input device {self.device or 'default'}: no audio for {self.frame_timeout_s:g} s; "
+                    "check the device with 'hrc talk --list-devices'") from None
+            while len(pending) >= FRAME_BYTES:
+                yield pending[:FRAME_BYTES]
+                pending = pending[FRAME_BYTES:]
+
+
+def describe_missing_device(device, err: Exception) -> str:
+    name = "the default input device" if device is None else f"input device {device!r}"
+    return (f"{name} cannot be opened ({err}); choose one with --device "
+            "(see 'hrc talk --list-devices'), e.g. --device pulse")
+
+
+def input_devices() -> list[dict]:
+    """The devices sounddevice can record from (empty with no sound card)."""
+    import sounddevice
+
+    try:
+        devices = sounddevice.query_devices()
+    except sounddevice.PortAudioError:
+        return []
+    return [dict(d) | {"index": i} for i, d in enumerate(devices) if d["max_input_channels"] > 0]

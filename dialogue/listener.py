@@ -1,0 +1,111 @@
+"""A listener hears one answer: source -> endpointer -> recogniser.
+
+:class:`ReplayListener` and :class:`MicrophoneListener` differ only in the
+source of frames; endpointing and decoding are the same code
+(:meth:`FrameListener.listen`), so a replayed WAV tests the path a spoken
+answer takes.
+"""
+
+from __future__ import annotations
+
+import time
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Iterable, Iterator
+
+from .answers import NO_SPEECH, Answer
+from .asr import YesNoRecognizer
+from .audio_source import MicrophoneSource, WavSource, read_wav
+from .endpoint import Endpointing
+
+
+class FrameListener:
+    """Endpoint one utterance out of a frame stream and decode it."""
+
+    def __init__(self, recognizer: YesNoRecognizer | None = None, endpointing: Endpointing | None = None) -> None:
+        self.recognizer = recognizer or YesNoRecognizer()
+        self.endpointing = endpointing or Endpointing()
+        self._owns_recognizer = recognizer is None
+
+    def hear(self, frames: Iterable[bytes]) -> Answer:
+        self.recognizer.warm_up()              # decoder start-up is not answer latency
+        segment, consumed = self.endpointing.capture(frames)
+        if segment is None:
+            return Answer(word=NO_SPEECH, confidence=1.0, audio_s=consumed,
+                          timings={"rejected_by": "no_speech_in_time", "waited_s": round(consumed, 3)})
+        answer = self.recognizer.decode(segment.pcm)
+        answer.latency_ms = 1000 * (time.perf_counter() - segment.end_wall)
+        answer.audio_s = consumed
+        answer.timings.update(speech_start_s=round(segment.start_s, 3), speech_end_s=round(segment.end_s, 3),
+                              ended_by=segment.ended_by, end_wall=segment.end_wall)
+        return answer
+
+    def close(self) -> None:
+        if self._owns_recognizer:
+            self.recognizer.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    @contextmanager
+    def muted(self) -> Iterator[None]:
+        """Nothing to mute on a replay; the microphone listener overrides this."""
+        yield
+
+
+class ReplayListener(FrameListener):
+    """Each :meth:`listen` replays the next WAV as if it were spoken now.
+
+    The files are checked when the listener is built, so a bad answer file
+    is reported before the dialogue starts, not halfway through it.
+    """
+
+    def __init__(self, wav_paths: Iterable[str | Path], recognizer: YesNoRecognizer | None = None,
+                 endpointing: Endpointing | None = None) -> None:
+        super().__init__(recognizer, endpointing)
+        self.wav_paths = [Path(p) for p in wav_paths]
+        for path in self.wav_paths:
+            read_wav(path)
+        self._next = 0
+
+    @property
+    def remaining(self) -> int:
+        return len(self.wav_paths) - self._next
+
+    def listen(self) -> Answer:
+        if self._next >= len(self.wav_paths):
+            return Answer(word=NO_SPEECH, confidence=1.0, timings={"rejected_by": "no_more_answers"})
+        path = self.wav_paths[self._next]
+        self._next += 1
+        answer = self.hear(WavSource(path).frames())
+        answer.wav_path = str(path)
+        return answer
+
+
+class MicrophoneListener(FrameListener):
+    """Answers spoken at the microphone (sounddevice, 16 kHz mono)."""
+
+    def __init__(self, device: str | int | None = None, recognizer: YesNoRecognizer | None = None,
+                 endpointing: Endpointing | None = None, source: MicrophoneSource | None = None) -> None:
+        super().__init__(recognizer, endpointing)
+        self.source = source or MicrophoneSource(device)
+
+    def open(self) -> "MicrophoneListener":
+        """Open the device and start the decoder now: errors surface before any question."""
+        self.source.open()
+        self.recognizer.warm_up()
+        return self
+
+    def listen(self) -> Answer:
+        return self.hear(self.source.frames())
+
+    def muted(self):
+        return self.source.muted()
+
+    def close(self) -> None:
+        self.source.close()
+        super().close()
+

@@ -1,0 +1,80 @@
+"""YesNoRecognizer on real decodes: words, rejection, the watchdog, the baseline."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dialogue.answers import NO, NO_SPEECH, NOT_UNDERSTOOD, YES
+from dialogue.asr import Calibration, YesNoRecognizer, loudest_frame_dbfs
+from dialogue.audio_source import read_wav
+
+FIXTURES = Path(__file__).resolve().parent.parent / "audio_fixtures"
+
+
+@pytest.fixture(scope="module")
+def recognizer():
+    with YesNoRecognizer() as r:
+        yield r
+
+
+def test_decodes_yes_and_no_with_confidence_and_timings(recognizer):
+    yes = recognizer.decode(read_wav(FIXTURES / "yes_us_150.wav"))
+    no = recognizer.decode(read_wav(FIXTURES / "no_us_150.wav"))
+    assert (yes.word, no.word) == (YES, NO)
+    assert yes.confidence > 0.5 and no.confidence > 0.5
+    assert yes.timings["decode_ms"] > 0 and yes.timings["recognise_ms"] >= yes.timings["decode_ms"]
+
+
+def test_same_clip_decodes_the_same_after_a_different_history(recognizer):
+    clip = read_wav(FIXTURES / "nope_f2_140.wav")
+    first = recognizer.decode(clip)
+    for other in ("maybe_us_150.wav", "yes_us_150_snr20.wav", "hello_gb_160.wav"):
+        recognizer.decode(read_wav(FIXTURES / other))
+    again = recognizer.decode(clip)
+    assert (again.word, again.timings["features"]) == (first.word, first.timings["features"])
+
+
+def test_quiet_audio_is_no_speech_without_decoding(recognizer):
+    quiet = np.random.default_rng(1).normal(0, 30, 16000).astype(np.int16)
+    assert loudest_frame_dbfs(quiet) < recognizer.calibration.energy_gate_dbfs
+    answer = recognizer.decode(quiet)
+    assert answer.word == NO_SPEECH and answer.timings["rejected_by"] == "energy"
+
+
+def test_loud_noise_is_not_an_answer(recognizer):
+    noise = np.random.default_rng(2).normal(0, 3000, 16000).astype(np.int16)
+    assert recognizer.decode(noise).word in (NOT_UNDERSTOOD, NO_SPEECH)
+
+
+def test_plain_grammar_cannot_reject_another_word():
+    with YesNoRecognizer(grammar="plain") as plain:
+        answer = plain.decode(read_wav(FIXTURES / "purple_f3_140.wav"))
+    assert answer.word in (YES, NO)
+
+
+def test_a_hung_decode_answers_not_understood_and_the_next_one_works():
+    with YesNoRecognizer(timeout_s=0.5) as r:
+        assert r.worker.request(("stall", 30.0)) is None
+        assert r.worker.restarts == 1
+        assert r.decode(read_wav(FIXTURES / "yes_us_150.wav")).word == YES
+
+
+def test_watchdog_turns_a_stalled_worker_into_not_understood():
+    with YesNoRecognizer(timeout_s=0.5) as r:
+        r.worker.timeout_s = 0.0                 # no decode can answer in no time
+        answer = r.decode(read_wav(FIXTURES / "yes_us_150.wav"))
+    assert answer.word == NOT_UNDERSTOOD and answer.timings["rejected_by"] == "watchdog"
+
+
+def test_unknown_grammar_is_refused():
+    with pytest.raises(ValueError, match="grammar"):
+        YesNoRecognizer(grammar="yes|no|maybe")
+
+
+def test_calibration_round_trips_through_its_file(tmp_path):
+    cal = Calibration.load()
+    cal.save(tmp_path / "cal.yaml")
+    again = Calibration.load(tmp_path / "cal.yaml")
+    assert again == cal
+    assert not list(tmp_path.glob("*.part"))

@@ -1,0 +1,77 @@
+"""WAV reading, resampling, framing, and the microphone's mute."""
+
+import wave
+
+import numpy as np
+import pytest
+
+from architecture.errors import InputError
+from dialogue.audio_source import (FRAME_BYTES, MicrophoneSource, frames_of, read_wav, resample, write_wav)
+
+
+def _write(path, pcm, rate, channels=1, width=2):
+    with wave.open(str(path), "wb") as w:
+        w.setnchannels(channels)
+        w.setsampwidth(width)
+        w.setframerate(rate)
+        w.writeframes(pcm.tobytes())
+
+
+def test_a_22050_hz_tone_is_resampled_to_16k_keeping_its_pitch(tmp_path):
+    t = np.arange(22050) / 22050
+    _write(tmp_path / "tone.wav", (8000 * np.sin(2 * np.pi * 440 * t)).astype(np.int16), 22050)
+    pcm = read_wav(tmp_path / "tone.wav")
+    assert abs(len(pcm) - 16000) <= 1
+    spectrum = np.abs(np.fft.rfft(pcm.astype(float)))
+    assert abs(np.argmax(spectrum) * 16000 / len(pcm) - 440) < 3
+
+
+def test_resampling_removes_what_16k_cannot_carry():
+    t = np.arange(44100) / 44100
+    high = (8000 * np.sin(2 * np.pi * 10000 * t)).astype(np.int16)
+    assert np.sqrt(np.mean(resample(high, 44100).astype(float) ** 2)) < 0.05 * 8000
+
+
+def test_frames_are_exactly_30ms_and_cover_the_audio():
+    frames = list(frames_of(np.arange(1000, dtype=np.int16)))
+    assert all(len(f) == FRAME_BYTES for f in frames) and len(frames) == 3
+
+
+@pytest.mark.parametrize("make, words", [
+    (lambda p: p.write_text("not audio"), "not a readable WAV"),
+    (lambda p: _write(p, np.zeros(200, np.int16), 16000, channels=2), "2 channels"),
+    (lambda p: _write(p, np.zeros(100, np.uint8), 16000, width=1), "8-bit"),
+])
+def test_bad_answer_files_are_one_line_input_errors(tmp_path, make, words):
+    path = tmp_path / "answer.wav"
+    make(path)
+    with pytest.raises(InputError, match=words) as err:
+        read_wav(path)
+    assert str(path) in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_missing_answer_file_is_named(tmp_path):
+    with pytest.raises(InputError, match="no such answer file"):
+        read_wav(tmp_path / "missing.wav")
+
+
+def test_write_wav_leaves_no_partial_file(tmp_path):
+    write_wav(tmp_path / "out.wav", np.ones(160, np.int16))
+    assert [p.name for p in tmp_path.iterdir()] == ["out.wav"]
+    assert len(read_wav(tmp_path / "out.wav")) == 160
+
+
+def test_frames_captured_while_muted_are_dropped_not_zeroed():
+    mic = MicrophoneSource(device="FakeDeviceNotOpened")
+    loud = np.full(480, 1000, np.int16).tobytes()
+    mic._on_audio(loud, 480, None, None)
+    with mic.muted():
+        for _ in range(10):
+            mic._on_audio(loud, 480, None, None)
+    after = np.full(480, 7, np.int16).tobytes()
+    mic._on_audio(after, 480, None, None)
+    queued = []
+    while not mic._frames.empty():
+        queued.append(mic._frames.get_nowait())
+    assert queued == [after]                       # nothing of the muted time, not even zeros
+    assert mic.dropped_frames == 10
