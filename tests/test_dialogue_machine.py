@@ -1,0 +1,164 @@
+"""The dialogue machines' logic, with scripted answers (the recogniser is not under test here).
+
+The flows on real audio are in test_dialogue_flows.py; here a fake listener
+makes every branch, retry limit and guard reachable cheaply.
+"""
+
+import textwrap
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from architecture.clock import SimClock
+from dialogue.answers import ANSWER_WORDS, NO, NO_SPEECH, NOT_UNDERSTOOD, YES, Answer, Utterance
+from dialogue.config import DialogueLibrary, parse_config
+from dialogue.machine import DialogueSession, machine_transitions, run_dialogue
+
+LIBRARY = DialogueLibrary()
+
+
+class FakeSpeaker:
+    """Records prompts; each lasts one simulated second."""
+
+    def __init__(self):
+        self.said = []
+
+    def say(self, text):
+        self.said.append(text)
+        return Utterance(text, None, 1.0)
+
+
+class FakeAnswers:
+    """Returns scripted answer words, then no speech; each answer is half a second of audio."""
+
+    def __init__(self, *words):
+        self.words = list(words)
+        self.asked = 0
+
+    def listen(self):
+        self.asked += 1
+        word = self.words.pop(0) if self.words else NO_SPEECH
+        return Answer(word, confidence=0.9, heard=word, latency_ms=12.0, audio_s=0.5)
+
+
+def run(issue, *words, clock=None):
+    speaker = FakeSpeaker()
+    result = run_dialogue(LIBRARY.require(issue), "pink_bar", speaker, FakeAnswers(*words), clock)
+    return result, speaker.said
+
+
+@pytest.mark.parametrize("issue, words, resolution", [
+    ("missed", [YES], "robot_retry"),
+    ("missed", [NO, YES], "human_finish"),
+    ("missed", [NO, NO], "robot_retry"),
+    ("dropped", [YES], "robot_retry"),
+    ("dropped", [NO, YES], "human_finish"),
+    ("unreachable", [YES], "robot_finish"),
+    ("unreachable", [NO, YES], "human_finish"),
+    ("unreachable", [NO, NO], "robot_retry"),
+    ("positioning", [], "collab_finish"),
+    ("failure", [YES], "robot_retry"),
+    ("failure", [NO, YES], "human_finish"),
+    ("failure", [NO, NO], "robot_retry"),
+])
+def test_figure_3_flows(issue, words, resolution):
+    result, _ = run(issue, *words)
+    assert result.resolution == resolution
+    assert [t.heard for t in result.turns if t.heard] == words
+
+
+def test_prompts_name_the_part_and_the_final_turn_needs_no_answer():
+    result, said = run("dropped", NO, YES)
+    assert said[0] == "I dropped the pink bar. Should I try again?"
+    assert said[1] == "Will you place the pink bar yourself?"
+    assert result.turns[-1].heard is None and "Thank you" in result.turns[-1].robot
+
+
+def test_not_understood_reprompts_saying_what_answers_are_expected():
+    result, said = run("dropped", NOT_UNDERSTOOD, YES)
+    assert result.resolution == "robot_retry" and result.final_state == "put_back"
+    assert said[1].startswith("Sorry, I did not understand.") and "Please answer yes or no" in said[1]
+    assert "Should I try again?" in said[1]
+
+
+def test_no_speech_reprompts_then_falls_back_after_max_tries():
+    answers = FakeAnswers()
+    speaker = FakeSpeaker()
+    result = run_dialogue(LIBRARY.require("unreachable"), "purple_top", speaker, answers)
+    assert answers.asked == LIBRARY.require("unreachable").retry.max_tries == 3
+    assert result.final_state == "gave_up" and result.resolution == "robot_retry"
+    assert sum("I did not hear an answer" in s for s in speaker.said) == 2
+
+
+def test_tries_are_counted_per_question():
+    result, _ = run("missed", NOT_UNDERSTOOD, NOT_UNDERSTOOD, NO, NO_SPEECH, NOT_UNDERSTOOD, YES)
+    assert result.resolution == "human_finish"
+
+
+def test_the_simulated_clock_advances_by_speech_and_answers():
+    clock = SimClock()
+    result, said = run("missed", NO, YES, clock=clock)
+    assert clock.now == pytest.approx(len(said) * 1.0 + 2 * 0.5)
+    assert [t.sim_t for t in result.turns][:2] == [1.5, 3.0]
+
+
+def test_positioning_asks_nothing():
+    answers = FakeAnswers(YES)
+    run_dialogue(LIBRARY.require("positioning"), "yellow_bar", FakeSpeaker(), answers)
+    assert answers.asked == 0
+
+
+LOOP = textwrap.dedent("""\
+    issue: stubborn
+    initial: a
+    max_turns: 5
+    retry: {max_tries: 2, fallback: stop}
+    states:
+      a: {say: "Again?"}
+      stop: {say: "Enough.", resolution: robot_retry}
+    transitions:
+      - {trigger: yes, source: a, dest: a}
+      - {trigger: no, source: a, dest: a}
+    """)
+
+
+def test_a_dialogue_that_could_loop_forever_stops_at_max_turns():
+    answers = FakeAnswers(*[YES] * 100)
+    result = run_dialogue(parse_config(LOOP), "x", FakeSpeaker(), answers)
+    assert answers.asked == 5 and result.final_state == "stop"
+    assert any("max_turns" in w for w in result.warnings)
+
+
+def test_a_refused_transition_ends_in_the_fallback_resolution_with_a_warning():
+    text = LOOP.replace("{trigger: yes, source: a, dest: a}", "{trigger: yes, source: a, dest: stop, unless: tries_left}")
+    result = run_dialogue(parse_config(text), "x", FakeSpeaker(), FakeAnswers(YES))
+    assert result.final_state == "a" and result.resolution == "robot_retry"
+    assert "without a resolution" in result.warnings[0]
+
+
+def test_generated_transitions_cover_every_question_and_retry_trigger():
+    config = LIBRARY.require("missed")
+    rows = machine_transitions(config)
+    for question in ("should_i", "will_you"):
+        for trigger in (NOT_UNDERSTOOD, NO_SPEECH):
+            dests = [r["dest"] for r in rows if r["source"] == question and r["trigger"] == trigger]
+            assert dests == [None, "gave_up"]
+
+
+def test_session_implements_every_callback_a_config_may_name():
+    from dialogue.config import CALLBACKS
+
+    for name in CALLBACKS:
+        assert callable(getattr(DialogueSession, name)), name
+
+
+@settings(max_examples=60, deadline=None)
+@given(issue=st.sampled_from(LIBRARY.issues()), words=st.lists(st.sampled_from(ANSWER_WORDS), max_size=15))
+def test_any_answers_end_in_a_declared_resolution(issue, words):
+    config = LIBRARY.require(issue)
+    answers = FakeAnswers(*words)
+    result = run_dialogue(config, "blue_leg", FakeSpeaker(), answers)
+    assert result.final_state in config.final_states
+    assert result.resolution == config.states[result.final_state].resolution
+    assert answers.asked <= config.max_turns
