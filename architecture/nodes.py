@@ -1,8 +1,8 @@
 """Goal nodes (THEN, AND, OR) and behaviour leaves.
 
-Each cycle the tree recomputes, from the world, every node's
-``activation_potential`` bottom-up and its ``activation_level`` top-down,
-then lets the leaf nominated at the root start if its resource is free.
+Each cycle the tree recomputes, in one pass, every node's ``activation_level``
+top-down and its ``activation_potential`` bottom-up from the world, then
+lets the leaf nominated at the root start if its resource is free.
 
 Fixes to the base architecture (see the project notes):
 - the root's level is re-injected every cycle, so a long pause does not
@@ -62,25 +62,28 @@ class Node:
             self._leaves = [node for node in self.walk() if isinstance(node, Leaf)]
         return self._leaves
 
-    def receive_level(self, incoming: float) -> None:
-        """Top-down: keep the stronger of what arrives and what is decaying."""
-        self.activation_level = max(incoming, self.activation_level * LEVEL_DECAY)
-        for child, share in self.child_levels():
-            child.receive_level(share)
-
-    def child_levels(self) -> list[tuple["Node", float]]:
-        return []
-
-    def update_bottom_up(self) -> None:
-        for child in self.children:
-            child.update_bottom_up()
-        self.done = self.compute_done()
-        self.activation_potential = 0.0 if self.done else self.compute_potential()
-
-    def compute_done(self) -> bool:
+    def cycle(self, incoming: float) -> None:
+        """One spreading pass: take the level from above, pass shares down,
+        gather potentials back up.  Done subtrees are skipped: ``done`` is
+        kept up to date by :meth:`refresh_done` whenever a leaf finishes."""
         raise NotImplementedError
 
-    def compute_potential(self) -> float:
+    def take_level(self, incoming: float) -> float:
+        """Keep the stronger of what arrives and what is decaying."""
+        decayed = self.activation_level * LEVEL_DECAY
+        self.activation_level = level = incoming if incoming > decayed else decayed
+        return level
+
+    def refresh_done(self) -> None:
+        """A leaf below finished: recompute ``done`` from here to the root."""
+        node = self
+        while node is not None:
+            node.done = node.compute_done()
+            if node.done:
+                node.activation_potential = 0.0
+            node = node.parent
+
+    def compute_done(self) -> bool:
         raise NotImplementedError
 
     def nominee(self) -> "Leaf | None":
@@ -102,16 +105,21 @@ class Then(Node):
     def current(self) -> Node | None:
         return next((child for child in self.children if not child.done), None)
 
-    def child_levels(self):
-        current = self.current()
-        return [(child, self.activation_level if child is current else 0.0) for child in self.children]
+    def cycle(self, incoming: float) -> None:
+        level = self.take_level(incoming)
+        current = None
+        for child in self.children:
+            if child.done:
+                continue
+            if current is None:
+                current = child
+                child.cycle(level)
+            else:
+                child.cycle(0.0)
+        self.activation_potential = current.activation_potential if current is not None else 0.0
 
     def compute_done(self) -> bool:
         return all(child.done for child in self.children)
-
-    def compute_potential(self) -> float:
-        current = self.current()
-        return current.activation_potential if current else 0.0
 
     def nominee(self):
         current = self.current()
@@ -123,15 +131,18 @@ class And(Node):
 
     kind = "AND"
 
-    def child_levels(self):
-        return [(child, 0.0 if child.done else self.activation_level) for child in self.children]
+    def cycle(self, incoming: float) -> None:
+        level = self.take_level(incoming)
+        total, pending = 0.0, 0
+        for child in self.children:
+            if not child.done:
+                child.cycle(level)
+                total += child.activation_potential
+                pending += 1
+        self.activation_potential = total / pending if pending else 0.0
 
     def compute_done(self) -> bool:
         return all(child.done for child in self.children)
-
-    def compute_potential(self) -> float:
-        pending = self.pending_children()
-        return sum(child.activation_potential for child in pending) / len(pending) if pending else 0.0
 
     def nominee(self):
         return _best_nominee(self.pending_children())
@@ -142,14 +153,17 @@ class Or(Node):
 
     kind = "OR"
 
-    def child_levels(self):
-        return [(child, self.activation_level) for child in self.children]
+    def cycle(self, incoming: float) -> None:
+        level = self.take_level(incoming)
+        best = 0.0
+        for child in self.children:
+            child.cycle(level)
+            if child.activation_potential > best:
+                best = child.activation_potential
+        self.activation_potential = best
 
     def compute_done(self) -> bool:
         return any(child.done for child in self.children)
-
-    def compute_potential(self) -> float:
-        return max((child.activation_potential for child in self.children), default=0.0)
 
     def nominee(self):
         """Once a branch has finished any leaf the OR is committed to it."""
@@ -185,11 +199,12 @@ class Leaf(Node):
         self.paused = False
         self.state_at_activation: NodeState | None = None
 
+    def cycle(self, incoming: float) -> None:
+        self.take_level(incoming)
+        self.activation_potential = sanitize_potential(self.behavior.potential())
+
     def compute_done(self) -> bool:
         return self.done
-
-    def compute_potential(self) -> float:
-        return sanitize_potential(self.behavior.potential())
 
     def nominee(self):
         return None if self.done else self
@@ -199,9 +214,9 @@ class Leaf(Node):
 
 
 def sanitize_potential(value: float) -> float:
-    """A potential is a finite utility >= 0; anything else counts as 0."""
+    """A potential is a finite utility >= 0; anything else (nan, inf, < 0,
+    not a number) counts as 0."""
     try:
-        value = float(value)
-    except (TypeError, ValueError):
+        return value if 0.0 < value < math.inf else 0.0
+    except TypeError:
         return 0.0
-    return value if math.isfinite(value) and value > 0 else 0.0

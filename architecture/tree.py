@@ -42,6 +42,7 @@ class TaskTree:
         self.cycles = 0
         self.leaves = {leaf.name: leaf for leaf in root.leaves()}
         self.done_order: list[str] = []
+        self.running: list[Leaf] = []
         for leaf in self.leaves.values():
             bus.subscribe(issue_topic(leaf.name), self._on_issue)
             bus.subscribe(resolution_topic(leaf.name), self._on_resolution)
@@ -54,17 +55,15 @@ class TaskTree:
 
     @property
     def paused(self) -> bool:
-        return any(leaf.paused for leaf in self.leaves.values())
+        return any(leaf.paused for leaf in self.running)
 
     def tick(self) -> None:
         """One spreading cycle; while a fault is discussed nothing changes."""
         self.bus.spin()
         if not self.paused and not self.root.done:
-            self.root.update_bottom_up()
-            self.root.receive_level(1.0)
+            self.root.cycle(1.0)
             self._activate_nominee()
             self._step_running_leaves()
-            self.root.update_bottom_up()
             self.bus.spin()
         self.cycles += 1
         self.clock.advance(self.cycle_s)
@@ -84,13 +83,12 @@ class TaskTree:
             return
         leaf.state_at_activation = leaf.state()
         leaf.active = True
+        self.running.append(leaf)
         self._publish_state(leaf, "started")
         leaf.behavior.start(lambda issue, leaf=leaf: self._report(leaf, issue))
 
     def _step_running_leaves(self) -> None:
-        for leaf in self.leaves.values():
-            if not leaf.active or leaf.paused:
-                continue
+        for leaf in [leaf for leaf in self.running if not leaf.paused]:
             status = leaf.behavior.step()
             if status is Status.SUCCESS:
                 self._finish(leaf, "done")
@@ -132,12 +130,13 @@ class TaskTree:
             self._deactivate(leaf)
         else:
             raise ValueError(f"{topic}: unknown resolution {resolution!r}")
-        self.root.update_bottom_up()
 
     def _finish(self, leaf: Leaf, event: str, **extra) -> None:
         leaf.active = False
         leaf.done = True
         leaf.activation_level = 0.0
+        leaf.refresh_done()
+        self.running.remove(leaf)
         self.locks.release(leaf.behavior.resource, leaf.name)
         self.done_order.append(leaf.name)
         self._publish_state(leaf, event, **extra)
@@ -149,6 +148,7 @@ class TaskTree:
         leaf.activation_potential = saved.activation_potential
         leaf.active = saved.active
         leaf.done = saved.done
+        self.running.remove(leaf)
         self.locks.release(leaf.behavior.resource, leaf.name)
         self._publish_state(leaf, "reset")
 
