@@ -43,6 +43,83 @@ DEFAULT_FORCE = 100.0
 FINGER_FORCE = 20.0
 
 
+#: finger geometry of the PR2 gripper (URDF): knuckle offset, finger length, tip pad offset
+_KNUCKLE_Y, _FINGER_LENGTH, _PAD_OFFSET = 0.01, 0.09137, 0.00495
+_FINGER_ANGLE0 = math.asin((0.015 - _KNUCKLE_Y) / _FINGER_LENGTH)
+MAX_OPENING = 0.09
+GRASP_SQUEEZE = 0.002  # close to the part's width minus this, per the notes
+GRASP_FORCE = 200.0
+
+
+def finger_angle(gap: float) -> float:
+    """Finger joint angle that leaves ``gap`` metres between the pads (0 = closed)."""
+    gap = min(max(gap, 0.0), MAX_OPENING)
+    return max(0.0, math.asin((gap / 2 + 0.015 - _KNUCKLE_Y) / _FINGER_LENGTH) - _FINGER_ANGLE0)
+
+
+class Gripper:
+    """The right gripper: fingers plus the fixed constraint that makes a grasp hold.
+
+    Finger friction alone ejects parts unless the squeeze is exact, so a grasp
+    is the fingers closing to the part's width minus 2 mm *and* a fixed
+    constraint, created only when both fingertips really touch the part.
+    """
+
+    FINGER_TIPS = ("r_gripper_l_finger_tip_link", "r_gripper_r_finger_tip_link")
+
+    def __init__(self, world: "World") -> None:
+        self.world = world
+        self.held: str | None = None
+        self._constraint: int | None = None
+        self.closed = False
+
+    def set_gap(self, gap: float) -> None:
+        angle = finger_angle(gap)
+        self.world.set_joint_targets({name: angle for name in RIGHT_FINGER_JOINTS})
+
+    def open(self, gap: float = MAX_OPENING) -> None:
+        self.release()
+        self.set_gap(gap)
+        self.closed = False
+
+    def close_on(self, part: str) -> None:
+        """Close the fingers to ``part``'s width minus the squeeze (whether or not it is there)."""
+        self.set_gap(self.world.scene.parts[part].size[1] - GRASP_SQUEEZE)
+        self.closed = True
+
+    def touching(self, part: str) -> bool:
+        w = self.world
+        return all(pb.getContactPoints(w.robot, w.parts[part], w.link_index(tip), -1, physicsClientId=w.client)
+                   for tip in self.FINGER_TIPS)
+
+    def attach(self, part: str) -> bool:
+        """Make the grasp hold if both fingertips touch ``part``; returns whether it holds."""
+        if self.held == part:
+            return True
+        if self.held is not None or not self.touching(part):
+            return False
+        w = self.world
+        tool = w.link_index(TOOL_LINK)
+        tool_pos, tool_orn = w.link_pose(TOOL_LINK)
+        part_pos, part_orn = w.part_pose(part)
+        inv_pos, inv_orn = pb.invertTransform(tool_pos.tolist(), tool_orn.tolist())
+        rel_pos, rel_orn = pb.multiplyTransforms(inv_pos, inv_orn, part_pos.tolist(), part_orn.tolist())
+        self._constraint = pb.createConstraint(w.robot, tool, w.parts[part], -1, pb.JOINT_FIXED, (0, 0, 0),
+                                               parentFramePosition=rel_pos, childFramePosition=(0, 0, 0),
+                                               parentFrameOrientation=rel_orn, physicsClientId=w.client)
+        pb.changeConstraint(self._constraint, maxForce=GRASP_FORCE, physicsClientId=w.client)
+        self.held = part
+        return True
+
+    def release(self) -> str | None:
+        """Drop the constraint (the fingers stay where they are); returns the part let go."""
+        part, self.held = self.held, None
+        if self._constraint is not None:
+            pb.removeConstraint(self._constraint, physicsClientId=self.world.client)
+            self._constraint = None
+        return part
+
+
 class World:
     """The PR2, the table and the parts; ground truth is for tests only."""
 
@@ -59,6 +136,7 @@ class World:
         self._targets: dict[int, float] = {}
         self._pose_robot()
         self.parts = {name: self._load_part(name) for name in scene.parts}
+        self.gripper = Gripper(self)
         self.scene.check_reach(self.reachable)
 
     # -- construction -------------------------------------------------

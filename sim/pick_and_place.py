@@ -1,0 +1,372 @@
+"""``PickAndPlace(object)``: the paper's eight-step skill, as a tree behaviour.
+
+Steps: 1 above pick, 2 to pick, 3 close gripper, 4 back above pick,
+5 above place, 6 to place, 7 open gripper, 8 back above place.  One call of
+:meth:`PickAndPlace.step` is one control cycle (50 ms, 12 physics steps):
+it asks the fault monitor, moves the current motion on and runs physics.
+Every motion has a deadline, so the skill never hangs, and it reports
+SUCCESS only when the part is seen at its place target.
+
+Faults: a pausing issue (missed, dropped) sends the arm to its neutral
+pose to wait; unreachable waits where it is.  ``resolve`` carries on:
+with the part already in the gripper (the human handed it over) from
+closing the gripper and carrying it to the place, otherwise from step 1
+at the part's newly perceived position.  A positioning issue is minor: it
+only slows steps 5-6, back to normal speed at step 8.
+"""
+
+from __future__ import annotations
+
+import math
+from enum import Enum
+from typing import Callable
+
+import numpy as np
+import pybullet as pb
+
+from architecture.behavior import Behavior, ReportIssue, Status
+from architecture.messages import COLLAB_FINISH, ROBOT_FINISH, Issue
+
+from .ik import arm_kinematics, neutral_arm_configuration
+from .world import MAX_OPENING, RIGHT_ARM_JOINTS, TOOL_LINK, World
+
+STEP_NAMES = {
+    1: "above pick", 2: "to pick", 3: "close gripper", 4: "back above pick",
+    5: "above place", 6: "to place", 7: "open gripper", 8: "back above place",
+}
+FULL_PLAN = (1, 2, 3, 4, 5, 6, 7, 8)
+HANDED_OVER_PLAN = (3, 5, 6, 7, 8)  # the part is already between the fingers
+CONTROL_STEPS = 12  # physics steps per control cycle: 50 ms at 240 Hz
+APPROACH_HEIGHT = 0.10  # m above the part's resting height for steps 1, 4, 5, 8
+RELEASE_HEIGHT = 0.004  # m above the resting height where the part is let go
+SPEED = 0.15  # m/s of the tool, normal
+SLOW_FACTOR = 0.3  # collaborative positioning speed, relative
+CLOSE_S, OPEN_S = 0.6, 0.4
+OPEN_MARGIN = 0.03  # opened this much wider than the part before grasping
+PLACE_TOLERANCE = 0.03  # m, perceived part centre to place target (blob centroids are 1-2 cm off)
+NEUTRAL_SPEED = 1.0  # rad/s per joint when the arm backs off to neutral
+
+ARRIVAL_TOLERANCE = 0.005  # m between the tool and its goal
+GRACE_S = 2.0  # time allowed beyond the planned duration to settle
+MIN_DURATION_S = 0.3
+
+Locate = Callable[[str], "np.ndarray | None"]
+
+
+class Progress(Enum):
+    MOVING = "moving"
+    DONE = "done"
+    FAILED = "failed"
+
+
+def tool_yaw(world: World) -> float:
+    """Yaw of a downward-pointing tool: the direction its fingers close across."""
+    rotation = np.array(pb.getMatrixFromQuaternion(world.link_pose(TOOL_LINK)[1])).reshape(3, 3)
+    finger_axis = rotation[:, 1]
+    return math.atan2(-finger_axis[0], finger_axis[1])
+
+
+def _smooth(s: float) -> float:
+    s = min(max(s, 0.0), 1.0)
+    return s * s * (3 - 2 * s)
+
+
+class CartesianMotion:
+    """The tool along a straight line, pointing down, its yaw turning smoothly.
+
+    Straight lines keep the gripper (and a held part) above the table and
+    the other parts; IK is solved every cycle seeded with the last answer,
+    so the arm stays on one continuous branch.
+    """
+
+    def __init__(self, world: World, goal, goal_yaw: float, speed: float, reason: str) -> None:
+        self.world = world
+        self.kinematics = arm_kinematics(world)
+        self.start = world.tool_position()
+        self.goal = np.asarray(goal, dtype=float)
+        self.start_yaw = tool_yaw(world)
+        self.goal_yaw = self.start_yaw + math.remainder(goal_yaw - self.start_yaw, 2 * math.pi)
+        self.speed = speed
+        self.elapsed = 0.0
+        self.seed = [world.joint_position(n) for n in RIGHT_ARM_JOINTS]
+        self.reason = reason
+        self.failure = ""
+        self._length = float(np.linalg.norm(self.goal - self.start)) + abs(self.goal_yaw - self.start_yaw) * 0.1
+        self._progress_s = 0.0  # path parameter advanced in distance units, so speed can change mid-way
+
+    @property
+    def duration(self) -> float:
+        return max(MIN_DURATION_S, self._length / self.speed)
+
+    def feasible(self) -> bool:
+        """Solve the goal once up front so that an impossible motion fails at once."""
+        if not self.world.reachable(self.goal):
+            self.failure = f"{self.reason}: goal {np.round(self.goal, 3).tolist()} is beyond reach"
+            return False
+        if self.kinematics.solve(self.goal, self.goal_yaw, seed=self.seed) is None:
+            self.failure = f"{self.reason}: no IK solution for {np.round(self.goal, 3).tolist()}"
+            return False
+        return True
+
+    def advance(self, dt: float) -> Progress:
+        self.elapsed += dt
+        self._progress_s = min(1.0, self._progress_s + dt / self.duration)
+        s = _smooth(self._progress_s)
+        point = self.start + (self.goal - self.start) * s
+        yaw = self.start_yaw + (self.goal_yaw - self.start_yaw) * s
+        solution = self.kinematics.solve(point, yaw, seed=self.seed)
+        if solution is None:
+            self.failure = f"{self.reason}: no IK solution on the way at {np.round(point, 3).tolist()}"
+            return Progress.FAILED
+        self.seed = list(solution.joints)
+        self.world.set_joint_targets(dict(zip(RIGHT_ARM_JOINTS, solution.joints)))
+        return self._arrival()
+
+    def _arrival(self) -> Progress:
+        if self._progress_s < 1.0:
+            return Progress.MOVING
+        error = float(np.linalg.norm(self.world.tool_position() - self.goal))
+        if error <= ARRIVAL_TOLERANCE:
+            return Progress.DONE
+        if self.elapsed > self.duration + GRACE_S:
+            self.failure = f"{self.reason}: did not arrive ({error * 1000:.0f} mm short after {self.elapsed:.1f} s)"
+            return Progress.FAILED
+        return Progress.MOVING
+
+
+class GripperMotion:
+    """Open or close the fingers and give them time to get there.
+
+    Closing tries to make the grasp hold every cycle (it holds only once
+    both fingertips touch the part); a close that finds nothing still
+    finishes, holding nothing, so that the fault monitor can see the miss.
+    """
+
+    def __init__(self, world: World, part: str, close: bool, duration: float) -> None:
+        self.world = world
+        self.part = part
+        self.close = close
+        self.duration = duration
+        self.elapsed = 0.0
+        self.failure = ""
+        self.speed = 1.0
+        if close:
+            world.gripper.close_on(part)
+        else:
+            world.gripper.open(min(MAX_OPENING, world.scene.parts[part].size[1] + OPEN_MARGIN))
+
+    def feasible(self) -> bool:
+        return True
+
+    def advance(self, dt: float) -> Progress:
+        self.elapsed += dt
+        if self.close and self.world.gripper.held is None:
+            self.world.gripper.attach(self.part)
+        return Progress.DONE if self.elapsed >= self.duration else Progress.MOVING
+
+
+class PickAndPlace(Behavior):
+    """Pick ``object_name`` where it is perceived and put it at its scene place target."""
+
+    def __init__(self, world: World, object_name: str, monitor=None, locate: Locate | None = None,
+                 slow: bool = False, place_tolerance: float = PLACE_TOLERANCE) -> None:
+        if object_name not in world.parts:
+            raise KeyError(f"no part {object_name!r} in the scene {world.scene.path}")
+        super().__init__(object_name)
+        self.world = world
+        self.monitor = monitor
+        self.locate: Locate = locate or (lambda name: world.part_pose(name)[0])
+        self.slow = slow
+        self.place_tolerance = place_tolerance
+        self.status = Status.IDLE
+        self.step_index = 0
+        self.paused = False
+        self.failure = ""
+        self.issues: list[Issue] = []
+        self._report: ReportIssue = lambda issue: None
+        self._plan: list[int] = []
+        self._motion = None
+        self._slow_positioning = False
+        self._pick_xyz: np.ndarray | None = None
+        self._pick_yaw = 0.0
+        self._grasp_yaw_offset = 0.0  # tool yaw minus part yaw while held
+
+    # -- what the tree and the monitor read ----------------------------
+
+    @property
+    def gripper_closed(self) -> bool:
+        return self.world.gripper.closed
+
+    @property
+    def holding(self) -> bool:
+        return self.world.gripper.held == self.object_name
+
+    @property
+    def slow_now(self) -> bool:
+        return self.step_index in (5, 6) and (self.slow or self._slow_positioning)
+
+    def potential(self) -> float:
+        """1 / (1 + d), d the 3D distance from the gripper to the part as perceived; 0 if unseen."""
+        seen = self.locate(self.object_name)
+        if seen is None:
+            return 0.0
+        d = float(np.linalg.norm(self.world.tool_position() - np.asarray(seen, dtype=float)))
+        return 1.0 / (1.0 + d)
+
+    # -- the behaviour interface ---------------------------------------
+
+    def start(self, report_issue: ReportIssue) -> None:
+        self._report = report_issue
+        self.status = Status.RUNNING
+        self.step_index = 0
+        self.paused = False
+        self.failure = ""
+        self._plan = list(FULL_PLAN)
+        self._motion = None
+        self._slow_positioning = False
+
+    def step(self) -> Status:
+        if self.status is not Status.RUNNING:
+            return self.status
+        if not self.paused and self.monitor is not None:
+            issue = self.monitor.check(self)
+            if issue is not None:
+                self._on_issue(issue)
+        if not self.paused:
+            self._advance_plan()
+        self.world.step(CONTROL_STEPS)
+        return self.status
+
+    def resolve(self, resolution: str) -> None:
+        if resolution not in (ROBOT_FINISH, COLLAB_FINISH):
+            raise ValueError(f"resolve() takes robot_finish or collab_finish, not {resolution!r}")
+        if resolution == COLLAB_FINISH:
+            self._slow_positioning = True
+        if not self.paused:
+            return  # a minor issue: the run goes on, now slow for steps 5-6
+        self.paused = False
+        self._motion = None
+        if self._part_between_fingers():
+            self._plan = list(HANDED_OVER_PLAN)
+            self._grasp_yaw_offset = 0.0  # a handed-over part is aligned with the fingers
+        else:
+            self._plan = list(FULL_PLAN)
+        self.step_index = 0
+
+    def reset(self) -> None:
+        self.world.gripper.open()
+        self._back_to_neutral()
+        self.status = Status.IDLE
+        self.step_index = 0
+        self.paused = False
+        self._plan = []
+        self._motion = None
+        self._slow_positioning = False
+
+    # -- faults ---------------------------------------------------------
+
+    def _on_issue(self, issue: Issue) -> None:
+        self.issues.append(issue)
+        self._report(issue)
+        if not issue.pauses:
+            if issue.issue == "positioning":
+                self._slow_positioning = True
+            return
+        self.paused = True
+        self._motion = None
+        if self.step_index > 0:  # missed or dropped: let go and wait out of the way
+            self.world.gripper.open()
+            self._back_to_neutral()
+
+    def _back_to_neutral(self) -> None:
+        neutral = neutral_arm_configuration(self.world)
+        self.world.set_joint_targets(dict(zip(RIGHT_ARM_JOINTS, neutral)), max_velocity=NEUTRAL_SPEED)
+
+    def _part_between_fingers(self) -> bool:
+        if self.world.gripper.held == self.object_name:
+            return True
+        return self.world.gripper.touching(self.object_name) or self._part_near_tool()
+
+    def _part_near_tool(self) -> bool:
+        seen = self.locate(self.object_name)
+        return seen is not None and float(np.linalg.norm(np.asarray(seen) - self.world.tool_position())) < 0.03
+
+    # -- the eight steps ------------------------------------------------
+
+    def _advance_plan(self) -> None:
+        if self._motion is None:
+            if not self._plan:
+                self._finish()
+                return
+            self.step_index = self._plan.pop(0)
+            self._motion = self._plan_step(self.step_index)
+            if self._motion is None or not self._motion.feasible():
+                self._fail(self._motion.failure if self._motion else self.failure)
+                return
+        if isinstance(self._motion, CartesianMotion):
+            self._motion.speed = SPEED * (SLOW_FACTOR if self.slow_now else 1.0)
+        progress = self._motion.advance(CONTROL_STEPS / 240.0)
+        if progress is Progress.FAILED:
+            self._fail(self._motion.failure)
+        elif progress is Progress.DONE:
+            self._motion = None
+            if self.step_index == 8:
+                self._slow_positioning = False
+
+    def _plan_step(self, step: int):
+        name = self.object_name
+        reason = f"step {step} ({STEP_NAMES[step]}) of {name}"
+        if step == 1:
+            seen = self.locate(name)
+            if seen is None:
+                self.failure = f"{reason}: {name} is not seen"
+                return None
+            self._pick_xyz = np.array([seen[0], seen[1], self.world.scene.part_z(name)])
+            self._pick_yaw = self._choose_grasp_yaw(self.world.scene.parts[name].start.yaw)
+            self._grasp_yaw_offset = 0.0
+            self.world.gripper.open(min(MAX_OPENING, self.world.scene.parts[name].size[1] + OPEN_MARGIN))
+            return CartesianMotion(self.world, self._above(self._pick_xyz), self._pick_yaw, SPEED, reason)
+        if step == 2:
+            return CartesianMotion(self.world, self._pick_xyz, self._pick_yaw, SPEED, reason)
+        if step == 3:
+            return GripperMotion(self.world, name, close=True, duration=CLOSE_S)
+        if step == 4:
+            return CartesianMotion(self.world, self._above(self._pick_xyz), self._pick_yaw, SPEED, reason)
+        place = np.array(self.world.scene.place_xyz(name))
+        place_tool_yaw = self.world.scene.parts[name].place.yaw + self._grasp_yaw_offset
+        if step == 5:
+            return CartesianMotion(self.world, self._above(place), place_tool_yaw, SPEED, reason)
+        if step == 6:
+            return CartesianMotion(self.world, place + (0, 0, RELEASE_HEIGHT), place_tool_yaw, SPEED, reason)
+        if step == 7:
+            return GripperMotion(self.world, name, close=False, duration=OPEN_S)
+        return CartesianMotion(self.world, self._above(place), place_tool_yaw, SPEED, reason)
+
+    def _choose_grasp_yaw(self, part_yaw: float) -> float:
+        """Of the two grasps across the part (yaw and yaw + pi), the one nearer the wrist's current roll."""
+        current = tool_yaw(self.world)
+        options = (part_yaw, part_yaw + math.pi)
+        yaw = min(options, key=lambda y: abs(math.remainder(y - current, 2 * math.pi)))
+        self._grasp_yaw_offset = yaw - part_yaw
+        return yaw
+
+    def _above(self, xyz) -> np.ndarray:
+        return np.asarray(xyz, dtype=float) + (0, 0, APPROACH_HEIGHT)
+
+    def _finish(self) -> None:
+        seen = self.locate(self.object_name)
+        target = np.array(self.world.scene.place_xyz(self.object_name))
+        if self.holding:
+            self._fail(f"{self.object_name} is still in the gripper after step 8")
+        elif seen is None:
+            self._fail(f"{self.object_name} is not seen after placing it")
+        elif np.linalg.norm(np.asarray(seen)[:2] - target[:2]) > self.place_tolerance:
+            off = np.linalg.norm(np.asarray(seen)[:2] - target[:2])
+            self._fail(f"{self.object_name} is {off * 100:.1f} cm from its place target")
+        else:
+            self.status = Status.SUCCESS
+
+    def _fail(self, why: str) -> None:
+        self.failure = why
+        self.status = Status.FAILURE
+        self._motion = None
