@@ -34,10 +34,21 @@ class PartSighting:
                 "top": [round(c, 4) for c in self.top], "support_z": round(self.support_z, 4), "pixels": self.pixels}
 
 
-def blob_points(blob: Blob, depth_m: np.ndarray, intrinsics: Intrinsics, pose: np.ndarray) -> np.ndarray:
-    """The blob's pixels as Nx3 points in the pose's outer frame."""
+def blob_points(blob: Blob, depth_m: np.ndarray, intrinsics: Intrinsics, pose: np.ndarray,
+                exclude: np.ndarray | None = None, with_range: bool = False):
+    """The blob's pixels (less any ``exclude`` marks) as Nx3 points in the pose's outer frame.
+
+    Closing the mask can bridge a thin robot link that crosses the part;
+    those pixels carry the robot's depth, so the caller excludes them.
+    """
     vs, us = blob.pixels()
-    return transform(back_project(us, vs, depth_m[vs, us], intrinsics), pose)
+    if exclude is not None:
+        keep = ~exclude[vs, us]
+        if keep.any():
+            vs, us = vs[keep], us[keep]
+    z = depth_m[vs, us]
+    points = transform(back_project(us, vs, z, intrinsics), pose)
+    return (points, z) if with_range else points
 
 
 def _support_height(blob: Blob, depth_m: np.ndarray, intrinsics: Intrinsics, pose: np.ndarray,
@@ -66,10 +77,11 @@ def locate(blob: Blob, depth_m: np.ndarray, intrinsics: Intrinsics, pose: np.nda
     ``other_pixels`` marks pixels that are not the surface under the part
     (the robot, other parts) so the support estimate skips them.
     """
-    points = blob_points(blob, depth_m, intrinsics, pose)
-    z_top = float(np.percentile(points[:, 2], 95))
-    top_points = points[points[:, 2] >= z_top - TOP_FACE_BAND]
-    top = top_points.mean(axis=0)
+    points, ranges = blob_points(blob, depth_m, intrinsics, pose, exclude=other_pixels, with_range=True)
+    z_top = float(np.percentile(points[:, 2], 90))
+    on_top = np.abs(points[:, 2] - z_top) <= TOP_FACE_BAND
+    # a pixel covers more of the surface the farther it looks: weight by range squared
+    top = np.average(points[on_top], axis=0, weights=ranges[on_top] ** 2)
     support = _support_height(blob, depth_m, intrinsics, pose, other_pixels)
     if support is None or support >= top[2]:
         support = float(points[:, 2].min())

@@ -1,0 +1,38 @@
+# The faults a PickAndPlace's monitor watches for, as data (paper, section 3).
+# Steps are the paper's eight: 1 above pick, 2 to pick, 3 close gripper,
+# 4 back above pick, 5 above place, 6 to place, 7 open gripper, 8 back above
+# place; step 0 is "started, not yet moving".  A fault is watched from
+# from_step to to_step (inclusive) and fires at most once per activation.
+#   check          what it looks at (sim/monitor.py, CHECKS)
+#   gripper_closed only once the gripper has been closed
+#   pauses         false for a minor fault: talk, but keep the tree running
+faults:
+  - name: unreachable
+    from_step: 0
+    to_step: 0
+    check: beyond_reach         # head camera: part farther from r_shoulder_pan_link than the arm reaches
+    pauses: true
+  - name: missed
+    from_step: 1
+    to_step: 4
+    gripper_closed: true
+    check: never_held           # forearm camera: no part at the tool point since the gripper closed
+    pauses: true
+  - name: dropped
+    from_step: 4
+    to_step: 5
+    check: lost_from_gripper    # forearm camera: the part seen held is no longer at the tool point
+    pauses: true
+  - name: positioning
+    from_step: 5
+    to_step: 5
+    check: needs_human          # the part is on the needs_human list below
+    pauses: false
+
+# parts a human has to align while the robot places them (the paper's yellow bar and blue leg)
+needs_human: [yellow_bar, blue_leg]
+
+# forearm checks run at most this often (simulated seconds) to keep each control cycle cheap
+forearm_period_s: 0.02
+# consecutive forearm frames that must agree before missed/dropped fires
+confirm_frames: 2

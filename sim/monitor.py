@@ -1,0 +1,259 @@
+"""The fault monitor of one PickAndPlace leaf: faults declared as data, seen by the cameras.
+
+``PickAndPlace`` calls :meth:`FaultMonitor.check` every control cycle; the
+monitor looks only at the faults whose step window contains the current
+step, renders a camera only when a watched fault needs one (the forearm
+camera at most every ``forearm_period_s`` simulated seconds), and returns
+an :class:`~architecture.messages.Issue` the first time a fault is seen in
+this activation.  The simulator's ground truth is never read here: the
+head camera says where the part is, the forearm camera whether it is in
+the gripper, the robot's own joint state where its shoulder and tool are.
+
+The faults (sim/faults.yaml):
+
+- unreachable (step 0): the perceived part is beyond the reach radius of
+  ``r_shoulder_pan_link``.
+- missed (steps 1-4, once the gripper has closed): the part has not been
+  at the tool point in any forearm frame since then.
+- dropped (steps 4-5): the part was seen held and no longer is.
+- positioning (step 5, minor): the part is on the needs-human list.
+
+missed and dropped need ``confirm_frames`` agreeing frames in a row, so a
+single noisy frame never raises a fault.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import yaml
+
+from architecture.errors import InputError
+from architecture.messages import Issue
+from perception.held import HeldCheck
+
+DEFAULT_FAULTS = Path(__file__).with_name("faults.yaml")
+SHOULDER_LINK = "r_shoulder_pan_link"
+MAX_STEP = 8
+
+
+class FaultsFileError(InputError):
+    """A faults file that cannot be used; the message names file and field."""
+
+
+@dataclass(frozen=True)
+class FaultSpec:
+    name: str
+    from_step: int
+    to_step: int
+    check: str
+    pauses: bool = True
+    gripper_closed: bool = False
+
+    def watches(self, step: int, gripper_closed: bool) -> bool:
+        return self.from_step <= step <= self.to_step and (gripper_closed or not self.gripper_closed)
+
+
+@dataclass(frozen=True)
+class FaultConfig:
+    faults: tuple[FaultSpec, ...]
+    needs_human: tuple[str, ...] = ()
+    forearm_period_s: float = 0.02
+    confirm_frames: int = 2
+    path: Path | None = None
+
+
+# -- the checks a fault can name -------------------------------------------
+
+def _beyond_reach(monitor: "FaultMonitor", pnp) -> bool:
+    distance = monitor.perceived_reach_distance()
+    return distance is not None and distance > monitor.reach_radius
+
+
+def _never_held(monitor: "FaultMonitor", pnp) -> bool:
+    return not monitor.seen_held and monitor.not_held_streak >= monitor.config.confirm_frames
+
+
+def _lost_from_gripper(monitor: "FaultMonitor", pnp) -> bool:
+    return monitor.seen_held and monitor.not_held_streak >= monitor.config.confirm_frames
+
+
+def _needs_human(monitor: "FaultMonitor", pnp) -> bool:
+    return monitor.object_name in monitor.needs_human
+
+
+CHECKS: dict[str, Callable[["FaultMonitor", object], bool]] = {
+    "beyond_reach": _beyond_reach,
+    "never_held": _never_held,
+    "lost_from_gripper": _lost_from_gripper,
+    "needs_human": _needs_human,
+}
+#: checks that look at the forearm camera
+FOREARM_CHECKS = ("never_held", "lost_from_gripper")
+
+
+# -- the faults file --------------------------------------------------------
+
+def load_faults(path: str | Path | None = None) -> FaultConfig:
+    """Read and validate a faults YAML file (sim/faults.yaml by default)."""
+    path = Path(path) if path else DEFAULT_FAULTS
+    try:
+        data = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise FaultsFileError(f"{path}: no such faults file") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise FaultsFileError(f"{path}: cannot read the faults file ({err})") from None
+    except yaml.YAMLError as err:
+        raise FaultsFileError(f"{path}: not valid YAML ({str(err).splitlines()[0]})") from None
+    return _read_config(path, data)
+
+
+def _read_config(path: Path, data) -> FaultConfig:
+    def fail(where: str, what: str) -> FaultsFileError:
+        return FaultsFileError(f"{path}: {where}: {what}")
+
+    if not isinstance(data, dict) or not isinstance(data.get("faults"), list) or not data["faults"]:
+        raise fail("faults", "expected a list of faults")
+    faults = []
+    for i, entry in enumerate(data["faults"]):
+        where = f"faults[{i}]"
+        if not isinstance(entry, dict):
+            raise fail(where, "expected a mapping with name, from_step, to_step, check")
+        unknown = set(entry) - {"name", "from_step", "to_step", "check", "pauses", "gripper_closed"}
+        if unknown:
+            raise fail(f"{where}.{sorted(unknown)[0]}", "unknown field")
+        name = entry.get("name")
+        if not isinstance(name, str) or not name:
+            raise fail(f"{where}.name", "expected a fault name")
+        steps = []
+        for key in ("from_step", "to_step"):
+            value = entry.get(key)
+            if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_STEP:
+                raise fail(f"{where}.{key}", f"expected a step 0..{MAX_STEP}, got {value!r}")
+            steps.append(value)
+        if steps[0] > steps[1]:
+            raise fail(f"{where}.to_step", f"step {steps[1]} comes before from_step {steps[0]}")
+        check = entry.get("check")
+        if check not in CHECKS:
+            raise fail(f"{where}.check", f"unknown check {check!r}; expected one of {', '.join(CHECKS)}")
+        flags = {}
+        for key, default in (("pauses", True), ("gripper_closed", False)):
+            value = entry.get(key, default)
+            if not isinstance(value, bool):
+                raise fail(f"{where}.{key}", f"expected true or false, got {value!r}")
+            flags[key] = value
+        faults.append(FaultSpec(name, steps[0], steps[1], check, **flags))
+    names = [f.name for f in faults]
+    if len(set(names)) != len(names):
+        raise fail("faults", f"fault {next(n for n in names if names.count(n) > 1)!r} is declared twice")
+    needs_human = data.get("needs_human", [])
+    if not isinstance(needs_human, list) or not all(isinstance(n, str) for n in needs_human):
+        raise fail("needs_human", "expected a list of part names")
+    period = data.get("forearm_period_s", 0.02)
+    if isinstance(period, bool) or not isinstance(period, (int, float)) or not 0 < period <= 1:
+        raise fail("forearm_period_s", f"expected seconds in (0, 1], got {period!r}")
+    confirm = data.get("confirm_frames", 2)
+    if isinstance(confirm, bool) or not isinstance(confirm, int) or not 1 <= confirm <= 10:
+        raise fail("confirm_frames", f"expected a whole number 1..10, got {confirm!r}")
+    return FaultConfig(tuple(faults), tuple(needs_human), float(period), confirm, path)
+
+
+# -- the monitor -------------------------------------------------------------
+
+@dataclass
+class Observation:
+    """One forearm check, kept for tests, pictures and the benchmark."""
+
+    sim_t: float
+    step: int
+    check: HeldCheck
+
+
+class FaultMonitor:
+    """Watches one leaf's faults while it runs; ``check(pnp)`` every control cycle."""
+
+    def __init__(self, world, object_name: str, faults: FaultConfig | None = None, cameras=None,
+                 needs_human: list[str] | tuple[str, ...] | None = None) -> None:
+        self.world = world
+        self.object_name = object_name
+        self.config = faults or load_faults()
+        if cameras is None:
+            from .sensing import Sensing
+            cameras = Sensing(world)
+        self.cameras = cameras
+        self.needs_human = tuple(self.config.needs_human if needs_human is None else needs_human)
+        self.reach_radius = float(getattr(getattr(world, "scene", None), "reach_radius", 0.88))
+        self.issues: list[tuple[float, Issue]] = []
+        self.observations: list[Observation] = []
+        self.start()
+
+    def start(self) -> None:
+        """A new activation: every fault may fire once again."""
+        self.fired: set[str] = set()
+        self.seen_held = False
+        self.not_held_streak = 0
+        self._last_forearm_t = -math.inf
+        self._reach_distance: float | None = None
+        self._reach_measured = False
+        self._activation = None
+
+    reset = start
+
+    def check(self, pnp) -> Issue | None:
+        """The first fault seen this cycle that has not fired in this activation, or None."""
+        self._follow_activation(pnp)
+        step = int(pnp.step_index)
+        closed = bool(pnp.gripper_closed)
+        watched = [f for f in self.config.faults if f.name not in self.fired and f.watches(step, closed)]
+        if not watched:
+            return None
+        if any(f.check in FOREARM_CHECKS for f in watched):
+            self._observe_forearm(step)
+        for fault in watched:
+            if CHECKS[fault.check](self, pnp):
+                self.fired.add(fault.name)
+                issue = Issue(issue=fault.name, object=self.object_name, step=step, pauses=fault.pauses)
+                self.issues.append((self.world.now, issue))
+                return issue
+        return None
+
+    def _follow_activation(self, pnp) -> None:
+        """Start afresh when the leaf says it is a new activation (if it says)."""
+        activation = getattr(pnp, "activation", None)
+        if activation is not None and activation != self._activation:
+            fresh = self._activation is not None
+            if fresh:
+                self.start()
+            self._activation = activation
+
+    # -- what the cameras say ---------------------------------------------
+    def perceived_reach_distance(self) -> float | None:
+        """Distance from the shoulder to the part's first perceived position (head camera), measured once."""
+        if not self._reach_measured:
+            self._reach_measured = True
+            position = self.cameras.locate(self.object_name)
+            if position is not None:
+                shoulder = self._in_base_frame(self.world.link_pose(SHOULDER_LINK)[0])
+                self._reach_distance = float(np.linalg.norm(np.asarray(position) - shoulder))
+        return self._reach_distance
+
+    def _in_base_frame(self, point) -> np.ndarray:
+        from .cameras import base_pose
+        return (np.linalg.inv(base_pose(self.world)) @ np.append(point, 1.0))[:3]
+
+    def _observe_forearm(self, step: int) -> None:
+        now = self.world.now
+        if now - self._last_forearm_t < self.config.forearm_period_s - 1e-9:
+            return
+        self._last_forearm_t = now
+        held = self.cameras.held(self.object_name)
+        self.observations.append(Observation(now, step, held))
+        if held.held:
+            self.seen_held = True
+            self.not_held_streak = 0
+        else:
+            self.not_held_streak += 1

@@ -1,0 +1,106 @@
+"""What the robot perceives of the parts, from its cameras.
+
+This is the only place the simulator and :mod:`perception` meet: render a
+camera frame, hand its arrays to the detector, and answer in the robot's
+base frame.  Everything the robot "knows" here comes from images, its own
+joint state (camera poses, the tool point) and its self-model (which
+pixels are its own body); the parts' true poses are never read.
+
+``noise_sigma`` adds sensor noise to every frame, so the fault monitor can
+be shown not to raise false alarms on a noisy camera.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from perception.augment import sensor_noise
+from perception.blobs import BlobDetector
+from perception.geometry import project
+from perception.held import HeldCheck, held_in_gripper
+from perception.histogram import HsvHistogramModel
+from perception.imageio import read_model
+from perception.locate import PartSighting, locate
+
+from .cameras import FOREARM_CAMERA, HEAD_CAMERA, Camera, Frame
+
+TOOL_LINK = "r_gripper_tool_frame"
+
+
+@dataclass
+class HeadView:
+    """One head-camera frame and the parts seen in it."""
+
+    frame: Frame
+    sightings: dict[str, PartSighting]
+    sim_t: float
+
+
+class Sensing:
+    """Perceived part positions (head camera) and held checks (forearm camera)."""
+
+    def __init__(self, world, model: HsvHistogramModel | None = None, head_camera: Camera = HEAD_CAMERA,
+                 forearm_camera: Camera = FOREARM_CAMERA, noise_sigma: float = 0.0, seed: int = 0) -> None:
+        self.world = world
+        self.model = model or read_model()
+        self.detector = BlobDetector(self.model)
+        self.head_camera = head_camera
+        self.forearm_camera = forearm_camera
+        self.noise_sigma = noise_sigma
+        self.rng = np.random.default_rng(seed)
+        self._head: HeadView | None = None
+        self.frames_rendered = {"head": 0, "forearm": 0}
+
+    def _noisy(self, frame: Frame) -> Frame:
+        if self.noise_sigma > 0:
+            frame.rgb = sensor_noise(frame.rgb, self.rng, self.noise_sigma)
+        return frame
+
+    # -- head camera ----------------------------------------------------
+    def head_view(self, max_age_s: float = 0.0) -> HeadView:
+        """The parts seen by the head camera, re-rendered when older than ``max_age_s``."""
+        now = self.world.now
+        if self._head is None or now - self._head.sim_t > max_age_s or now < self._head.sim_t:
+            frame = self._noisy(self.head_camera.render(self.world))
+            self.frames_rendered["head"] += 1
+            robot = frame.robot_mask
+            blobs = self.detector.detect(frame.rgb, robot)
+            sightings = {colour: locate(blob, frame.depth_m, frame.intrinsics, frame.pose, self._others(robot, blobs, colour))
+                         for colour, blob in blobs.items()}
+            self._head = HeadView(frame, sightings, now)
+        return self._head
+
+    @staticmethod
+    def _others(robot: np.ndarray, blobs: dict, colour: str) -> np.ndarray:
+        """Pixels that are neither this part nor the surface under it: the robot and the other parts."""
+        others = robot.copy()
+        for other, blob in blobs.items():
+            if other != colour:
+                vs, us = blob.pixels()
+                others[vs, us] = True
+        return others
+
+    def locate(self, name: str, max_age_s: float = 0.0) -> np.ndarray | None:
+        """Perceived centre of part ``name`` in the robot's base frame, or None if not seen."""
+        sighting = self.head_view(max_age_s).sightings.get(name)
+        return None if sighting is None else np.array(sighting.centre)
+
+    # -- forearm camera -------------------------------------------------
+    def forearm_frame(self) -> Frame:
+        self.frames_rendered["forearm"] += 1
+        return self._noisy(self.forearm_camera.render(self.world))
+
+    def tool_pixel(self, frame: Frame) -> tuple[float, float] | None:
+        """Where the tool point projects in a forearm frame (from the arm's forward kinematics)."""
+        tool_world = np.append(self.world.link_pose(TOOL_LINK)[0], 1.0)
+        from .cameras import base_pose
+        tool_in_base = (np.linalg.inv(base_pose(self.world)) @ tool_world)[:3]
+        projected = project(tool_in_base, frame.pose, frame.intrinsics)
+        return None if projected is None else projected[:2]
+
+    def held(self, name: str, frame: Frame | None = None) -> HeldCheck:
+        """Does the forearm camera see part ``name`` in the gripper?"""
+        frame = frame or self.forearm_frame()
+        return held_in_gripper(frame.rgb, name, self.model, self.tool_pixel(frame), frame.robot_mask)
