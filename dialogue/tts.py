@@ -9,7 +9,8 @@ the prompt and estimates its length from the word count.
 Pitfalls handled here: pyttsx3's espeak driver prints "Audio saved to ..."
 on stdout (it would corrupt ``--json``), sets voices by name or language
 but silently ignores an unknown one or an espeak identifier such as
-``gmw/en-us``, and never returns from ``runAndWait`` on empty text.
+``gmw/en-us``, applies a rate change late unless espeak is synchronised
+first, and never returns from ``runAndWait`` on empty text.
 """
 
 from __future__ import annotations
@@ -60,6 +61,17 @@ def _engine():
 
         _ENGINE = pyttsx3.init("espeak")
     return _ENGINE
+
+
+def _synchronize() -> None:
+    """Let espeak apply queued voice/rate changes before the next synthesis.
+
+    Without it a rate change often lands one prompt late (measured: a
+    prompt asked at 300 wpm came out at the previous prompt's 100 wpm).
+    """
+    from pyttsx3.drivers import _espeak
+
+    _espeak.Synchronize()
 
 
 def list_voices() -> list[Voice]:
@@ -135,6 +147,7 @@ class TtsSpeaker:
         if self.voice:
             engine.setProperty("voice", self.voice.name)
         engine.setProperty("rate", self.rate or DEFAULT_RATE)
+        _synchronize()
         with contextlib.redirect_stdout(io.StringIO()):
             engine.save_to_file(text, str(partial))
             engine.runAndWait()

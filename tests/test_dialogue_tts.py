@@ -38,9 +38,10 @@ def test_the_synthesised_voice_is_understood_by_the_recogniser(tmp_path):
 
 
 def test_rate_and_voice_change_the_audio(tmp_path):
-    slow = TtsSpeaker(rate=100, out_dir=tmp_path / "slow").say("Should I try again?")
-    fast = TtsSpeaker(rate=300, out_dir=tmp_path / "fast").say("Should I try again?")
-    assert slow.duration_s > 1.8 * fast.duration_s
+    # alternating, because espeak used to apply a rate change one prompt late
+    durations = [TtsSpeaker(rate=rate, out_dir=tmp_path / f"r{i}").say("Should I try again?").duration_s
+                 for i, rate in enumerate([100, 300, 100, 300])]
+    assert durations[0] > 1.8 * durations[1] and durations[2] > 1.8 * durations[3]
     us = TtsSpeaker(voice="en-us", out_dir=tmp_path / "us").say("Should I try again?")
     gb = TtsSpeaker(voice="English (Great Britain)", out_dir=tmp_path / "gb").say("Should I try again?")
     assert open(us.wav_path, "rb").read() != open(gb.wav_path, "rb").read()
