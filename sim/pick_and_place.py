@@ -7,11 +7,12 @@ it asks the fault monitor, moves the current motion on and runs physics.
 Every motion has a deadline, so the skill never hangs, and it reports
 SUCCESS only when the part is seen at its place target.
 
-Faults: a pausing issue (missed, dropped) sends the arm to its neutral
-pose to wait; unreachable waits where it is.  ``resolve`` carries on:
-with the part already in the gripper (the human handed it over) from
-closing the gripper and carrying it to the place, otherwise from step 1
-at the part's newly perceived position.  A positioning issue is minor: it
+Faults: a pausing issue (missed, dropped) opens the gripper and sends the
+arm to its neutral pose to wait; unreachable waits where it is, fingers
+open.  ``resolve`` waits for the part the human is handling to come to
+rest, then carries on: if it is between the fingers (handed over) from
+closing the gripper and carrying it to the place, otherwise from step 1 at
+the part's newly perceived position.  A positioning issue is minor: it
 only slows steps 5-6, back to normal speed at step 8.
 """
 
@@ -45,6 +46,10 @@ CLOSE_S, OPEN_S = 0.6, 0.4
 OPEN_MARGIN = 0.03  # opened this much wider than the part before grasping
 PLACE_TOLERANCE = 0.03  # m, perceived part centre to place target (blob centroids are 1-2 cm off)
 NEUTRAL_SPEED = 1.0  # rad/s per joint when the arm backs off to neutral
+HUMAN_WAIT_S = 20.0  # after a resolution, how long the robot waits for the human's part to come to rest
+STILL_CYCLES = 10  # control cycles the perceived part must keep still (0.5 s) before the robot acts
+STILL_DISTANCE = 0.002  # m per cycle that still counts as still
+IN_HAND_DISTANCE = 0.04  # m from the tool: the part is between the fingers
 
 ARRIVAL_TOLERANCE = 0.005  # m between the tool and its goal
 GRACE_S = 2.0  # time allowed beyond the planned duration to settle
@@ -165,6 +170,47 @@ class GripperMotion:
         return Progress.DONE if self.elapsed >= self.duration else Progress.MOVING
 
 
+class WaitForHuman:
+    """After a resolution: wait until the part the human is moving comes to rest, then say where.
+
+    It either ends up between the open fingers (handed over) or lying
+    somewhere (put back); the robot then closes on it or picks it from
+    step 1.  A human who never finishes makes this fail at its deadline.
+    """
+
+    def __init__(self, behavior: "PickAndPlace") -> None:
+        self.behavior = behavior
+        self.elapsed = 0.0
+        self.still = 0
+        self.last: np.ndarray | None = None
+        self.in_hand = False
+        self.failure = ""
+        self.speed = 1.0
+
+    def feasible(self) -> bool:
+        return True
+
+    def advance(self, dt: float) -> Progress:
+        self.elapsed += dt
+        b = self.behavior
+        seen = b.locate(b.object_name)
+        if seen is not None:
+            seen = np.asarray(seen, dtype=float)
+            moved = math.inf if self.last is None else float(np.linalg.norm(seen - self.last))
+            self.still = self.still + 1 if moved <= STILL_DISTANCE else 0
+            self.last = seen
+        near_tool = seen is not None and np.linalg.norm(seen - b.world.tool_position()) < IN_HAND_DISTANCE
+        if b.world.gripper.touching(b.object_name) or (self.still >= STILL_CYCLES and near_tool):
+            self.in_hand = True
+            return Progress.DONE
+        if self.still >= STILL_CYCLES:
+            return Progress.DONE
+        if self.elapsed > HUMAN_WAIT_S:
+            self.failure = f"{b.object_name} did not come to rest within {HUMAN_WAIT_S:.0f} s after the human's turn"
+            return Progress.FAILED
+        return Progress.MOVING
+
+
 class PickAndPlace(Behavior):
     """Pick ``object_name`` where it is perceived and put it at its scene place target."""
 
@@ -180,6 +226,7 @@ class PickAndPlace(Behavior):
         self.place_tolerance = place_tolerance
         self.status = Status.IDLE
         self.step_index = 0
+        self.activation = 0  # counts start() calls, so a monitor knows a retry is a new activation
         self.paused = False
         self.failure = ""
         self.issues: list[Issue] = []
@@ -217,6 +264,7 @@ class PickAndPlace(Behavior):
 
     def start(self, report_issue: ReportIssue) -> None:
         self._report = report_issue
+        self.activation += 1
         self.status = Status.RUNNING
         self.step_index = 0
         self.paused = False
@@ -245,13 +293,9 @@ class PickAndPlace(Behavior):
         if not self.paused:
             return  # a minor issue: the run goes on, now slow for steps 5-6
         self.paused = False
-        self._motion = None
-        if self._part_between_fingers():
-            self._plan = list(HANDED_OVER_PLAN)
-            self._grasp_yaw_offset = 0.0  # a handed-over part is aligned with the fingers
-        else:
-            self._plan = list(FULL_PLAN)
         self.step_index = 0
+        self._plan = []
+        self._motion = WaitForHuman(self)
 
     def reset(self) -> None:
         self.world.gripper.open()
@@ -274,22 +318,13 @@ class PickAndPlace(Behavior):
             return
         self.paused = True
         self._motion = None
-        if self.step_index > 0:  # missed or dropped: let go and wait out of the way
-            self.world.gripper.open()
+        self.world.gripper.open()  # ready for a hand-over, and a missed or dropped part is let go
+        if self.step_index > 0:  # missed or dropped: wait out of the way; unreachable waits where it is
             self._back_to_neutral()
 
     def _back_to_neutral(self) -> None:
         neutral = neutral_arm_configuration(self.world)
         self.world.set_joint_targets(dict(zip(RIGHT_ARM_JOINTS, neutral)), max_velocity=NEUTRAL_SPEED)
-
-    def _part_between_fingers(self) -> bool:
-        if self.world.gripper.held == self.object_name:
-            return True
-        return self.world.gripper.touching(self.object_name) or self._part_near_tool()
-
-    def _part_near_tool(self) -> bool:
-        seen = self.locate(self.object_name)
-        return seen is not None and float(np.linalg.norm(np.asarray(seen) - self.world.tool_position())) < 0.03
 
     # -- the eight steps ------------------------------------------------
 
@@ -309,9 +344,18 @@ class PickAndPlace(Behavior):
         if progress is Progress.FAILED:
             self._fail(self._motion.failure)
         elif progress is Progress.DONE:
+            if isinstance(self._motion, WaitForHuman):
+                self._resume_after_human(self._motion.in_hand)
             self._motion = None
             if self.step_index == 8:
                 self._slow_positioning = False
+
+    def _resume_after_human(self, in_hand: bool) -> None:
+        if in_hand:
+            self._plan = list(HANDED_OVER_PLAN)
+            self._grasp_yaw_offset = 0.0  # a handed-over part is aligned with the fingers
+        else:
+            self._plan = list(FULL_PLAN)
 
     def _plan_step(self, step: int):
         name = self.object_name

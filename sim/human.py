@@ -1,0 +1,333 @@
+"""The simulated human: a hand that really moves parts, and a script that says when.
+
+:class:`SimulatedHuman` moves a part with a "hand", a fixed constraint
+between the part and the world whose pivot travels along a path in
+simulated time (a world step hook), so every action is physical and shows
+in the camera images frame by frame; nothing is a flag set behind the
+robot's back.  Actions return at once; the hand finishes over the
+following physics steps, while the robot runs or while the tree is paused.
+
+:class:`HumanScript` holds rules loaded from data, e.g.::
+
+    - when: {object: yellow_bar, event: step, step: 4}
+      do: take_from_gripper
+    - when: {object: purple_top, event: resolution, resolution: robot_finish}
+      do: hand_over
+
+evaluated every control cycle against the running PickAndPlace and on the
+bus messages ``*/resolution`` (event ``resolution``) and ``dialogue``
+(event ``issue``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+import pybullet as pb
+
+from architecture.errors import InputError
+from architecture.messages import DIALOGUE_TOPIC
+
+from .world import DT, TOOL_LINK, World
+
+HAND_FORCE = 300.0  # N: enough to pull a part out of the squeezing fingers
+HAND_SPEED = 0.5  # m/s along the path
+QUICK_SPEED = 1.0  # m/s for a quick slide just before the robot grasps
+LIFT = 0.12  # m above the table when carrying
+SETTLE_S = 0.3  # the hand stays still this long before letting go
+STEADY_DAMPING = 2.0  # N s/m: how firmly a steadying hand damps a part's motion
+AWAY_X = 1.25  # the human's side of the table, beyond the robot's reach
+
+
+class ScriptError(InputError):
+    """A human script that cannot be used; the message names the rule and field."""
+
+
+def _smooth(s: float) -> float:
+    s = min(max(s, 0.0), 1.0)
+    return s * s * (3 - 2 * s)
+
+
+class Hand:
+    """One part carried along waypoints by a moving fixed constraint, then let go (or held on)."""
+
+    def __init__(self, world: World, part: str, waypoints, yaw: float, speed: float,
+                 keep_until: Callable[[], bool] | None = None, follow: Callable[[], np.ndarray] | None = None) -> None:
+        self.world = world
+        self.part = part
+        self.yaw = yaw
+        self.keep_until = keep_until
+        self.follow = follow
+        start = world.part_pose(part)[0]
+        self.points = [start] + [np.asarray(p, dtype=float) for p in waypoints]
+        self.lengths = [float(np.linalg.norm(b - a)) for a, b in zip(self.points, self.points[1:])]
+        self.speed = speed
+        self.t = 0.0
+        self.settle = 0.0
+        self.done = False
+        body = world.parts[part]
+        self.constraint = pb.createConstraint(body, -1, -1, -1, pb.JOINT_FIXED, (0, 0, 0), (0, 0, 0), start.tolist(),
+                                              childFrameOrientation=world.part_pose(part)[1].tolist(),
+                                              physicsClientId=world.client)
+        pb.changeConstraint(self.constraint, maxForce=HAND_FORCE, physicsClientId=world.client)
+        world.add_step_hook(self.tick)
+
+    def position_at(self, t: float) -> np.ndarray:
+        travelled = t * self.speed
+        for a, b, length in zip(self.points, self.points[1:], self.lengths):
+            if travelled <= length and length > 0:
+                return a + (b - a) * _smooth(travelled / length)
+            travelled -= length
+        return self.points[-1]
+
+    @property
+    def path_time(self) -> float:
+        return sum(self.lengths) / self.speed
+
+    def tick(self) -> None:
+        self.t += DT
+        target = self.follow() if self.follow and self.t >= self.path_time else self.position_at(self.t)
+        orientation = pb.getQuaternionFromEuler((0, 0, self.yaw))
+        pb.changeConstraint(self.constraint, jointChildPivot=target.tolist(), jointChildFrameOrientation=orientation,
+                            maxForce=HAND_FORCE, physicsClientId=self.world.client)
+        if self.t < self.path_time:
+            return
+        if self.keep_until is not None and not self.keep_until():
+            return
+        self.settle += DT
+        if self.settle >= SETTLE_S or self.keep_until is not None:
+            self.let_go()
+
+    def let_go(self) -> None:
+        if self.done:
+            return
+        self.done = True
+        self.world.remove_step_hook(self.tick)
+        pb.removeConstraint(self.constraint, physicsClientId=self.world.client)
+
+
+class SteadyingHand:
+    """A hand resting on a part while the robot positions it: damps its motion, then lets go."""
+
+    def __init__(self, world: World, part: str, release_when: Callable[[], bool]) -> None:
+        self.world = world
+        self.part = part
+        self.release_when = release_when
+        self.done = False
+        world.add_step_hook(self.tick)
+
+    def tick(self) -> None:
+        if self.release_when():
+            self.done = True
+            self.world.remove_step_hook(self.tick)
+            return
+        body = self.world.parts[self.part]
+        velocity, _ = pb.getBaseVelocity(body, physicsClientId=self.world.client)
+        force = [-STEADY_DAMPING * v for v in velocity]
+        pb.applyExternalForce(body, -1, force, self.world.part_pose(self.part)[0].tolist(), pb.WORLD_FRAME,
+                              physicsClientId=self.world.client)
+
+
+class SimulatedHuman:
+    """Scripted actions on the parts; each really moves the part in the simulation."""
+
+    def __init__(self, world: World) -> None:
+        self.world = world
+        self.hands: dict[str, Hand | SteadyingHand] = {}
+        self.log: list[tuple[float, str, str]] = []
+
+    def busy(self, part: str | None = None) -> bool:
+        hands = [self.hands[part]] if part in self.hands else ([] if part else list(self.hands.values()))
+        return any(not h.done for h in hands)
+
+    # -- the actions --------------------------------------------------
+
+    def take_from_gripper(self, part: str, xyz=None) -> None:
+        """Take the part out of the robot's gripper and put it down on the human's side (beyond reach)."""
+        if self.world.gripper.held == part:
+            self.world.gripper.release()
+        here = self.world.part_pose(part)[0]
+        target = self._resting(part, xyz if xyz is not None else (AWAY_X, here[1]))
+        self._carry(part, [here + (0, 0, 0.05), target + (0, 0, LIFT), target], "take_from_gripper")
+
+    def move_part(self, part: str, xyz) -> None:
+        """Slide the part quickly to ``xyz`` (x, y on the table), e.g. just before the robot grasps it."""
+        here = self.world.part_pose(part)[0]
+        target = self._resting(part, xyz)
+        self._carry(part, [here + (0, 0, 0.005), target + (0, 0, 0.005), target], "move_part", speed=QUICK_SPEED)
+
+    def put_back(self, part: str, xyz=None) -> None:
+        """Put the part where the robot can reach it (its scene start by default)."""
+        self._release_robot_grasp(part)
+        here = self.world.part_pose(part)[0]
+        target = self._resting(part, xyz if xyz is not None else self.world.scene.start_xyz(part))
+        self._carry(part, [here + (0, 0, LIFT), target + (0, 0, LIFT), target], "put_back",
+                    yaw=self.world.scene.parts[part].start.yaw)
+
+    def place(self, part: str) -> None:
+        """The human puts the part at its place target itself (human_finish)."""
+        self._release_robot_grasp(part)
+        here = self.world.part_pose(part)[0]
+        target = np.array(self.world.scene.place_xyz(part))
+        self._carry(part, [here + (0, 0, LIFT), target + (0, 0, LIFT), target], "place",
+                    yaw=self.world.scene.parts[part].place.yaw)
+
+    def hand_over(self, part: str) -> None:
+        """Bring the part up between the open fingers, aligned with them, and hold it there until the robot grasps it."""
+        from .pick_and_place import tool_yaw  # the hand aligns the part with the fingers
+
+        world = self.world
+        tool = world.tool_position()
+        here = world.part_pose(part)[0]
+        below = tool - (0, 0, 0.15)
+        self._carry(part, [here + (0, 0, LIFT), np.array([below[0], below[1], max(below[2], here[2] + LIFT)]), tool],
+                    "hand_over", yaw=tool_yaw(world), keep_until=lambda: world.gripper.held == part,
+                    follow=world.tool_position)
+
+    def hold(self, part: str) -> None:
+        """Steady the part while the robot positions it; let go once the robot has released it."""
+        gripper = self.world.gripper
+        seen_held = {"yes": gripper.held == part}
+
+        def released() -> bool:
+            if gripper.held == part:
+                seen_held["yes"] = True
+            return seen_held["yes"] and gripper.held != part
+
+        self._log("hold", part)
+        self.hands[part] = SteadyingHand(self.world, part, released)
+
+    # -- helpers ------------------------------------------------------
+
+    def _release_robot_grasp(self, part: str) -> None:
+        if self.world.gripper.held == part:
+            self.world.gripper.release()
+
+    def _resting(self, part: str, xy) -> np.ndarray:
+        return np.array([float(xy[0]), float(xy[1]), self.world.scene.part_z(part)])
+
+    def _carry(self, part: str, waypoints, action: str, yaw: float | None = None, speed: float = HAND_SPEED,
+               keep_until=None, follow=None) -> None:
+        if part not in self.world.parts:
+            raise KeyError(f"no part {part!r} in the scene")
+        previous = self.hands.get(part)
+        if previous is not None and not previous.done:
+            if isinstance(previous, Hand):
+                previous.let_go()
+            else:
+                previous.done = True
+                self.world.remove_step_hook(previous.tick)
+        yaw = self.world.part_yaw(part) if yaw is None else yaw
+        self._log(action, part)
+        self.hands[part] = Hand(self.world, part, waypoints, yaw, speed, keep_until=keep_until, follow=follow)
+
+    def _log(self, action: str, part: str) -> None:
+        self.log.append((round(self.world.now, 3), action, part))
+
+
+ACTIONS = ("take_from_gripper", "move_part", "put_back", "hand_over", "place", "hold")
+EVENTS = ("step", "resolution", "issue")
+
+
+@dataclass
+class Rule:
+    """When ``object``'s behaviour reaches ``step`` (or a resolution / issue about it arrives), do ``action``."""
+
+    object: str
+    event: str
+    action: str
+    step: int | None = None
+    resolution: str | None = None
+    issue: str | None = None
+    args: dict = field(default_factory=dict)
+    times: int = 1
+    fired: int = 0
+
+    @property
+    def spent(self) -> bool:
+        return self.fired >= self.times
+
+
+class HumanScript:
+    """Rules for the simulated human, loaded from data and fired by steps and bus messages."""
+
+    def __init__(self, human: SimulatedHuman, rules: list[Rule], bus=None) -> None:
+        self.human = human
+        self.rules = rules
+        self.fired: list[tuple[float, str, str]] = []
+        if bus is not None:
+            bus.subscribe("*/resolution", self._on_resolution)
+            bus.subscribe(DIALOGUE_TOPIC, self._on_dialogue)
+
+    @classmethod
+    def from_data(cls, human: SimulatedHuman, data, bus=None, source: str = "human script") -> "HumanScript":
+        if not isinstance(data, list):
+            raise ScriptError(f"{source}: expected a list of rules, got {type(data).__name__}")
+        return cls(human, [_parse_rule(item, i, source, human.world) for i, item in enumerate(data)], bus)
+
+    def observe(self, behavior) -> None:
+        """Call once per control cycle with the running PickAndPlace."""
+        for rule in self.rules:
+            if (rule.event == "step" and not rule.spent and rule.object == behavior.object_name
+                    and behavior.step_index == rule.step):
+                self._fire(rule)
+
+    def _on_resolution(self, topic: str, payload: dict) -> None:
+        for rule in self.rules:
+            if (rule.event == "resolution" and not rule.spent and _about(payload, rule.object)
+                    and payload.get("resolution") == rule.resolution):
+                self._fire(rule)
+
+    def _on_dialogue(self, topic: str, payload: dict) -> None:
+        for rule in self.rules:
+            if (rule.event == "issue" and not rule.spent and _about(payload, rule.object)
+                    and payload.get("issue") == rule.issue):
+                self._fire(rule)
+
+    def _fire(self, rule: Rule) -> None:
+        rule.fired += 1
+        self.fired.append((round(self.human.world.now, 3), rule.action, rule.object))
+        getattr(self.human, rule.action)(rule.object, **rule.args)
+
+
+def _about(payload: dict, part: str) -> bool:
+    return payload.get("object") == part or part in str(payload.get("node", "")).split("/")[-1]
+
+
+def _parse_rule(item, index: int, source: str, world: World) -> Rule:
+    where = f"{source}: rule {index + 1}"
+    if not isinstance(item, dict):
+        raise ScriptError(f"{where}: expected a mapping with 'when' and 'do'")
+    when = item.get("when")
+    if not isinstance(when, dict):
+        raise ScriptError(f"{where}.when: missing or not a mapping (object, event, step/resolution/issue)")
+    part = when.get("object")
+    if part not in world.parts:
+        raise ScriptError(f"{where}.when.object: {part!r} is not a part of the scene ({', '.join(world.parts)})")
+    event = when.get("event", "step")
+    if event not in EVENTS:
+        raise ScriptError(f"{where}.when.event: {event!r}; expected one of {', '.join(EVENTS)}")
+    action = item.get("do")
+    if action not in ACTIONS:
+        raise ScriptError(f"{where}.do: {action!r}; expected one of {', '.join(ACTIONS)}")
+    rule = Rule(object=part, event=event, action=action, times=int(item.get("times", 1)),
+                args={k: v for k, v in item.items() if k not in ("when", "do", "times")})
+    if event == "step":
+        step = when.get("step")
+        if not isinstance(step, int) or isinstance(step, bool) or not 0 <= step <= 8:
+            raise ScriptError(f"{where}.when.step: {step!r}; expected a step 0-8")
+        rule.step = step
+    elif event == "resolution":
+        rule.resolution = when.get("resolution")
+        if not isinstance(rule.resolution, str):
+            raise ScriptError(f"{where}.when.resolution: missing (human_finish, robot_finish, collab_finish, robot_retry)")
+    else:
+        rule.issue = when.get("issue")
+        if not isinstance(rule.issue, str):
+            raise ScriptError(f"{where}.when.issue: missing (unreachable, missed, dropped, positioning)")
+    if "xyz" in rule.args and not (isinstance(rule.args["xyz"], (list, tuple)) and len(rule.args["xyz"]) in (2, 3)):
+        raise ScriptError(f"{where}.xyz: expected [x, y] or [x, y, z]")
+    return rule
