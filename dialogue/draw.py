@@ -20,7 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import FancyBboxPatch  # noqa: E402
 
 from architecture.errors import InputError  # noqa: E402
-from dialogue.config import NEXT, DialogueConfig, PromptFields  # noqa: E402
+from dialogue.config import NEXT, DialogueConfig  # noqa: E402
 
 FORMATS = (".png", ".svg")
 RESOLUTION_COLOURS = {
@@ -65,9 +65,7 @@ def _only_reached_by_retry(config: DialogueConfig, state: str) -> bool:
 
 
 def _box_text(config: DialogueConfig, state: str) -> str:
-    spec = config.states[state]
-    example = spec.say.format(**PromptFields("pink_bar", config.issue).as_dict())
-    lines = textwrap.wrap(f'"{example}"', 40)
+    lines = textwrap.wrap(f'"{config.states[state].say}"', 40)
     if len(lines) > 4:
         lines = lines[:4]
         lines[-1] = lines[-1][:36] + ' ..."'
@@ -103,7 +101,8 @@ def _arrow(ax, start_box, end_box, start, end, label: str) -> None:
         arrowprops=dict(arrowstyle="-|>", color="black", linewidth=1.5, patchA=start_box, patchB=end_box, shrinkA=2, shrinkB=2,
                         connectionstyle=f"arc3,rad={rad}", mutation_scale=14),
     )
-    mid = ((start[0] + end[0]) / 2, (start[1] + end[1]) / 2 + (0.0 if rad == 0 else 0.6))
+    dx, dy = end[0] - start[0], end[1] - start[1]
+    mid = ((start[0] + end[0]) / 2 + rad * dy / 2, (start[1] + end[1]) / 2 - rad * dx / 2)  # on the arc3 curve
     ax.text(*mid, label, ha="center", va="center", fontsize=9, color="#a50f15", fontweight="bold",
             bbox=dict(boxstyle="round,pad=0.15", facecolor="white", edgecolor="none"))
 
@@ -115,16 +114,35 @@ def draw_dialogue(config: DialogueConfig, out_path: str | Path) -> Path:
         raise InputError(f"{out_path}: cannot draw to {out_path.suffix or 'a file without a suffix'}; give --out FILE.png or FILE.svg")
     if not out_path.parent.is_dir():
         raise InputError(f"{out_path}: folder {out_path.parent} does not exist; create it or choose another --out")
-    centres = layout(config)
+    fig = _figure(config, layout(config))
+    partial = out_path.with_name(f".{out_path.stem}.part{out_path.suffix}")
+    try:
+        with plt.rc_context({"svg.fonttype": "none"}):  # SVG text stays text: searchable, selectable
+            fig.savefig(partial, dpi=110, bbox_inches="tight", format=out_path.suffix[1:].lower())
+    finally:
+        plt.close(fig)
+    os.replace(partial, out_path)
+    return out_path
+
+
+def _figure(config: DialogueConfig, centres: dict):
     xs = [c[0] for c in centres.values()]
     ys = [c[1] for c in centres.values()]
     width = max(xs) - min(xs) + COLUMN_STEP
     height = max(ys) - min(ys) + ROW_STEP + 1.6
     fig, ax = plt.subplots(figsize=(max(width * 1.1, 7), max(height * 1.1, 4)))
     boxes = {state: _draw_box(ax, config, state, centre) for state, centre in centres.items()}
+    loops: dict[str, list[str]] = {}
     for transition in config.transitions:
         label = "(then)" if transition.trigger == NEXT else transition.trigger
+        if transition.source == transition.dest:
+            loops.setdefault(transition.source, []).append(label)
+            continue
         _arrow(ax, boxes[transition.source], boxes[transition.dest], centres[transition.source], centres[transition.dest], label)
+    for state, labels in loops.items():
+        x, y = centres[state]
+        ax.text(x, y + BOX_H / 2 + 0.2, f"{', '.join(labels)}: back to {state}", ha="center", va="center",
+                fontsize=9, color="#a50f15", fontweight="bold")
     fallback = config.retry.fallback
     policy = "no question: the robot speaks and goes on; nothing waits for an answer" if not any(map(config.listens, config.states)) else (
         f"not understood / no speech: re-prompt and ask again, up to {config.retry.max_tries} tries per question, "
@@ -133,13 +151,7 @@ def draw_dialogue(config: DialogueConfig, out_path: str | Path) -> Path:
     ax.set_title(f"dialogue '{config.issue}': {config.description}", fontsize=12, fontweight="bold")
     ax.text((max(xs) + min(xs)) / 2, min(ys) - BOX_H / 2 - 0.5, policy, ha="center", va="center", fontsize=8.5, color="dimgrey")
     ax.set_xlim(min(xs) - BOX_W / 2 - 0.3, max(xs) + BOX_W / 2 + 0.3)
-    ax.set_ylim(min(ys) - BOX_H / 2 - 0.9, max(ys) + BOX_H / 2 + 0.3)
+    ax.set_ylim(min(ys) - BOX_H / 2 - 0.9, max(ys) + BOX_H / 2 + (0.5 if loops else 0.3))
     ax.set_aspect("equal")
     ax.axis("off")
-    partial = out_path.with_name(f".{out_path.stem}.part{out_path.suffix}")
-    try:
-        fig.savefig(partial, dpi=110, bbox_inches="tight", format=out_path.suffix[1:].lower())
-    finally:
-        plt.close(fig)
-    os.replace(partial, out_path)
-    return out_path
+    return fig
