@@ -1,0 +1,74 @@
+"""The human's spoken answers in a scripted run, as real audio.
+
+Each fault in a scenario has its own list of answers.  A recorded WAV is
+replayed as it is; a text answer is first spoken by espeak-ng with the
+named voice into a WAV.  Either way the audio goes through the real
+endpointer and recogniser (``ReplayListener``), never a text shortcut.
+"""
+
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+from architecture.errors import InputError
+from architecture.messages import DIALOGUE_TOPIC
+from dialogue.answers import NO_SPEECH, Answer
+from dialogue.listener import ReplayListener
+
+from .scenario import FaultAnswers, SpokenAnswer
+
+
+def synthesise(answer: SpokenAnswer, out: Path) -> Path:
+    """Speak a text answer into a WAV with espeak-ng (the human's voice)."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    command = ["espeak-ng", "-v", answer.voice, "-s", str(answer.rate), "-w", str(out), answer.text]
+    try:
+        result = subprocess.run(command, capture_output=True, text=True, timeout=30)
+    except FileNotFoundError:
+        raise InputError("espeak-ng is not installed; run 'make install' (it installs espeak-ng)") from None
+    if result.returncode != 0 or not out.is_file():
+        raise InputError(f"espeak-ng could not speak {answer.text!r} with voice {answer.voice!r}; "
+                         f"list voices with 'espeak-ng --voices'")
+    return out
+
+
+class ScriptedAnswers:
+    """A Listener that answers each fault's questions from that fault's list.
+
+    It subscribes to ``dialogue`` before the dialogue manager does, so it
+    knows which fault is being discussed when the first question comes.
+    """
+
+    def __init__(self, bus, faults: list[FaultAnswers], recognizer, audio_dir: Path) -> None:
+        self.recognizer = recognizer
+        self.unused = list(faults)
+        self.audio_dir = audio_dir
+        self.current: ReplayListener | None = None
+        self.spoken = 0
+        bus.subscribe(DIALOGUE_TOPIC, self._on_issue)
+
+    def _on_issue(self, topic: str, payload: dict) -> None:
+        match = next((f for f in self.unused if f.object == payload["object"] and f.issue == payload["issue"]), None)
+        if match is None:
+            self.current = None
+            return
+        self.unused.remove(match)
+        self.current = ReplayListener([self._wav(answer) for answer in match.answers], recognizer=self.recognizer)
+
+    def _wav(self, answer: SpokenAnswer) -> Path:
+        if answer.wav is not None:
+            return answer.wav
+        self.spoken += 1
+        safe = "".join(c if c.isalnum() else "_" for c in answer.text)[:24]
+        return synthesise(answer, self.audio_dir / f"human_{self.spoken:03d}_{safe}.wav")
+
+    def listen(self) -> Answer:
+        if self.current is None:
+            return Answer(word=NO_SPEECH, confidence=1.0, timings={"rejected_by": "no_answer_scripted"})
+        return self.current.listen()
+
+    def muted(self):
+        from contextlib import nullcontext
+
+        return nullcontext()

@@ -1,0 +1,59 @@
+"""``hrc run``: the paper's scenario (or another) end to end, by voice."""
+
+from __future__ import annotations
+
+import json
+import os
+
+from architecture.errors import InputError
+from hrc.scenario import DEFAULT_SCENARIO, SCENARIOS, load_scenario
+
+
+def register(commands) -> None:
+    run = commands.add_parser(
+        "run", help="run a scenario end to end: tree, PR2 world, simulated human, spoken dialogue",
+        description="Runs a scenario headless on simulated time. With no SCENARIO it runs the paper's "
+        f"({DEFAULT_SCENARIO.relative_to(DEFAULT_SCENARIO.parents[2])}); the human's answers are replayed as audio "
+        "through the real recogniser. Each run writes a report folder (events, transcript, timeline.png, "
+        "snapshots, audio, summary.json).",
+        epilog=f"shipped scenarios: {', '.join(sorted(p.stem for p in SCENARIOS.glob('*.yaml')))}",
+    )
+    run.add_argument("scenario", nargs="?", help="scenario YAML file, or the name of a shipped one (default: paper)")
+    run.add_argument("--mic", action="store_true", help="answer at the microphone; prompts play on the speaker")
+    run.add_argument("--device", help="sound device for --mic (name or index; see 'hrc talk --list-devices')")
+    run.add_argument("--gui", action="store_true", help="open PyBullet's window (needs a display)")
+    run.add_argument("--out", metavar="DIR", help="report folder (default runs/<time>/)")
+    run.add_argument("--json", action="store_true", help="print only the summary as JSON")
+    run.set_defaults(func=run_command)
+
+
+def resolve_scenario(name: str | None):
+    if name and not os.path.exists(name) and (SCENARIOS / f"{name}.yaml").is_file():
+        name = str(SCENARIOS / f"{name}.yaml")
+    return load_scenario(name)
+
+
+def run_command(args) -> int:
+    from hrc.run import RunOptions, run_scenario
+
+    scenario = resolve_scenario(args.scenario)
+    if args.gui and not os.environ.get("DISPLAY"):
+        raise InputError("--gui: no display here (DISPLAY is not set); run headless without --gui, or under a desktop / xvfb-run")
+    result = run_scenario(scenario, RunOptions(mic=args.mic, gui=args.gui, out=args.out, device=args.device, quiet=args.json))
+    summary = result.summary
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print_summary(summary)
+    return 0 if summary["completed"] and summary["constraint_violations"] == 0 else 1
+
+
+def print_summary(summary: dict) -> None:
+    print()
+    print(f"faults ({len(summary['faults'])}):")
+    for fault in summary["faults"]:
+        print(f"  {fault['object']:<11} {fault['issue']:<12} step {fault['step']}  at {fault['sim_t']:7.2f} s  -> {fault['resolution']}")
+    print(f"placed:     {', '.join(summary['placed']) or 'nothing'}")
+    print(f"completed:  {summary['completed']}   constraint violations: {summary['constraint_violations']}")
+    print(f"time:       {summary['sim_s']:.1f} s simulated, {summary['wall_s']:.1f} s wall")
+    print(f"report:     {summary['report']}  (timeline.png, transcript.txt, summary.json)")

@@ -1,0 +1,77 @@
+"""The report folder of one run.
+
+Everything is written into ``runs/.<name>.partial/`` and the folder is
+renamed to ``runs/<name>/`` only when the run has finished, so an
+interrupted or failed run never leaves a report that looks complete.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import time
+from pathlib import Path
+
+
+class Report:
+    def __init__(self, out: str | Path | None = None, runs_dir: str | Path = "runs") -> None:
+        if out:
+            self.final = Path(out)
+        else:
+            self.final = Path(runs_dir) / time.strftime("%Y%m%d-%H%M%S")
+            suffix = 1
+            while self.final.exists():
+                suffix += 1
+                self.final = Path(runs_dir) / f"{time.strftime('%Y%m%d-%H%M%S')}-{suffix}"
+        self.path = self.final.with_name(f".{self.final.name}.partial")
+        if self.path.exists():
+            shutil.rmtree(self.path)
+        for sub in ("snapshots", "audio/prompts", "audio/answers"):
+            (self.path / sub).mkdir(parents=True, exist_ok=True)
+
+    def file(self, name: str) -> Path:
+        return self.path / name
+
+    def write_json(self, name: str, data) -> Path:
+        path = self.file(name)
+        path.write_text(json.dumps(data, indent=2) + "\n")
+        return path
+
+    def write_events(self, messages) -> Path:
+        path = self.file("events.jsonl")
+        with path.open("w") as out:
+            for message in messages:
+                out.write(json.dumps(message.to_json(), default=str) + "\n")
+        return path
+
+    def write_transcript(self, sessions: list[dict]) -> Path:
+        lines = []
+        for session in sessions:
+            lines.append(f"== {session['object']}: {session['issue']} (step {session.get('step', '?')}) -> {session['resolution']}")
+            for turn in session["turns"]:
+                lines.append(f"  [{turn.get('sim_t', 0):7.2f} s] robot said: {turn['robot']}")
+                if turn["heard"] is not None:
+                    lines.append(f"             heard as:   {turn['heard']} (confidence {turn['confidence']:.2f}, "
+                                 f"{turn['latency_ms']:.0f} ms after end of speech)")
+            lines.append("")
+        path = self.file("transcript.txt")
+        path.write_text("\n".join(lines))
+        self.write_json("transcript.json", sessions)
+        return path
+
+    def keep_audio(self, wav: str | None, kind: str) -> str | None:
+        """Copy one prompt or answer WAV into the report; returns its report path."""
+        if not wav or not Path(wav).is_file():
+            return None
+        folder = self.path / "audio" / kind
+        target = folder / f"{len(list(folder.iterdir())) + 1:03d}_{Path(wav).name}"
+        shutil.copyfile(wav, target)
+        return str(target.relative_to(self.path))
+
+    def finish(self) -> Path:
+        """The run is complete: make the report visible under its final name."""
+        if self.final.exists():
+            shutil.rmtree(self.final)
+        os.replace(self.path, self.final)
+        return self.final

@@ -1,0 +1,283 @@
+"""The wiring of one run, in one place.
+
+The task tree, the PR2 world with a fault monitor per leaf, the simulated
+human and the dialogue manager all talk through one message bus on one
+simulated clock.  The dialogue's speaking and listening advance that clock,
+and the world's physics follows it, so the human acts and the arm moves
+while the robot and the human talk.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from architecture.bus import InProcessBus
+from architecture.checker import check_run, events_from_messages
+from architecture.clock import SimClock
+from architecture.errors import InputError
+from architecture.loader import LEAF_TYPE, NodeSpec, build_tree, load_tree_spec
+from architecture.tree import TaskTree
+
+from .report import Report
+from .scenario import Scenario
+
+#: a part counts as placed when its centre is this close to its target (m)
+PLACED_TOLERANCE = 0.03
+
+
+class WorldClock(SimClock):
+    """The run's clock: whenever it advances, the world's physics catches up."""
+
+    def __init__(self, world) -> None:
+        super().__init__(world.now)
+        self.world = world
+
+    def advance(self, seconds: float) -> float:
+        now = super().advance(seconds)
+        self.world.advance_to(now)
+        return now
+
+
+@dataclass
+class RunOptions:
+    mic: bool = False
+    gui: bool = False
+    out: str | None = None
+    device: str | int | None = None
+    quiet: bool = False
+    runs_dir: str = "runs"
+
+
+@dataclass
+class RunResult:
+    summary: dict
+    report: Path
+    messages: list = field(default_factory=list)
+
+
+class Progress:
+    """Prints what happens as it happens: node, step, simulated time, and the dialogue."""
+
+    def __init__(self, bus, clock, stream=sys.stdout, enabled: bool = True) -> None:
+        self.clock = clock
+        self.stream = stream
+        self.enabled = enabled
+        self.last_step: tuple[str, int] | None = None
+        if enabled:
+            bus.subscribe("*/state", self._on_state)
+            bus.subscribe("dialogue", self._on_issue)
+            bus.subscribe("dialogue/turn", self._on_turn)
+            bus.subscribe("*/resolution", self._on_resolution)
+
+    def line(self, text: str) -> None:
+        if self.enabled:
+            print(f"[{self.clock.now:7.2f} s] {text}", file=self.stream, flush=True)
+
+    def step(self, leaf: str, step: int) -> None:
+        if self.enabled and (leaf, step) != self.last_step and step > 0:
+            self.last_step = (leaf, step)
+            self.line(f"{leaf}: step {step}")
+
+    def _on_state(self, topic, p) -> None:
+        extra = f" ({p['issue']})" if p.get("issue") else ""
+        self.line(f"{p['node']}: {p['event']}{extra}")
+
+    def _on_issue(self, topic, p) -> None:
+        self.line(f"{p['node']}: fault '{p['issue']}' at step {p['step']}{'' if p.get('pauses', True) else ' (minor, no pause)'}")
+
+    def _on_turn(self, topic, p) -> None:
+        self.line(f"  robot: {p['robot']}")
+        if p.get("heard") is not None:
+            self.line(f"  human: heard as '{p['heard']}' (confidence {p['confidence']:.2f})")
+
+    def _on_resolution(self, topic, p) -> None:
+        self.line(f"{p['node']}: resolved {p['resolution']}")
+
+
+class ScenarioRun:
+    """Builds every part of one run from a scenario, runs it, writes its report."""
+
+    def __init__(self, scenario: Scenario, options: RunOptions | None = None) -> None:
+        self.scenario = scenario
+        self.options = options or RunOptions()
+
+    def execute(self) -> RunResult:
+        wall0 = time.perf_counter()
+        report = Report(self.options.out, self.options.runs_dir)
+        parts = _Parts(self.scenario, self.options, report)
+        try:
+            parts.progress.line(f"scenario {self.scenario.name}: tree {self.scenario.tree.name}, "
+                                f"{'microphone' if self.options.mic else 'replayed audio'} answers")
+            completed = parts.loop()
+            summary = parts.summary(completed, time.perf_counter() - wall0, report)
+            report.write_events(parts.bus.messages)
+            report.write_transcript(parts.manager.sessions)
+            from .timeline import draw_timeline
+
+            draw_timeline(parts.bus.messages, [l.name for l in parts.spec.root.leaves()], report.file("timeline.png"),
+                          title=f"{self.scenario.name}: {'completed' if completed else 'not completed'}", end_t=parts.clock.now)
+            summary["report"] = str(report.final)
+            report.write_json("summary.json", summary)
+        finally:
+            parts.close()
+        final = report.finish()
+        return RunResult(summary, final, parts.bus.messages)
+
+
+class _Parts:
+    """The live objects of one run (kept apart from the run's control flow)."""
+
+    def __init__(self, scenario: Scenario, options: RunOptions, report: Report) -> None:
+        from dialogue.asr import YesNoRecognizer
+        from dialogue.config import DialogueLibrary
+        from dialogue.manager import DialogueManager
+        from dialogue.tts import TtsSpeaker
+        from sim.human import HumanScript, SimulatedHuman
+        from sim.monitor import FaultMonitor
+        from sim.pick_and_place import PickAndPlace
+        from sim.sensing import Sensing
+        from sim.world import World
+
+        self.scenario = scenario
+        self.report = report
+        self.closers = []
+        self.world = World.load(scenario.scene, gui=options.gui)
+        self.closers.append(self.world.close)
+        self.spec = load_tree_spec(scenario.tree, objects=self.world.parts)
+        self.clock = WorldClock(self.world)
+        self.bus = InProcessBus(self.clock)
+        self.sensing = Sensing(self.world)
+        self.progress = Progress(self.bus, self.clock, enabled=not options.quiet)
+        self.behaviours: dict[str, PickAndPlace] = {}
+
+        def pick_and_place(obj: str) -> PickAndPlace:
+            monitor = FaultMonitor(self.world, obj, cameras=self.sensing, needs_human=scenario.needs_human)
+            self.behaviours[obj] = PickAndPlace(self.world, obj, monitor=monitor, locate=self.sensing.locate)
+            return self.behaviours[obj]
+
+        self.tree = TaskTree(build_tree(self.spec, {"PickAndPlace": pick_and_place}), self.bus, self.clock, scenario.cycle_s)
+        self.human = SimulatedHuman(self.world)
+        self.script = HumanScript.from_data(self.human, scenario.human, self.bus, source=f"{scenario.path}: human")
+        self.recognizer = YesNoRecognizer()
+        self.closers.append(self.recognizer.close)
+        self.listener = self._listener(options)
+        speaker = TtsSpeaker(voice=scenario.robot_voice, rate=scenario.robot_rate, out_dir=report.file("audio/prompts"),
+                             live=options.mic, device=options.device, mute=getattr(self.listener, "muted", None))
+        library = DialogueLibrary(extra_dirs=[scenario.dialogues] if scenario.dialogues else [])
+        self.manager = DialogueManager(self.bus, library, speaker, self.listener, self.clock)
+        self.bus.subscribe("dialogue", self._snapshot)
+        self.snapshots: list[str] = []
+
+    def _listener(self, options: RunOptions):
+        if options.mic:
+            from dialogue.listener import MicrophoneListener
+
+            listener = MicrophoneListener(options.device, recognizer=self.recognizer).open()
+            self.closers.append(listener.close)
+            return listener
+        from .answers import ScriptedAnswers
+
+        return ScriptedAnswers(self.bus, self.scenario.answers, self.recognizer, self.report.file("audio/answers"))
+
+    def loop(self) -> bool:
+        while not self.tree.done and self.clock.now < self.scenario.max_sim_s:
+            self.tree.tick()
+            for leaf in self.tree.running:
+                self.progress.step(leaf.name, getattr(leaf.behavior, "step_index", 0))
+                self.script.observe(leaf.behavior)
+        return self.tree.done
+
+    def _snapshot(self, topic: str, payload: dict) -> None:
+        """Camera images at each fault, blobs drawn, into the report."""
+        from perception.draw import annotate
+        from perception.imageio import write_rgb
+
+        index = len(self.snapshots) + 1
+        stem = f"{index:02d}_{payload['object']}_{payload['issue']}"
+        head = self.sensing.head_view()
+        write_rgb(self.report.file(f"snapshots/{stem}_head.png"),
+                  annotate(head.frame.rgb, self.sensing.detector.detect(head.frame.rgb, head.frame.robot_mask)))
+        forearm = self.sensing.forearm_frame()
+        write_rgb(self.report.file(f"snapshots/{stem}_forearm.png"),
+                  annotate(forearm.rgb, self.sensing.detector.detect(forearm.rgb, forearm.robot_mask)))
+        self.snapshots.append(stem)
+
+    def placed_parts(self) -> list[str]:
+        placed = []
+        for name in self.world.parts:
+            position = np.asarray(self.world.part_pose(name)[0])
+            target = np.asarray(self.world.scene.place_xyz(name))
+            if np.linalg.norm(position[:2] - target[:2]) <= PLACED_TOLERANCE and abs(position[2] - target[2]) <= 0.02:
+                placed.append(name)
+        return placed
+
+    def summary(self, completed: bool, wall_s: float, report: Report) -> dict:
+        placed = self.placed_parts()
+        violations = check_run(self.spec.root, events_from_messages(self.bus.messages), claimed_done=completed)
+        violations += world_violations(self.spec.root, self.tree.done_order, placed)
+        faults = faults_from(self.bus.messages)
+        return {
+            "scenario": self.scenario.name,
+            "faults": faults,
+            "placed": placed,
+            "order": list(self.tree.done_order),
+            "completed": completed,
+            "constraint_violations": len(violations),
+            "violation_details": violations,
+            "wall_s": round(wall_s, 2),
+            "sim_s": round(self.clock.now, 2),
+            "snapshots": self.snapshots,
+            "warnings": list(self.manager.warnings),
+            "report": "",
+        }
+
+    def close(self) -> None:
+        for close in reversed(self.closers):
+            try:
+                close()
+            except Exception:
+                pass
+
+
+def faults_from(messages) -> list[dict]:
+    """Each fault as the bus saw it: the issue on ``dialogue`` and the resolution that answered it."""
+    faults, pending = [], {}
+    for m in messages:
+        node = m.payload.get("node")
+        if m.topic == "dialogue":
+            pending[node] = m
+        elif m.topic.endswith("/resolution") and node in pending:
+            issue = pending.pop(node)
+            faults.append({"object": issue.payload["object"], "issue": issue.payload["issue"],
+                           "resolution": m.payload["resolution"], "step": issue.payload["step"],
+                           "sim_t": round(issue.sim_t, 2), "resolved_sim_t": round(m.sim_t, 2),
+                           "turns": m.payload.get("turns")})
+    return faults
+
+
+def world_violations(root: NodeSpec, done_order: list[str], placed: list[str]) -> list[str]:
+    """The final world must agree with the tree: every done leaf's part at
+    its target, no part of an unfinished leaf there, one OR branch only."""
+    found = []
+    leaf_objects = {leaf.name: leaf.object for leaf in root.leaves()}
+    for leaf, obj in leaf_objects.items():
+        if leaf in done_order and obj not in placed:
+            found.append(f"{leaf} is done but {obj} is not at its target")
+        if leaf not in done_order and obj in placed:
+            found.append(f"{obj} is at its target but {leaf} never finished")
+    for node in root.walk():
+        if node.type == "OR":
+            branches = [c.name for c in node.children if any(l.object in placed for l in c.leaves())]
+            if len(branches) > 1:
+                found.append(f"OR {node.name}: parts of {len(branches)} branches are placed")
+    return found
+
+
+def run_scenario(scenario: Scenario, options: RunOptions | None = None) -> RunResult:
+    return ScenarioRun(scenario, options).execute()

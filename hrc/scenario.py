@@ -1,0 +1,186 @@
+"""Scenario files: which tree, which scene, what the simulated human does,
+and what the human answers.  Validated with errors naming file and field.
+
+    name: paper
+    tree: ../trees/eket.yaml              # paths are relative to this file
+    scene: ../../sim/scenes/eket.yaml
+    robot_voice: en-us
+    human:                                # the human's physical actions
+      - {when: {object: pink_bar, step: 5}, do: take_from_gripper}
+    answers:                              # spoken answers, per fault, in order
+      - {object: pink_bar, issue: dropped, say: [no, yes], voice: en-us+f3}
+      - {object: blue_leg, issue: missed, wav: [../../audio_fixtures/yes_us_150.wav]}
+    expect:                               # optional: what a correct run shows
+      faults: [[pink_bar, dropped, human_finish], ...]
+      placed: [green_leg, pink_bar]
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from architecture.errors import InputError
+from architecture.messages import RESOLUTIONS
+from architecture.yaml_lines import fields, line_of, load_yaml_with_lines
+
+REPO = Path(__file__).resolve().parents[1]
+SCENARIOS = REPO / "data" / "scenarios"
+DEFAULT_SCENARIO = SCENARIOS / "paper.yaml"
+TOP_FIELDS = {"name", "description", "tree", "scene", "robot_voice", "robot_rate", "cycle_s", "max_sim_s",
+              "human", "answers", "expect", "dialogues", "needs_human"}
+ANSWER_FIELDS = {"object", "issue", "say", "wav", "voice", "rate"}
+
+
+class ScenarioError(InputError):
+    """A scenario file that cannot be run."""
+
+
+@dataclass(frozen=True)
+class SpokenAnswer:
+    """One answer the human gives: a recorded WAV, or text spoken by a voice."""
+
+    wav: Path | None = None
+    text: str | None = None
+    voice: str = "en-us"
+    rate: int = 150
+
+
+@dataclass
+class FaultAnswers:
+    object: str
+    issue: str
+    answers: list[SpokenAnswer]
+
+
+@dataclass
+class Scenario:
+    name: str
+    path: Path
+    tree: Path
+    scene: Path | None
+    description: str = ""
+    robot_voice: str | None = None
+    robot_rate: int | None = None
+    cycle_s: float = 0.05
+    max_sim_s: float = 900.0
+    human: list[dict] = field(default_factory=list)
+    answers: list[FaultAnswers] = field(default_factory=list)
+    dialogues: Path | None = None
+    needs_human: list[str] | None = None
+    expect: dict = field(default_factory=dict)
+
+
+def load_scenario(path: str | Path | None = None) -> Scenario:
+    path = Path(path) if path else DEFAULT_SCENARIO
+    data = load_yaml_with_lines(path, "scenario file")
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{path}: a scenario is a mapping with at least 'tree'; see {DEFAULT_SCENARIO}")
+    return _Parser(path).scenario(data)
+
+
+def _plain(value):
+    """Drop the line marks the loader adds, recursively."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in fields(value).items()}
+    if isinstance(value, list):
+        return [_plain(v) for v in value]
+    return value
+
+
+class _Parser:
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.base = path.resolve().parent
+
+    def fail(self, where: str, what: str, line: int | None = None) -> ScenarioError:
+        at = f"{self.path}:{line}" if line else str(self.path)
+        return ScenarioError(f"{at}: {where}: {what}")
+
+    def scenario(self, data: dict) -> Scenario:
+        values = fields(data)
+        unknown = set(values) - TOP_FIELDS
+        if unknown:
+            raise self.fail(sorted(unknown)[0], f"unknown field; allowed: {', '.join(sorted(TOP_FIELDS))}")
+        if "tree" not in values:
+            raise self.fail("tree", "missing; name the task tree file")
+        scenario = Scenario(
+            name=str(values.get("name", self.path.stem)),
+            path=self.path,
+            tree=self.file(values["tree"], "tree"),
+            scene=self.file(values["scene"], "scene") if values.get("scene") else None,
+            description=str(values.get("description", "")).strip(),
+            robot_voice=values.get("robot_voice"),
+            robot_rate=self.number(values, "robot_rate", int, None),
+            cycle_s=self.number(values, "cycle_s", float, 0.05),
+            max_sim_s=self.number(values, "max_sim_s", float, 900.0),
+            human=self.human(values.get("human", [])),
+            answers=[self.fault_answers(item, i) for i, item in enumerate(values.get("answers") or [])],
+            dialogues=self.file(values["dialogues"], "dialogues", folder=True) if values.get("dialogues") else None,
+            needs_human=values.get("needs_human"),
+            expect=fields(values.get("expect") or {}),
+        )
+        self.check_expect(scenario.expect)
+        return scenario
+
+    def file(self, value, where: str, folder: bool = False) -> Path:
+        if not isinstance(value, str):
+            raise self.fail(where, "must be a path")
+        path = (self.base / value).resolve()
+        if not (path.is_dir() if folder else path.is_file()):
+            raise self.fail(where, f"{value} does not exist (paths are relative to the scenario file)")
+        return path
+
+    def number(self, values: dict, key: str, kind, default):
+        if key not in values:
+            return default
+        try:
+            number = kind(values[key])
+        except (TypeError, ValueError):
+            raise self.fail(key, f"{values[key]!r} is not a number") from None
+        if number <= 0:
+            raise self.fail(key, "must be positive")
+        return number
+
+    def human(self, rules) -> list[dict]:
+        if not isinstance(rules, list) or not all(isinstance(rule, dict) for rule in rules):
+            raise self.fail("human", "must be a list of rules like {when: {object: ..., step: ...}, do: ...}")
+        return [_plain(rule) for rule in rules]
+
+    def fault_answers(self, item, index: int) -> FaultAnswers:
+        where = f"answers[{index}]"
+        if not isinstance(item, dict):
+            raise self.fail(where, "must be a mapping with object, issue and say or wav")
+        line = line_of(item)
+        values = fields(item)
+        unknown = set(values) - ANSWER_FIELDS
+        if unknown:
+            raise self.fail(f"{where}.{sorted(unknown)[0]}", f"unknown field; allowed: {', '.join(sorted(ANSWER_FIELDS))}", line)
+        for key in ("object", "issue"):
+            if not isinstance(values.get(key), str):
+                raise self.fail(f"{where}.{key}", "missing; name the fault these answers are for", line)
+        voice = str(values.get("voice", "en-us"))
+        rate = int(values.get("rate", 150))
+        answers: list[SpokenAnswer] = []
+        for wav in self.strings(values.get("wav", []), f"{where}.wav", line):
+            path = (self.base / wav).resolve()
+            if not path.is_file():
+                raise self.fail(f"{where}.wav", f"{wav} does not exist (paths are relative to the scenario file)", line)
+            answers.append(SpokenAnswer(wav=path))
+        for text in self.strings(values.get("say", []), f"{where}.say", line):
+            answers.append(SpokenAnswer(text=text, voice=voice, rate=rate))
+        if "wav" in values and "say" in values:
+            raise self.fail(where, "give either wav or say, not both", line)
+        return FaultAnswers(values["object"], values["issue"], answers)
+
+    def strings(self, value, where: str, line) -> list[str]:
+        items = value if isinstance(value, list) else [value]
+        if not all(isinstance(item, (str, bool)) for item in items):
+            raise self.fail(where, "must be a list of strings", line)
+        # YAML reads a bare yes/no as a boolean: take it back as the word.
+        return [("yes" if item else "no") if isinstance(item, bool) else item for item in items]
+
+    def check_expect(self, expect: dict) -> None:
+        for item in expect.get("faults", []):
+            if not (isinstance(item, list) and len(item) == 3 and item[2] in RESOLUTIONS):
+                raise self.fail("expect.faults", f"{item!r} is not [object, issue, resolution]")

@@ -1,0 +1,98 @@
+"""timeline.png: the tree's leaves over simulated time, with each fault,
+the dialogue it started and the resolution it ended in."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+RESOLUTION_COLOURS = {"human_finish": "#e15759", "robot_finish": "#4e79a7", "collab_finish": "#59a14f", "robot_retry": "#f28e2b"}
+
+
+@dataclass
+class Span:
+    leaf: str
+    start: float
+    end: float
+    outcome: str  # done | reset | running
+
+
+@dataclass
+class FaultMark:
+    leaf: str
+    issue: str
+    start: float
+    end: float
+    resolution: str
+
+
+def spans_from(messages, end_t: float) -> tuple[list[Span], list[FaultMark]]:
+    spans: list[Span] = []
+    faults: list[FaultMark] = []
+    open_spans: dict[str, float] = {}
+    open_faults: dict[str, tuple[str, float]] = {}
+    for m in messages:
+        p = m.payload
+        if m.topic.endswith("/state"):
+            leaf, event = p["node"], p["event"]
+            if event == "started":
+                open_spans[leaf] = m.sim_t
+            elif event in ("done", "reset") and leaf in open_spans:
+                spans.append(Span(leaf, open_spans.pop(leaf), m.sim_t, event))
+        elif m.topic == "dialogue":
+            open_faults[p["node"]] = (p["issue"], m.sim_t)
+        elif m.topic.endswith("/resolution") and p.get("node") in open_faults:
+            issue, start = open_faults.pop(p["node"])
+            faults.append(FaultMark(p["node"], issue, start, m.sim_t, p["resolution"]))
+    spans += [Span(leaf, start, end_t, "running") for leaf, start in open_spans.items()]
+    faults += [FaultMark(leaf, issue, start, end_t, "unanswered") for leaf, (issue, start) in open_faults.items()]
+    return spans, faults
+
+
+def draw_timeline(messages, leaves: list[str], out: str | Path, title: str = "", end_t: float | None = None) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch
+
+    out = Path(out)
+    end_t = end_t if end_t is not None else (messages[-1].sim_t if messages else 0.0)
+    spans, faults = spans_from(messages, end_t)
+    rows = {leaf: i for i, leaf in enumerate(leaves)}
+    fig, ax = plt.subplots(figsize=(12, 0.6 * len(leaves) + 2.2))
+    for span in spans:
+        y = rows.get(span.leaf)
+        if y is None:
+            continue
+        colour = {"done": "#bab0ac", "reset": "#ffffff", "running": "#d4d4d4"}[span.outcome]
+        ax.barh(y, span.end - span.start, left=span.start, height=0.5, color=colour, edgecolor="#555555",
+                hatch="//" if span.outcome == "reset" else None)
+        if span.outcome == "done":
+            ax.plot(span.end, y, marker="D", color="#333333", ms=5)
+    for fault in faults:
+        y = rows.get(fault.leaf)
+        if y is None:
+            continue
+        colour = RESOLUTION_COLOURS.get(fault.resolution, "#000000")
+        ax.barh(y + 0.33, max(fault.end - fault.start, 0.15), left=fault.start, height=0.16, color=colour)
+        ax.plot(fault.start, y, marker="v", color=colour, ms=9, markeredgecolor="black")
+        ax.annotate(f"{fault.issue} → {fault.resolution}", (fault.start, y + 0.45), fontsize=8,
+                    xytext=(2, 2), textcoords="offset points", color="#222222")
+    ax.set_yticks(range(len(leaves)), leaves)
+    ax.invert_yaxis()
+    ax.set_xlabel("simulated time (s)")
+    ax.set_xlim(0, max(end_t, 1.0) * 1.02)
+    ax.set_title(title or "run timeline")
+    ax.grid(axis="x", alpha=0.3)
+    legend = [Patch(fc="#bab0ac", ec="#555555", label="attempt that finished"),
+              Patch(fc="#ffffff", ec="#555555", hatch="//", label="attempt reset (robot_retry)")]
+    legend += [Patch(fc=c, label=f"dialogue → {r}") for r, c in RESOLUTION_COLOURS.items()]
+    ax.legend(handles=legend, loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=3, fontsize=8, frameon=False)
+    fig.tight_layout()
+    partial = out.with_name(f".{out.stem}.partial{out.suffix}")
+    fig.savefig(partial, dpi=110)
+    plt.close(fig)
+    os.replace(partial, out)
+    return out
