@@ -15,6 +15,7 @@ first, and never returns from ``runAndWait`` on empty text.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import io
 import os
@@ -60,7 +61,14 @@ def _engine():
         import pyttsx3
 
         _ENGINE = pyttsx3.init("espeak")
+        atexit.register(_release_engine)
     return _ENGINE
+
+
+def _release_engine() -> None:
+    """Drop the engine while modules still exist; pyttsx3's __del__ fails at interpreter teardown."""
+    global _ENGINE
+    _ENGINE = None
 
 
 def _synchronize() -> None:
