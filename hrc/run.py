@@ -44,6 +44,48 @@ class WorldClock(SimClock):
         return now
 
 
+class DialogueTimeline:
+    """The bus and the clock that the dialogue manager sees.
+
+    A dialogue is worked out as soon as its issue arrives (a replayed
+    answer is already known; a live one blocks the run anyway), but it
+    talks on a clock of its own that starts when the issue arrived, and
+    whatever it publishes is held back until the run's clock reaches the
+    moment it was said.  So the dialogue of a minor issue goes on beside the
+    moving robot, and a pausing one keeps the tree paused exactly as long
+    as the talk takes, while the world and the human go on.
+    """
+
+    def __init__(self, bus, clock: SimClock) -> None:
+        self.bus = bus
+        self.clock = clock
+        self.talk_clock = SimClock(clock.now)
+        self.held: list[tuple[float, str, dict]] = []
+
+    @property
+    def messages(self):
+        return self.bus.messages
+
+    def subscribe(self, pattern: str, handler) -> None:
+        def start_talking(topic: str, payload: dict) -> None:
+            self.talk_clock.advance_to(self.clock.now)  # after the previous dialogue, if that is later
+            handler(topic, payload)
+
+        self.bus.subscribe(pattern, start_talking)
+
+    def publish(self, topic: str, payload: dict) -> None:
+        self.held.append((self.talk_clock.now, topic, payload))
+
+    def spin(self) -> int:
+        return self.bus.spin()
+
+    def release(self) -> None:
+        """Publish what the dialogue has said by now on the run's bus."""
+        while self.held and self.held[0][0] <= self.clock.now + 1e-9:
+            _, topic, payload = self.held.pop(0)
+            self.bus.publish(topic, payload)
+
+
 @dataclass
 class RunOptions:
     mic: bool = False
@@ -170,7 +212,8 @@ class _Parts:
         speaker = TtsSpeaker(voice=scenario.robot_voice, rate=scenario.robot_rate, out_dir=report.file("audio/prompts"),
                              live=options.mic, device=options.device, mute=getattr(self.listener, "muted", None))
         library = DialogueLibrary(extra_dirs=[scenario.dialogues] if scenario.dialogues else [])
-        self.manager = DialogueManager(self.bus, library, speaker, self.listener, self.clock)
+        self.talk = DialogueTimeline(self.bus, self.clock)
+        self.manager = DialogueManager(self.talk, library, speaker, self.listener, self.talk.talk_clock)
         self.bus.subscribe("dialogue", self._snapshot)
         self.snapshots: list[str] = []
 
@@ -187,10 +230,15 @@ class _Parts:
 
     def loop(self) -> bool:
         while not self.tree.done and self.clock.now < self.scenario.max_sim_s:
+            self.talk.release()
             self.tree.tick()
             for leaf in self.tree.running:
                 self.progress.step(leaf.name, getattr(leaf.behavior, "step_index", 0))
                 self.script.observe(leaf.behavior)
+        while self.talk.held and self.clock.now < self.scenario.max_sim_s:  # the last words of a dialogue
+            self.clock.advance(self.scenario.cycle_s)
+            self.talk.release()
+            self.bus.spin()
         return self.tree.done
 
     def _snapshot(self, topic: str, payload: dict) -> None:

@@ -61,7 +61,7 @@ def draw_timeline(messages, leaves: list[str], out: str | Path, title: str = "",
     end_t = end_t if end_t is not None else (messages[-1].sim_t if messages else 0.0)
     spans, faults = spans_from(messages, end_t)
     rows = {leaf: i for i, leaf in enumerate(leaves)}
-    fig, ax = plt.subplots(figsize=(12, 0.6 * len(leaves) + 2.2))
+    fig, ax = plt.subplots(figsize=(12, 0.75 * len(leaves) + 2.2))
     for span in spans:
         y = rows.get(span.leaf)
         if y is None:
@@ -78,8 +78,8 @@ def draw_timeline(messages, leaves: list[str], out: str | Path, title: str = "",
         colour = RESOLUTION_COLOURS.get(fault.resolution, "#000000")
         ax.barh(y + 0.33, max(fault.end - fault.start, 0.15), left=fault.start, height=0.16, color=colour)
         ax.plot(fault.start, y, marker="v", color=colour, ms=9, markeredgecolor="black")
-        ax.annotate(f"{fault.issue} → {fault.resolution}", (fault.start, y + 0.45), fontsize=8,
-                    xytext=(2, 2), textcoords="offset points", color="#222222")
+        ax.annotate(f"{fault.issue} → {fault.resolution}", (fault.start, y + 0.42), fontsize=8,
+                    xytext=(0, -9), textcoords="offset points", color="#222222", va="top")
     ax.set_yticks(range(len(leaves)), leaves)
     ax.invert_yaxis()
     ax.set_xlabel("simulated time (s)")
