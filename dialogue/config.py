@@ -68,6 +68,20 @@ _AnswerWordLoader.add_implicit_resolver(
 )
 
 
+def _mapping_without_duplicates(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict:
+    """A key given twice (two states of one name) is a mistake, not 'the last one wins'."""
+    seen = set()
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(None, None, f"{key!r} is given twice", key_node.start_mark)
+        seen.add(key)
+    return loader.construct_mapping(node)
+
+
+_AnswerWordLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping_without_duplicates)
+
+
 @dataclass(frozen=True)
 class StateSpec:
     name: str
@@ -148,6 +162,8 @@ def _parse_yaml(text: str, path: str) -> dict:
     except yaml.MarkedYAMLError as err:
         mark = err.problem_mark or err.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        if isinstance(err, yaml.constructor.ConstructorError):
+            raise DialogueConfigError(f"{path}: {where}{err.problem}; keep one") from None
         raise DialogueConfigError(f"{path}: {where}YAML syntax error: {err.problem}; fix the YAML there") from None
     except yaml.YAMLError as err:
         raise DialogueConfigError(f"{path}: YAML error: {err}; fix the YAML") from None
@@ -250,7 +266,7 @@ class _Validator:
 
     def _transitions(self, raw, states: dict) -> tuple[TransitionSpec, ...]:
         if not isinstance(raw, list):
-            self.fail("field 'transitions'", "needs a list of {trigger, source, dest}")
+            self.fail("field 'transitions'", "needs a list of {trigger, source, dest} (source may be a list of states)")
         transitions = []
         for index, body in enumerate(raw, start=1):
             where = f"transition {index}"
@@ -264,9 +280,10 @@ class _Validator:
                 key: self._callbacks(body[key], f"{where} {key}", CONDITION_CALLBACKS if key in ("conditions", "unless") else ACTION_CALLBACKS)
                 for key in ("conditions", "unless", "before", "after") if key in body
             }
-            source = self._state_ref(body.get("source"), states, f"{where} source")
+            sources = body.get("source") if isinstance(body.get("source"), list) else [body.get("source")]
             dest = self._state_ref(body.get("dest"), states, f"{where} dest")
-            transitions.append(TransitionSpec(trigger, source, dest, **callbacks))
+            for source in sources:
+                transitions.append(TransitionSpec(trigger, self._state_ref(source, states, f"{where} source"), dest, **callbacks))
         return tuple(transitions)
 
     def _retry(self, raw, states: dict) -> RetryPolicy:
@@ -371,9 +388,15 @@ class DialogueLibrary:
     def _load_folder(self, folder: Path) -> None:
         if not folder.is_dir():
             raise DialogueConfigError(f"{folder}: no such dialogue folder; give a folder of .yaml dialogue configs")
+        found: dict[str, DialogueConfig] = {}
         for path in sorted(folder.glob("*.y*ml")):
             config = load_config(path)
-            self.configs[config.issue] = config
+            if config.issue in found:
+                raise DialogueConfigError(
+                    f"{path}: issue {config.issue!r} is also declared by {found[config.issue].path}; one dialogue per issue in a folder"
+                )
+            found[config.issue] = config
+        self.configs.update(found)
 
     def issues(self) -> list[str]:
         return sorted(self.configs)

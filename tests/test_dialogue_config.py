@@ -126,3 +126,24 @@ def test_unknown_issue_and_missing_folder_are_one_line_errors(tmp_path):
 def test_prompt_fields_come_from_the_object_name():
     fields = PromptFields("pink_bar", "dropped").as_dict()
     assert fields == {"object": "pink_bar", "part": "pink bar", "colour": "pink", "issue": "dropped"}
+
+
+def test_a_state_given_twice_is_an_error_naming_its_line():
+    twice = GOOD.replace("  later:\n", "  ask:\n    say: again\n  later:\n")
+    assert "line 13, column 3: 'ask' is given twice; keep one" in error_for(twice)
+
+
+def test_a_transition_may_leave_several_states():
+    text = GOOD.replace("  - {trigger: no, source: ask, dest: later}", "  - {trigger: no, source: [ask, confirm], dest: later}\n  - {trigger: yes, source: thanks_q, dest: thanks}")
+    text = text.replace("  - {trigger: yes, source: ask, dest: thanks}", "  - {trigger: yes, source: ask, dest: confirm}\n  - {trigger: yes, source: confirm, dest: thanks}")
+    text = text.replace("  - {trigger: yes, source: thanks_q, dest: thanks}\n", "")
+    text = text.replace("  later:\n", "  confirm:\n    say: \"Sure?\"\n  later:\n")
+    config = parse_config(text)
+    assert [(t.source, t.dest) for t in config.transitions if t.trigger == "no"] == [("ask", "later"), ("confirm", "later")]
+
+
+def test_two_files_for_one_issue_in_a_folder_is_an_error(tmp_path):
+    (tmp_path / "a.yaml").write_text(GOOD)
+    (tmp_path / "b.yaml").write_text(GOOD)
+    with pytest.raises(DialogueConfigError, match="b.yaml: issue 'wrong_part' is also declared by .*a.yaml"):
+        DialogueLibrary([tmp_path])
