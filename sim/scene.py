@@ -175,8 +175,9 @@ class _SceneReader:
             reach_radius=self.number(robot, "reach_radius", "robot", default=0.88, low=0.1, high=1.5),
             parts={name: self.part(name, spec, extent) for name, spec in parts_data.items()},
         )
-        self.check_overlaps(scene, "place")
-        self.check_overlaps(scene, "start")
+        self.check_overlaps(scene, "place", "place")
+        self.check_overlaps(scene, "start", "start")
+        self.check_overlaps(scene, "start", "place")
         return scene
 
     def part(self, name, spec, extent) -> PartSpec:
@@ -195,6 +196,8 @@ class _SceneReader:
             start=self.pose(spec, "start", where, extent),
             place=self.pose(spec, "place", where, extent),
         )
+        self.check_on_table(part, "start", extent)
+        self.check_on_table(part, "place", extent)
         return part
 
     def color(self, spec: dict, name: str, where: str) -> tuple[float, float, float]:
@@ -214,17 +217,26 @@ class _SceneReader:
         x = self.number(data, "x", field_name)
         y = self.number(data, "y", field_name)
         yaw = math.radians(self.number(data, "yaw_deg", field_name, default=0.0, low=-180, high=180))
-        if not (extent[0] <= x <= extent[1] and extent[2] <= y <= extent[3]):
-            raise self.fail(field_name, f"({x}, {y}) is not on the table top x {extent[0]:.2f}..{extent[1]:.2f}, y {extent[2]:.2f}..{extent[3]:.2f}")
         return Pose2D(x, y, yaw)
 
-    def check_overlaps(self, scene: Scene, which: str) -> None:
-        boxes = {name: footprint(part, getattr(part, which)) for name, part in scene.parts.items()}
-        names = list(boxes)
+    def check_on_table(self, part: PartSpec, which: str, extent) -> None:
+        box = footprint(part, getattr(part, which))
+        if box[0] < extent[0] or box[1] > extent[1] or box[2] < extent[2] or box[3] > extent[3]:
+            raise self.fail(f"parts.{part.name}.{which}", f"the part would not lie wholly on the table top "
+                            f"(x {extent[0]:.2f}..{extent[1]:.2f}, y {extent[2]:.2f}..{extent[3]:.2f})")
+
+    def check_overlaps(self, scene: Scene, first: str, second: str) -> None:
+        """No two parts may lie in the same spot, nor a part where another is to be placed."""
+        clearance = PLACE_CLEARANCE if "place" in (first, second) else 0.0
+        names = list(scene.parts)
         for i, a in enumerate(names):
-            for b in names[i + 1:]:
-                if _boxes_overlap(boxes[a], boxes[b], PLACE_CLEARANCE if which == "place" else 0.0):
-                    raise self.fail(f"parts.{b}.{which}", f"overlaps parts.{a}.{which}; keep {PLACE_CLEARANCE * 100:.0f} cm between parts")
+            for b in names if first != second else names[i + 1:]:
+                if a == b:
+                    continue
+                box_a = footprint(scene.parts[a], getattr(scene.parts[a], first))
+                box_b = footprint(scene.parts[b], getattr(scene.parts[b], second))
+                if _boxes_overlap(box_a, box_b, clearance):
+                    raise self.fail(f"parts.{b}.{second}", f"overlaps parts.{a}.{first}; keep {clearance * 100:.0f} cm between them")
 
 
 def footprint(part: PartSpec, pose: Pose2D) -> tuple[float, float, float, float]:

@@ -137,7 +137,11 @@ class World:
         self._pose_robot()
         self.parts = {name: self._load_part(name) for name in scene.parts}
         self.gripper = Gripper(self)
-        self.scene.check_reach(self.reachable)
+        try:
+            self.scene.check_reach(self.reachable)
+        except BaseException:
+            self.close()
+            raise
 
     # -- construction -------------------------------------------------
 
@@ -154,7 +158,8 @@ class World:
             pb.loadURDF("plane.urdf", physicsClientId=client)
             return cls(client, scene, seed)
         except BaseException:
-            pb.disconnect(client)
+            if pb.isConnected(client):
+                pb.disconnect(client)
             raise
 
     def close(self) -> None:

@@ -14,7 +14,10 @@ robot:
   torso_lift: 0.30
   head_pan: 0.0
   head_tilt: 0.75
-  reach_radius: 0.88
+  # gripper pointing down, torso at 0.30: every point within this distance of
+  # r_shoulder_pan_link at working heights (table to 0.13 m above) has an IK
+  # solution with this IK (measured on a grid; 0.88 let 4 unsolvable points through)
+  reach_radius: 0.86
 parts:
   green_leg:
     size: [0.16, 0.04, 0.04]
@@ -44,11 +47,11 @@ parts:
     size: [0.14, 0.05, 0.025]
     color: [0.55, 0.10, 0.85]
     mass: 0.12
-    start: {x: 1.00, y: -0.30}
+    start: {x: 0.84, y: -0.10}
     place: {x: 0.66, y: -0.28, yaw_deg: 90}
   orange_top:
     size: [0.14, 0.05, 0.025]
     color: [1.00, 0.45, 0.00]
     mass: 0.12
-    start: {x: 0.47, y: 0.25, yaw_deg: 90}
+    start: {x: 0.43, y: 0.36, yaw_deg: 90}
     place: {x: 0.66, y: -0.08, yaw_deg: 90}
