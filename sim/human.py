@@ -39,6 +39,7 @@ QUICK_SPEED = 1.0  # m/s for a quick slide just before the robot grasps
 LIFT = 0.12  # m above the table when carrying
 SETTLE_S = 0.3  # the hand stays still this long before letting go
 STEADY_DAMPING = 2.0  # N s/m: how firmly a steadying hand damps a part's motion
+HAND_OVER_APPROACH = 0.15  # m in front of the fingers where a hand-over starts sliding in
 AWAY_X = 1.25  # the human's side of the table, beyond the robot's reach
 
 
@@ -176,16 +177,23 @@ class SimulatedHuman:
                     yaw=self.world.scene.parts[part].place.yaw)
 
     def hand_over(self, part: str) -> None:
-        """Bring the part up between the open fingers, aligned with them, and hold it there until the robot grasps it."""
+        """Slide the part in between the open fingers, aligned with them, and hold it there until the robot grasps.
+
+        It comes in level with the fingertips from the side the fingers open
+        towards, away from the robot, so it never meets the palm or the table.
+        """
         from .pick_and_place import tool_yaw  # the hand aligns the part with the fingers
 
         world = self.world
-        tool = world.tool_position()
+        tool, yaw = world.tool_position(), tool_yaw(world)
+        entry = np.array([math.cos(yaw), math.sin(yaw), 0.0])
+        if entry[0] < 0:  # approach from the human's side of the gripper
+            entry = -entry
         here = world.part_pose(part)[0]
-        below = tool - (0, 0, 0.15)
-        self._carry(part, [here + (0, 0, LIFT), np.array([below[0], below[1], max(below[2], here[2] + LIFT)]), tool],
-                    "hand_over", yaw=tool_yaw(world), keep_until=lambda: world.gripper.held == part,
-                    follow=world.tool_position)
+        level = max(tool[2], here[2] + 0.02)
+        approach = tool + HAND_OVER_APPROACH * entry
+        self._carry(part, [np.array([here[0], here[1], level]), approach, tool], "hand_over", yaw=yaw,
+                    keep_until=lambda: world.gripper.held == part, follow=world.tool_position)
 
     def hold(self, part: str) -> None:
         """Steady the part while the robot positions it; let go once the robot has released it."""

@@ -226,7 +226,9 @@ class PickAndPlace(Behavior):
         self.place_tolerance = place_tolerance
         self.status = Status.IDLE
         self.step_index = 0
-        self.activation = 0  # counts start() calls, so a monitor knows a retry is a new activation
+        # changes at every start() and every resumption after a human's turn, so that
+        # a monitor watches each attempt afresh
+        self.activation = 0
         self.paused = False
         self.failure = ""
         self.issues: list[Issue] = []
@@ -247,6 +249,11 @@ class PickAndPlace(Behavior):
     @property
     def holding(self) -> bool:
         return self.world.gripper.held == self.object_name
+
+    @property
+    def waiting_for_human(self) -> bool:
+        """After a resolution, until the part the human handles comes to rest (no fault watching meanwhile)."""
+        return isinstance(self._motion, WaitForHuman)
 
     @property
     def slow_now(self) -> bool:
@@ -276,7 +283,7 @@ class PickAndPlace(Behavior):
     def step(self) -> Status:
         if self.status is not Status.RUNNING:
             return self.status
-        if not self.paused and self.monitor is not None:
+        if not self.paused and self.monitor is not None and not self.waiting_for_human:
             issue = self.monitor.check(self)
             if issue is not None:
                 self._on_issue(issue)
@@ -293,7 +300,6 @@ class PickAndPlace(Behavior):
         if not self.paused:
             return  # a minor issue: the run goes on, now slow for steps 5-6
         self.paused = False
-        self.step_index = 0
         self._plan = []
         self._motion = WaitForHuman(self)
 
@@ -351,6 +357,7 @@ class PickAndPlace(Behavior):
                 self._slow_positioning = False
 
     def _resume_after_human(self, in_hand: bool) -> None:
+        self.activation += 1
         if in_hand:
             self._plan = list(HANDED_OVER_PLAN)
             self._grasp_yaw_offset = 0.0  # a handed-over part is aligned with the fingers
