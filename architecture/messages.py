@@ -44,6 +44,7 @@ class Issue:
     step: int
     pauses: bool = True
     node: str = ""
+    detail: str = ""
 
     def to_payload(self) -> dict:
         return asdict(self)
@@ -56,6 +57,7 @@ class Issue:
             step=int(payload["step"]),
             pauses=bool(payload.get("pauses", True)),
             node=str(payload.get("node", "")),
+            detail=str(payload.get("detail", "")),
         )
 
 

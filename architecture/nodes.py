@@ -198,16 +198,18 @@ class Leaf(Node):
         self.object_name = object_name or getattr(behavior, "object_name", "")
         self.paused = False
         self.state_at_activation: NodeState | None = None
+        self.attempts = 0
+        self.given_up = False
 
     def cycle(self, incoming: float) -> None:
         self.take_level(incoming)
-        self.activation_potential = sanitize_potential(self.behavior.potential())
+        self.activation_potential = 0.0 if self.given_up else sanitize_potential(self.behavior.potential())
 
     def compute_done(self) -> bool:
         return self.done
 
     def nominee(self):
-        return None if self.done else self
+        return None if self.done or self.given_up else self
 
     def running_leaf(self):
         return self if self.active else None

@@ -33,8 +33,10 @@ FAILURE_ISSUE = "failure"
 
 
 class TaskTree:
-    def __init__(self, root: Node, bus: Bus, clock: SimClock | None = None, cycle_s: float = 0.05) -> None:
+    def __init__(self, root: Node, bus: Bus, clock: SimClock | None = None, cycle_s: float = 0.05,
+                 max_attempts: int = 4) -> None:
         self.root = root
+        self.max_attempts = max_attempts
         self.bus = bus
         self.clock = clock or getattr(bus, "clock", None) or SimClock()
         self.cycle_s = cycle_s
@@ -57,6 +59,12 @@ class TaskTree:
     def paused(self) -> bool:
         return any(leaf.paused for leaf in self.running)
 
+    @property
+    def stuck(self) -> bool:
+        """Not done, nothing running, and nothing left that may run: every
+        way on needs a leaf that ran out of attempts."""
+        return not self.root.done and not self.running and self.root.nominee() is None
+
     def tick(self) -> None:
         """One spreading cycle; while a fault is discussed nothing changes."""
         self.bus.spin()
@@ -71,7 +79,7 @@ class TaskTree:
     def run(self, max_cycles: int = 100_000) -> bool:
         """Tick until the task is done or ``max_cycles`` more cycles have passed."""
         limit = self.cycles + max_cycles
-        while not self.root.done and self.cycles < limit:
+        while not self.root.done and not self.stuck and self.cycles < limit:
             self.tick()
         return self.root.done
 
@@ -82,6 +90,7 @@ class TaskTree:
         if not self.locks.acquire(leaf.behavior.resource, leaf.name):
             return
         leaf.state_at_activation = leaf.state()
+        leaf.attempts += 1
         leaf.active = True
         self.running.append(leaf)
         self._publish_state(leaf, "started")
@@ -93,7 +102,8 @@ class TaskTree:
             if status is Status.SUCCESS:
                 self._finish(leaf, "done")
             elif status is Status.FAILURE:
-                self._report(leaf, Issue(FAILURE_ISSUE, leaf.object_name, getattr(leaf.behavior, "step_index", 0)))
+                self._report(leaf, Issue(FAILURE_ISSUE, leaf.object_name, getattr(leaf.behavior, "step_index", 0),
+                                         detail=str(getattr(leaf.behavior, "failure", ""))))
             if self.paused:
                 return
 
@@ -150,7 +160,10 @@ class TaskTree:
         leaf.done = saved.done
         self.running.remove(leaf)
         self.locks.release(leaf.behavior.resource, leaf.name)
-        self._publish_state(leaf, "reset")
+        self._publish_state(leaf, "reset", attempts=leaf.attempts)
+        if leaf.attempts >= self.max_attempts:
+            leaf.given_up = True  # bounded retries: the rest of the tree may still find another way
+            self._publish_state(leaf, "given_up", attempts=leaf.attempts)
 
     def _publish_state(self, leaf: Leaf, event: str, **extra) -> None:
         self.bus.publish(

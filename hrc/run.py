@@ -229,7 +229,7 @@ class _Parts:
         return ScriptedAnswers(self.bus, self.scenario.answers, self.recognizer, self.report.file("audio/answers"))
 
     def loop(self) -> bool:
-        while not self.tree.done and self.clock.now < self.scenario.max_sim_s:
+        while not self.tree.done and not self.tree.stuck and self.clock.now < self.scenario.max_sim_s:
             self.talk.release()
             self.tree.tick()
             for leaf in self.tree.running:
@@ -270,11 +270,14 @@ class _Parts:
         violations = check_run(self.spec.root, events_from_messages(self.bus.messages), claimed_done=completed)
         violations += world_violations(self.spec.root, self.tree.done_order, placed)
         faults = faults_from(self.bus.messages)
+        given_up = [leaf.name for leaf in self.tree.leaves.values() if leaf.given_up]
         return {
             "scenario": self.scenario.name,
+            "outcome": self.outcome(completed, given_up),
             "faults": faults,
             "placed": placed,
             "order": list(self.tree.done_order),
+            "given_up": given_up,
             "completed": completed,
             "constraint_violations": len(violations),
             "violation_details": violations,
@@ -284,6 +287,13 @@ class _Parts:
             "warnings": list(self.manager.warnings),
             "report": "",
         }
+
+    def outcome(self, completed: bool, given_up: list[str]) -> str:
+        if completed:
+            return "completed"
+        if self.tree.stuck:
+            return f"stopped: gave up on {', '.join(given_up)} after {self.tree.max_attempts} attempts each; nothing else may run"
+        return f"stopped: not done after {self.scenario.max_sim_s:.0f} simulated seconds (max_sim_s)"
 
     def close(self) -> None:
         for close in reversed(self.closers):

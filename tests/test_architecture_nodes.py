@@ -149,3 +149,27 @@ def test_checker_catches_then_order_or_and_arm_violations():
                                                    E("c", "started"), E("c", "done")]))
     assert any("held the arm" in v for v in check_run(spec, [E("a", "started"), E("b", "started")]))
     assert check_run(spec, [E("a", "started"), E("a", "done")], True)  # claims done but is not
+
+
+class AlwaysFaulty(FakeBehavior):
+    """Raises its fault on every activation, not only the first."""
+
+    def start(self, report_issue):
+        super().start(report_issue)
+        self.fault_fired = False
+
+
+def test_retries_are_bounded_and_an_or_takes_its_other_branch():
+    stubborn = Leaf("a", AlwaysFaulty("a", 5.0, "unreachable"), "PickAndPlace", "a")
+    root = Or("o", [stubborn, leaf("b", 1.0)])
+    tree, bus, done, violations = run(root, {"a": "robot_retry"})
+    assert done and violations == [] and tree.done_order == ["b"]
+    assert stubborn.attempts == tree.max_attempts and stubborn.given_up
+    assert [m.payload["event"] for m in bus.on("a/state")][-1] == "given_up"
+
+
+def test_a_then_whose_leaf_gives_up_is_stuck_not_hung():
+    root = Then("t", [Leaf("a", AlwaysFaulty("a", 1.0, "missed"), "PickAndPlace", "a"), leaf("b")])
+    tree, bus, done, violations = run(root, {"a": "robot_retry"})
+    assert not done and tree.stuck and violations == []
+    assert tree.cycles < 2000 and not tree.leaves["b"].active

@@ -54,6 +54,6 @@ def print_summary(summary: dict) -> None:
     for fault in summary["faults"]:
         print(f"  {fault['object']:<11} {fault['issue']:<12} step {fault['step']}  at {fault['sim_t']:7.2f} s  -> {fault['resolution']}")
     print(f"placed:     {', '.join(summary['placed']) or 'nothing'}")
-    print(f"completed:  {summary['completed']}   constraint violations: {summary['constraint_violations']}")
+    print(f"outcome:    {summary['outcome']}   constraint violations: {summary['constraint_violations']}")
     print(f"time:       {summary['sim_s']:.1f} s simulated, {summary['wall_s']:.1f} s wall")
     print(f"report:     {summary['report']}  (timeline.png, transcript.txt, summary.json)")
