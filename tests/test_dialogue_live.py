@@ -31,10 +31,19 @@ def null_sink():
     if not pulse_running():
         subprocess.run([str(ROOT / "scripts/null_sink.sh"), "start"], check=True, capture_output=True)
         started = True
+        rescan_audio_devices()
     assert pulse_running(), "PulseAudio null sink did not start (see scripts/null_sink.sh)"
     yield "pulse"
     if started:
         subprocess.run([str(ROOT / "scripts/null_sink.sh"), "stop"], capture_output=True)
+
+
+def rescan_audio_devices() -> None:
+    """PortAudio lists devices once, when sounddevice is imported: list them again now that pulse is up."""
+    import sounddevice
+
+    sounddevice._terminate()
+    sounddevice._initialize()
 
 
 class AnswersPlayedIntoTheRoom:

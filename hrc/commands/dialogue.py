@@ -24,17 +24,18 @@ def register(subparsers) -> None:
     check.set_defaults(func=check_command)
 
     draw = commands.add_parser("draw", help="draw a dialogue's state machine to a PNG or SVG")
-    draw.add_argument("issue", help="an issue type (e.g. missed) or a dialogue .yaml file")
+    draw.add_argument("issue", metavar="ISSUE", help="an issue type (e.g. missed) or a dialogue .yaml file")
     draw.add_argument("--out", required=True, help="FILE.png or FILE.svg")
     _add_dialogues_option(draw)
     draw.set_defaults(func=draw_command)
 
     run = commands.add_parser("run", help="run one dialogue with replayed WAV answers or the microphone")
-    run.add_argument("issue", help="an issue type (e.g. missed) or a dialogue .yaml file")
+    run.add_argument("issue", metavar="ISSUE", help="an issue type (e.g. missed) or a dialogue .yaml file")
     run.add_argument("--object", required=True, help="the part the fault is about, e.g. pink_bar")
-    run.add_argument("--answers", default="", help="comma-separated WAV files, the human's answers in order")
+    run.add_argument("--answers", default="", metavar="A.wav,B.wav", help="comma-separated WAV files, the human's answers in order")
     run.add_argument("--mic", action="store_true", help="listen at the microphone and speak the prompts aloud")
     run.add_argument("--device", default=None, help="input device for --mic (name or index, see 'python -m sounddevice')")
+    run.add_argument("--speaker-device", default=None, metavar="DEV", help="output device the prompts are played on with --mic (default: the system's)")
     run.add_argument("--voice", default=None, help="TTS voice (id, name or language; see 'hrc dialogue voices')")
     run.add_argument("--rate", type=int, default=None, help="TTS rate in words per minute")
     run.add_argument("--text-only", action="store_true", help="print the prompts instead of synthesising them")
@@ -126,7 +127,7 @@ def run_command(args) -> int:
     with contextlib.ExitStack() as stack:
         listener = stack.enter_context(_listener(args))
         record = args.record or stack.enter_context(tempfile.TemporaryDirectory(prefix="hrc-prompts-"))
-        speaker = TtsSpeaker(voice=args.voice, rate=args.rate, out_dir=record, live=args.mic,
+        speaker = TtsSpeaker(voice=args.voice, rate=args.rate, out_dir=record, live=args.mic, device=args.speaker_device,
                              text_only=args.text_only, mute=listener.muted if args.mic else None, stream=prompts_out)
         on_turn = None if args.json else _turn_printer(args.text_only)
         result = run_dialogue(config, args.object, speaker, listener, clock=SimClock(), on_turn=on_turn)
