@@ -220,7 +220,7 @@ class _Validator:
         return value
 
     def _state_ref(self, value, states: dict, where: str) -> str:
-        if value not in states:
+        if not isinstance(value, str) or value not in states:
             self.fail(where, f"unknown state {value!r}; use one of the states: {', '.join(states)}")
         return value
 

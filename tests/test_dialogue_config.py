@@ -3,6 +3,8 @@
 import textwrap
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from architecture.errors import InputError
 from architecture.messages import RESOLUTIONS
@@ -147,3 +149,18 @@ def test_two_files_for_one_issue_in_a_folder_is_an_error(tmp_path):
     (tmp_path / "b.yaml").write_text(GOOD)
     with pytest.raises(DialogueConfigError, match="b.yaml: issue 'wrong_part' is also declared by .*a.yaml"):
         DialogueLibrary([tmp_path])
+
+
+JUNK = ["", "[]", "{}", "7", "yes", "null", "[ask, {a: 1}]", "{say: 3}", "'{'", "[[1]]", "true"]
+
+
+@settings(max_examples=300, deadline=None)
+@given(line=st.integers(min_value=0, max_value=GOOD.count("\n") - 1), junk=st.sampled_from(JUNK), keep_key=st.booleans())
+def test_any_damaged_config_is_accepted_or_refused_in_one_line_never_a_crash(line, junk, keep_key):
+    lines = GOOD.splitlines()
+    key, _, _ = lines[line].partition(":")
+    lines[line] = f"{key}: {junk}" if keep_key and ":" in lines[line] else junk
+    try:
+        parse_config("\n".join(lines), "fuzz.yaml")
+    except DialogueConfigError as err:
+        assert "\n" not in str(err) and str(err).startswith("fuzz.yaml: ")
