@@ -315,6 +315,7 @@ class _Validator:
             duplicates = {t for t in triggers if triggers.count(t) > 1}
             if duplicates:
                 self.fail(where, f"has two unconditional transitions for {sorted(duplicates)[0]!r}; keep one")
+            self._check_on_enter(config, name)
             if config.listens(name):
                 for answer in ANSWER_TRIGGERS:
                     if answer not in (t.trigger for t in config.outgoing(name)):
@@ -322,6 +323,19 @@ class _Validator:
         if not config.is_final(config.retry.fallback):
             self.fail("retry fallback", f"state {config.retry.fallback!r} is not a final state; name a state with a resolution and no transitions out")
         self._check_no_silent_loop(config)
+
+    def _check_on_enter(self, config: DialogueConfig, name: str) -> None:
+        """Exactly one callback moves a state on: listen (question), proceed (then), resolve (final)."""
+        on_enter = config.states[name].on_enter
+        if not on_enter:
+            return
+        kind, driver = ("a final state", "resolve") if config.is_final(name) else \
+            ("a question", "listen") if config.listens(name) else ("a 'next' state", "proceed")
+        if driver not in on_enter:
+            self.fail(f"state {name!r} on_enter", f"is {kind}, so it must name {driver!r}; add it after 'say'")
+        for other in {"listen", "proceed", "resolve"} - {driver}:
+            if other in on_enter:
+                self.fail(f"state {name!r} on_enter", f"is {kind}, so {other!r} does not belong there; use {driver!r}")
 
     def _check_no_silent_loop(self, config: DialogueConfig) -> None:
         """A loop of 'next' transitions would talk forever without listening."""

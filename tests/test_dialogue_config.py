@@ -101,6 +101,16 @@ def test_unknown_callback_in_on_enter_is_named():
     assert "state 'ask' on_enter: unknown callback 'dance'" in error_for(text)
 
 
+@pytest.mark.parametrize("state, on_enter, expected", [
+    ("ask", "[say]", "state 'ask' on_enter: is a question, so it must name 'listen'"),
+    ("ask", "[say, resolve, listen]", "state 'ask' on_enter: is a question, so 'resolve' does not belong there"),
+    ("later", "[say, listen]", "state 'later' on_enter: is a final state, so it must name 'resolve'"),
+])
+def test_on_enter_must_move_the_state_on_the_way_its_kind_needs(state, on_enter, expected):
+    anchor = {"ask": 'say: "Is the {colour} one the right part?"', "later": 'say: "I will try again later."'}[state]
+    assert expected in error_for(GOOD.replace(anchor, f"{anchor}\n    on_enter: {on_enter}"))
+
+
 def test_missing_file_is_an_input_error_naming_it(tmp_path):
     with pytest.raises(DialogueConfigError, match="nothing.yaml: no such dialogue file"):
         load_config(tmp_path / "nothing.yaml")

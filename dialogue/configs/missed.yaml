@@ -1,5 +1,7 @@
 # The gripper closed but the part is not in it (steps 1-4).  Figure 3:
 # "should I do it?" yes -> the human puts the part back, the robot retries.
+# on_enter names each state's callbacks: say, then listen (a question),
+# proceed (go on without an answer) or resolve (a final state).
 issue: missed
 description: The gripper closed on nothing; the part is not in the hand.
 initial: should_i
@@ -12,20 +14,26 @@ retry:
 states:
   should_i:
     say: "I missed the {part}. Should I try to pick it up again?"
+    on_enter: [say, listen]
   put_back:
     say: "Please put the {part} back where it was. I will try again later."
     resolution: robot_retry
+    on_enter: [say, resolve]
   will_you:
     say: "Will you place the {part} yourself?"
+    on_enter: [say, listen]
   thank:
     say: "Thank you. I will leave the {part} to you."
     resolution: human_finish
+    on_enter: [say, resolve]
   later:
     say: "All right. I will try again later."
     resolution: robot_retry
+    on_enter: [say, resolve]
   gave_up:
     say: "I did not get a clear answer. I will try again later."
     resolution: robot_retry
+    on_enter: [say, resolve]
 transitions:
   - {trigger: yes, source: should_i, dest: put_back}
   - {trigger: no, source: should_i, dest: will_you}
