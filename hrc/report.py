@@ -69,6 +69,9 @@ class Report:
         shutil.copyfile(wav, target)
         return str(target.relative_to(self.path))
 
+    def discard(self) -> None:
+        shutil.rmtree(self.path, ignore_errors=True)
+
     def finish(self) -> Path:
         """The run is complete: make the report visible under its final name."""
         if self.final.exists():

@@ -94,6 +94,9 @@ class RunOptions:
     device: str | int | None = None
     quiet: bool = False
     runs_dir: str = "runs"
+    #: stands in for the human at the microphone (tests play answers into the room with it);
+    #: called with the run's microphone listener, returns the listener the dialogue uses
+    human_at_mic: object = None
 
 
 @dataclass
@@ -106,7 +109,7 @@ class RunResult:
 class Progress:
     """Prints what happens as it happens: node, step, simulated time, and the dialogue."""
 
-    def __init__(self, bus, clock, stream=sys.stdout, enabled: bool = True) -> None:
+    def __init__(self, bus, clock, stream=None, enabled: bool = True) -> None:
         self.clock = clock
         self.stream = stream
         self.enabled = enabled
@@ -119,7 +122,7 @@ class Progress:
 
     def line(self, text: str) -> None:
         if self.enabled:
-            print(f"[{self.clock.now:7.2f} s] {text}", file=self.stream, flush=True)
+            print(f"[{self.clock.now:7.2f} s] {text}", file=self.stream or sys.stdout, flush=True)
 
     def step(self, leaf: str, step: int) -> None:
         if self.enabled and (leaf, step) != self.last_step and step > 0:
@@ -152,7 +155,11 @@ class ScenarioRun:
     def execute(self) -> RunResult:
         wall0 = time.perf_counter()
         report = Report(self.options.out, self.options.runs_dir)
-        parts = _Parts(self.scenario, self.options, report)
+        try:
+            parts = _Parts(self.scenario, self.options, report)
+        except BaseException:
+            report.discard()  # nothing ran: no report at all
+            raise
         try:
             parts.progress.line(f"scenario {self.scenario.name}: tree {self.scenario.tree.name}, "
                                 f"{'microphone' if self.options.mic else 'replayed audio'} answers")
@@ -165,6 +172,7 @@ class ScenarioRun:
             draw_timeline(parts.bus.messages, [l.name for l in parts.spec.root.leaves()], report.file("timeline.png"),
                           title=f"{self.scenario.name}: {'completed' if completed else 'not completed'}", end_t=parts.clock.now)
             summary["report"] = str(report.final)
+            summary["expected"] = compare_with_expectations(summary, self.scenario.expect)
             report.write_json("summary.json", summary)
         finally:
             parts.close()
@@ -189,6 +197,7 @@ class _Parts:
         self.scenario = scenario
         self.report = report
         self.closers = []
+        self.microphone = None
         self.world = World.load(scenario.scene, gui=options.gui)
         self.closers.append(self.world.close)
         self.spec = load_tree_spec(scenario.tree, objects=self.world.parts)
@@ -210,7 +219,8 @@ class _Parts:
         self.closers.append(self.recognizer.close)
         self.listener = self._listener(options)
         speaker = TtsSpeaker(voice=scenario.robot_voice, rate=scenario.robot_rate, out_dir=report.file("audio/prompts"),
-                             live=options.mic, device=options.device, mute=getattr(self.listener, "muted", None))
+                             live=options.mic, device=options.device,
+                             mute=self.microphone.muted if options.mic else None)
         library = DialogueLibrary(extra_dirs=[scenario.dialogues] if scenario.dialogues else [])
         self.talk = DialogueTimeline(self.bus, self.clock)
         self.manager = DialogueManager(self.talk, library, speaker, self.listener, self.talk.talk_clock)
@@ -223,7 +233,8 @@ class _Parts:
 
             listener = MicrophoneListener(options.device, recognizer=self.recognizer).open()
             self.closers.append(listener.close)
-            return listener
+            self.microphone = listener
+            return options.human_at_mic(listener, self.scenario) if options.human_at_mic else listener
         from .answers import ScriptedAnswers
 
         return ScriptedAnswers(self.bus, self.scenario.answers, self.recognizer, self.report.file("audio/answers"))
@@ -283,6 +294,7 @@ class _Parts:
             "violation_details": violations,
             "wall_s": round(wall_s, 2),
             "sim_s": round(self.clock.now, 2),
+            "not_understood": sum(t["heard"] == "not_understood" for session in self.manager.sessions for t in session["turns"]),
             "snapshots": self.snapshots,
             "warnings": list(self.manager.warnings),
             "report": "",
@@ -317,6 +329,21 @@ def faults_from(messages) -> list[dict]:
                            "sim_t": round(issue.sim_t, 2), "resolved_sim_t": round(m.sim_t, 2),
                            "turns": m.payload.get("turns")})
     return faults
+
+
+def compare_with_expectations(summary: dict, expect: dict) -> dict:
+    """How the run differs from what its scenario says a correct run shows."""
+    differences = []
+    if "faults" in expect:
+        seen = [[f["object"], f["issue"], f["resolution"]] for f in summary["faults"]]
+        if seen != [list(f) for f in expect["faults"]]:
+            differences.append(f"faults: expected {expect['faults']}, got {seen}")
+    for key in ("placed", "given_up"):
+        if key in expect and sorted(expect[key]) != sorted(summary[key]):
+            differences.append(f"{key}: expected {sorted(expect[key])}, got {sorted(summary[key])}")
+    if "not_understood" in expect and expect["not_understood"] != summary["not_understood"]:
+        differences.append(f"not_understood: expected {expect['not_understood']}, got {summary['not_understood']}")
+    return {"checked": bool(expect), "met": not differences, "differences": differences}
 
 
 def world_violations(root: NodeSpec, done_order: list[str], placed: list[str]) -> list[str]:

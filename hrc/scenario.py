@@ -10,6 +10,7 @@ and what the human answers.  Validated with errors naming file and field.
     answers:                              # spoken answers, per fault, in order
       - {object: pink_bar, issue: dropped, say: [no, yes], voice: en-us+f3}
       - {object: blue_leg, issue: missed, wav: [../../audio_fixtures/yes_us_150.wav]}
+      - {object: purple_top, issue: unreachable, say: [no, no], times: 4}   # each of 4 attempts
     expect:                               # optional: what a correct run shows
       faults: [[pink_bar, dropped, human_finish], ...]
       placed: [green_leg, pink_bar]
@@ -23,13 +24,14 @@ from pathlib import Path
 from architecture.errors import InputError
 from architecture.messages import RESOLUTIONS
 from architecture.yaml_lines import fields, line_of, load_yaml_with_lines
+from dialogue.audio_source import read_wav
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = REPO / "data" / "scenarios"
 DEFAULT_SCENARIO = SCENARIOS / "paper.yaml"
 TOP_FIELDS = {"name", "description", "tree", "scene", "robot_voice", "robot_rate", "cycle_s", "max_sim_s",
               "human", "answers", "expect", "dialogues", "needs_human"}
-ANSWER_FIELDS = {"object", "issue", "say", "wav", "voice", "rate"}
+ANSWER_FIELDS = {"object", "issue", "say", "wav", "voice", "rate", "times"}
 
 
 class ScenarioError(InputError):
@@ -115,7 +117,7 @@ class _Parser:
             cycle_s=self.number(values, "cycle_s", float, 0.05),
             max_sim_s=self.number(values, "max_sim_s", float, 900.0),
             human=self.human(values.get("human", [])),
-            answers=[self.fault_answers(item, i) for i, item in enumerate(values.get("answers") or [])],
+            answers=[fault for i, item in enumerate(values.get("answers") or []) for fault in self.fault_answers(item, i)],
             dialogues=self.file(values["dialogues"], "dialogues", folder=True) if values.get("dialogues") else None,
             needs_human=values.get("needs_human"),
             expect=fields(values.get("expect") or {}),
@@ -147,7 +149,7 @@ class _Parser:
             raise self.fail("human", "must be a list of rules like {when: {object: ..., step: ...}, do: ...}")
         return [_plain(rule) for rule in rules]
 
-    def fault_answers(self, item, index: int) -> FaultAnswers:
+    def fault_answers(self, item, index: int) -> list[FaultAnswers]:
         where = f"answers[{index}]"
         if not isinstance(item, dict):
             raise self.fail(where, "must be a mapping with object, issue and say or wav")
@@ -166,12 +168,19 @@ class _Parser:
             path = (self.base / wav).resolve()
             if not path.is_file():
                 raise self.fail(f"{where}.wav", f"{wav} does not exist (paths are relative to the scenario file)", line)
+            try:
+                read_wav(path)
+            except InputError as err:
+                raise self.fail(f"{where}.wav", str(err), line) from None
             answers.append(SpokenAnswer(wav=path))
         for text in self.strings(values.get("say", []), f"{where}.say", line):
             answers.append(SpokenAnswer(text=text, voice=voice, rate=rate))
         if "wav" in values and "say" in values:
             raise self.fail(where, "give either wav or say, not both", line)
-        return FaultAnswers(values["object"], values["issue"], answers)
+        times = values.get("times", 1)
+        if not isinstance(times, int) or isinstance(times, bool) or times < 1:
+            raise self.fail(f"{where}.times", f"{times!r}: how many times this fault gets these answers (1 or more)", line)
+        return [FaultAnswers(values["object"], values["issue"], answers) for _ in range(times)]
 
     def strings(self, value, where: str, line) -> list[str]:
         items = value if isinstance(value, list) else [value]

@@ -56,4 +56,7 @@ def print_summary(summary: dict) -> None:
     print(f"placed:     {', '.join(summary['placed']) or 'nothing'}")
     print(f"outcome:    {summary['outcome']}   constraint violations: {summary['constraint_violations']}")
     print(f"time:       {summary['sim_s']:.1f} s simulated, {summary['wall_s']:.1f} s wall")
+    expected = summary.get("expected", {})
+    if expected.get("checked"):
+        print(f"expected:   {'met' if expected['met'] else 'NOT met: ' + '; '.join(expected['differences'])}")
     print(f"report:     {summary['report']}  (timeline.png, transcript.txt, summary.json)")

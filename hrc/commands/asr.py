@@ -1,0 +1,83 @@
+"""``hrc asr eval|calibrate|decode``: the yes/no recogniser on clips."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from architecture.errors import InputError
+
+
+def register(subparsers) -> None:
+    asr = subparsers.add_parser("asr", help="the yes/no speech recogniser: evaluate, calibrate, decode")
+    commands = asr.add_subparsers(dest="asr_command", metavar="ASR_COMMAND", required=True)
+
+    evaluate = commands.add_parser("eval", help="score the recogniser on a folder of labelled clips")
+    evaluate.add_argument("dir", help="folder with yes/ and no/ subfolders; any other subfolder holds clips to reject")
+    evaluate.add_argument("--grammar", choices=("rejecting", "plain"), default="rejecting",
+                          help="rejecting (default) or plain, the paper's 'yes | no' with no rejection")
+    evaluate.add_argument("--part", choices=("all", "calibration", "report"), default="all",
+                          help="only the clips of one half of the speakers (default all)")
+    evaluate.add_argument("--json", action="store_true", help="print the figures as JSON")
+    evaluate.set_defaults(func=run_eval)
+
+    calibrate = commands.add_parser("calibrate", help="learn the decision numbers from the calibration speakers")
+    calibrate.add_argument("dir", help="folder with yes/ and no/ subfolders and folders of clips to reject")
+    calibrate.add_argument("--out", default=None, help="where to write the calibration (default: the shipped file)")
+    calibrate.add_argument("--max-false-accept", type=float, default=0.03,
+                           help="false-accept target on out-of-fold predictions (default 0.03)")
+    calibrate.set_defaults(func=run_calibrate)
+
+    decode = commands.add_parser("decode", help="what the recogniser hears in WAV files")
+    decode.add_argument("wavs", nargs="+", help="WAV files (any rate, mono)")
+    decode.add_argument("--grammar", choices=("rejecting", "plain"), default="rejecting")
+    decode.set_defaults(func=run_decode)
+
+
+def run_eval(args) -> int:
+    from dialogue.asr import YesNoRecognizer
+    from dialogue.asr_eval import evaluate, format_table, labelled_clips, stderr_progress
+
+    clips = labelled_clips(args.dir, args.part)
+    with YesNoRecognizer(grammar=args.grammar) as recognizer:
+        report = evaluate(clips, recognizer, stderr_progress(f"asr eval ({args.grammar})"))
+    report = {"grammar": args.grammar, "part": args.part, **report}
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    print(f"grammar {args.grammar}, part {args.part}: {report['clips']} clips")
+    print(f"accuracy {report['accuracy']}  false_accept {report['false_accept']}  ms_per_clip {report['ms_per_clip']}")
+    for folder, rate in report["false_accept_by_folder"].items():
+        print(f"  false accepts in {folder}/: {rate}")
+    print(format_table(report))
+    return 0
+
+
+def run_calibrate(args) -> int:
+    from dialogue.asr import CALIBRATION_FILE, Calibration
+    from dialogue.asr_calibration import calibrate, clip_features
+    from dialogue.asr_eval import stderr_progress
+
+    if not 0 < args.max_false_accept < 1:
+        raise InputError(f"--max-false-accept {args.max_false_accept}: give a rate between 0 and 1, e.g. 0.03")
+    base = Calibration.load()
+    rows = clip_features(args.dir, base, stderr_progress("asr calibrate"))
+    calibration, summary = calibrate(rows, base, args.max_false_accept,
+                                     source=f"hrc asr calibrate on the calibration speakers of {Path(args.dir).name}")
+    out = Path(args.out) if args.out else CALIBRATION_FILE
+    calibration.save(out)
+    print(json.dumps({"written": str(out), **summary}, indent=2))
+    return 0
+
+
+def run_decode(args) -> int:
+    from dialogue.asr import YesNoRecognizer
+    from dialogue.audio_source import read_wav
+
+    pcms = [(path, read_wav(path)) for path in args.wavs]
+    with YesNoRecognizer(grammar=args.grammar) as recognizer:
+        for path, pcm in pcms:
+            answer = recognizer.decode(pcm)
+            print(f"{path}: {answer.word} (confidence {answer.confidence:.2f}, heard {answer.heard!r}, "
+                  f"{answer.timings.get('recognise_ms', 0):.0f} ms)")
+    return 0

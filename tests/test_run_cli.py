@@ -1,0 +1,112 @@
+"""``hrc run``: bad input gets one line and exit 2; a failed run leaves no
+report that looks complete."""
+
+from pathlib import Path
+
+import pytest
+
+from hrc.cli import main
+from hrc.scenario import DEFAULT_SCENARIO, load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def write(tmp_path, text, name="s.yaml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def one_error_line(capsys):
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    return err
+
+
+def tree_line():
+    return f"tree: {ROOT / 'data/trees/eket.yaml'}\n"
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("name: x\n", "tree: missing"),
+    ("tree: nowhere.yaml\n", "tree: nowhere.yaml does not exist"),
+    ("{tree: [\n", "YAML syntax error"),
+    ("TREE\nanswers: [{object: pink_bar, issue: dropped, wav: [gone.wav]}]\n", "answers[0].wav: gone.wav does not exist"),
+    ("TREE\nanswers: [{object: pink_bar}]\n", "answers[0].issue: missing"),
+    ("TREE\nspeed: 3\n", "speed: unknown field"),
+    ("TREE\ncycle_s: fast\n", "cycle_s: 'fast' is not a number"),
+    ("TREE\nanswers: [{object: pink_bar, issue: dropped, say: [yes], times: 0}]\n", "times"),
+])
+def test_bad_scenarios(tmp_path, capsys, text, expected):
+    path = write(tmp_path, text.replace("TREE\n", tree_line()))
+    assert main(["run", str(path)]) == 2
+    err = one_error_line(capsys)
+    assert str(path) in err and expected in err
+
+
+def test_missing_scenario_file(tmp_path, capsys):
+    assert main(["run", str(tmp_path / "none.yaml")]) == 2
+    assert "no such scenario file" in one_error_line(capsys)
+
+
+def test_invalid_tree_named_by_the_scenario(tmp_path, capsys):
+    tree = write(tmp_path, "root: {type: XOR, name: r}\n", "tree.yaml")
+    path = write(tmp_path, f"tree: {tree}\n")
+    assert main(["run", str(path)]) == 2
+    assert "unknown node type 'XOR'" in one_error_line(capsys)
+
+
+def test_invalid_scene_named_by_the_scenario(tmp_path, capsys):
+    scene = write(tmp_path, "parts: {pink_bar: {size: [1, 2]}}\n", "scene.yaml")
+    path = write(tmp_path, tree_line() + f"scene: {scene}\n")
+    assert main(["run", str(path), "--out", str(tmp_path / "r")]) == 2
+    assert str(scene) in one_error_line(capsys)
+    assert not (tmp_path / "r").exists()
+
+
+def test_an_unreadable_wav_answer(tmp_path, capsys):
+    bad = write(tmp_path, "not a wav", "bad.wav")
+    path = write(tmp_path, tree_line() + f"answers: [{{object: pink_bar, issue: dropped, wav: [{bad}]}}]\n")
+    assert main(["run", str(path), "--out", str(tmp_path / "r")]) == 2
+    assert "bad.wav" in one_error_line(capsys)
+    assert not (tmp_path / "r").exists()
+
+
+def test_mic_with_a_missing_device(tmp_path, capsys):
+    assert main(["run", "--mic", "--device", "no-such-microphone", "--out", str(tmp_path / "r")]) == 2
+    err = one_error_line(capsys)
+    assert "no-such-microphone" in err and "--device" in err
+    assert not (tmp_path / "r").exists()
+
+
+def test_gui_without_a_display(monkeypatch, capsys):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    assert main(["run", "--gui"]) == 2
+    assert "no display" in one_error_line(capsys)
+
+
+def test_an_interrupted_run_leaves_no_complete_looking_report(tmp_path, monkeypatch):
+    from architecture.tree import TaskTree
+
+    ticks = {"n": 0}
+    original = TaskTree.tick
+
+    def interrupted(self):
+        ticks["n"] += 1
+        if ticks["n"] == 40:
+            raise KeyboardInterrupt
+        return original(self)
+
+    monkeypatch.setattr(TaskTree, "tick", interrupted)
+    out = tmp_path / "report"
+    assert main(["run", "--out", str(out)]) == 130
+    assert not out.exists()
+    partial = tmp_path / ".report.partial"
+    assert partial.is_dir() and not (partial / "summary.json").exists()
+
+
+def test_shipped_scenarios_load():
+    names = sorted(p.stem for p in DEFAULT_SCENARIO.parent.glob("*.yaml"))
+    assert {"paper", "all_no", "unrecognised", "purple_taken"} <= set(names)
+    for name in names:
+        assert load_scenario(DEFAULT_SCENARIO.parent / f"{name}.yaml").tree.is_file()
