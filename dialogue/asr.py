@@ -46,8 +46,6 @@ ANSWER_FORMS = {"yes": YES, "yeah": YES, "no": NO, "nope": NO}
 PLAIN = "plain"
 REJECTING = "rejecting"
 GRAMMARS = (REJECTING, PLAIN)
-PHONES = ("AA AE AH AO AW AY B CH D DH EH ER EY F G HH IH IY JH K L M N NG OW OY "
-          "P R S SH T TH UH UW V W Y Z ZH").split()
 
 
 @dataclass
@@ -55,12 +53,12 @@ class Calibration:
     """What was learned on the calibration speakers; see asr_calibration.yaml."""
 
     energy_gate_dbfs: float = -45.0
-    garbage_entry_prob: float = 1e-20
+    trim_relative_db: float = 35.0
+    trim_margin_s: float = 0.2
     garbage_words: list[str] = field(default_factory=list)
     garbage_word_prob: float = 1e-6
     features: list[str] = field(default_factory=lambda: ["word_ascore"])
-    weights: list[float] = field(default_factory=lambda: [0.3])
-    bias: float = 8.0
+    models: dict = field(default_factory=lambda: {w: {"weights": [0.3], "bias": 7.5} for w in (YES, NO)})
     threshold: float = 0.5
     source: str = "defaults"
 
@@ -77,8 +75,10 @@ class Calibration:
         tmp.write_text(header + yaml.safe_dump(self.__dict__, sort_keys=False, width=100))
         tmp.replace(path)
 
-    def probability(self, features: dict) -> float:
-        z = self.bias + sum(w * features[name] for name, w in zip(self.features, self.weights))
+    def probability(self, word: str, features: dict) -> float:
+        """How likely the clip really is ``word``, from the decoder's scores."""
+        model = self.models[word]
+        z = model["bias"] + sum(w * features[name] for name, w in zip(self.features, model["weights"]))
         return 1.0 / (1.0 + math.exp(-max(-50.0, min(50.0, z))))
 
 
@@ -94,29 +94,54 @@ def loudest_frame_dbfs(pcm: np.ndarray) -> float:
 
 # ---------------------------------------------------------------- in the worker
 
+def trim_to_speech(pcm: np.ndarray, relative_db: float, margin_s: float) -> np.ndarray:
+    """Keep the loud part and a margin: decoding silence costs time, not accuracy."""
+    n = len(pcm) // 160
+    if n == 0:
+        return pcm
+    power = np.mean(pcm[: n * 160].astype(np.float64).reshape(n, 160) ** 2, axis=1)
+    level = 10 * np.log10(power + 1.0)
+    loud = np.flatnonzero(level >= level.max() - relative_db)
+    margin = int(margin_s * 100)
+    start, stop = max(0, loud[0] - margin), min(n, loud[-1] + 1 + margin)
+    return pcm[start * 160: stop * 160]
+
+
+def _new_decoder(bestpath: bool):
+    import pocketsphinx
+
+    model = pocketsphinx.get_model_path()
+    return pocketsphinx.Decoder(hmm=f"{model}/en-us/en-us", dict=f"{model}/en-us/cmudict-en-us.dict",
+                                lm=None, logfn="/dev/null", bestpath=bestpath)
+
+
 class DecoderCore:
-    """The PocketSphinx decoder and its searches; lives in the worker process."""
+    """The PocketSphinx decoders and their searches; lives in the worker process.
+
+    Two decoders, because the two jobs want opposite settings:
+    ``decoder`` (bestpath off, so it cannot hang in a lattice search) finds
+    the best answer word and aligns its phones; ``competitor`` (bestpath on,
+    no loops in its grammar) lets the answer words compete with common
+    English words and gives the answer's lattice posterior.  Scores are only
+    compared within one search: PocketSphinx normalises them per frame by
+    the best active senone, so two searches' scores are not on one scale.
+    """
 
     def __init__(self, calibration: Calibration) -> None:
-        import pocketsphinx
-
-        model = pocketsphinx.get_model_path()
-        self.decoder = pocketsphinx.Decoder(
-            hmm=f"{model}/en-us/en-us", dict=f"{model}/en-us/cmudict-en-us.dict",
-            lm=None, logfn="/dev/null", bestpath=False)
+        self.calibration = calibration
+        self.decoder = _new_decoder(bestpath=False)
+        self.competitor = _new_decoder(bestpath=True)
         self.logmath = self.decoder.get_logmath()
-        self._add_phone_words()
-        self.garbage_words = [w for w in calibration.garbage_words if self.decoder.lookup_word(w)]
-        self._add_search(PLAIN, [(0, 1, 0.5, "yes"), (0, 1, 0.5, "no")])
-        self._add_search("answers", self._answer_transitions(1.0))
-        self._add_search("garbage", self._garbage_transitions(calibration))
+        self.garbage_words = [w for w in calibration.garbage_words
+                              if w not in ANSWER_FORMS and self.competitor.lookup_word(w)]
+        self._add_search(self.decoder, PLAIN, [(0, 1, 0.5, "yes"), (0, 1, 0.5, "no")])
+        self._add_search(self.decoder, "answers", self._answer_transitions(1.0))
+        self._add_search(self.competitor, "garbage", self._garbage_transitions(calibration))
+        self.competitor.activate_search("garbage")
 
-    def _add_phone_words(self) -> None:
-        for i, phone in enumerate(PHONES):
-            self.decoder.add_word(f"ph_{phone.lower()}", phone, update=i == len(PHONES) - 1)
-
-    def _add_search(self, name: str, transitions: list) -> None:
-        self.decoder.add_fsg(name, self.decoder.create_fsg(name, 0, 1, transitions))
+    @staticmethod
+    def _add_search(decoder, name: str, transitions: list) -> None:
+        decoder.add_fsg(name, decoder.create_fsg(name, 0, 1, transitions))
 
     @staticmethod
     def _answer_transitions(mass: float) -> list:
@@ -124,23 +149,24 @@ class DecoderCore:
         return [(0, 1, mass * p, word) for word, p in share.items()]
 
     def _garbage_transitions(self, cal: Calibration) -> list:
-        """Answers, garbage words, and a phone loop entered with a tiny probability."""
+        """The answer forms beside common words, each word with a small prior."""
         words = self.garbage_words
-        word_mass = cal.garbage_word_prob * len(words)
-        t = self._answer_transitions(1.0 - word_mass - cal.garbage_entry_prob)
-        t += [(0, 1, cal.garbage_word_prob, w) for w in words]
-        t.append((0, 2, cal.garbage_entry_prob))
-        t += [(2, 3, 1.0 / len(PHONES), f"ph_{p.lower()}") for p in PHONES]
-        t += [(3, 2, 0.5), (3, 1, 0.5)]
-        return t
+        t = self._answer_transitions(1.0 - cal.garbage_word_prob * len(words))
+        return t + [(0, 1, cal.garbage_word_prob, w) for w in words]
 
-    def _run(self, search: str, pcm: bytes) -> tuple:
-        d = self.decoder
-        d.activate_search(search)
+    @staticmethod
+    def _decode(d, pcm: bytes) -> None:
+        """One whole utterance from a fresh feature state (no history leaks in)."""
         d.reinit_feat()
         d.start_utt()
         d.process_raw(pcm, full_utt=True)
         d.end_utt()
+
+    def _run(self, search: str, pcm: bytes, decoder=None) -> tuple:
+        d = decoder or self.decoder
+        if decoder is None:
+            d.activate_search(search)
+        self._decode(d, pcm)
         hyp = d.hyp()
         if hyp is None:
             return None, None, d.n_frames(), []
@@ -156,25 +182,52 @@ class DecoderCore:
             hyp, _, n, _ = self._run(PLAIN, pcm)
             return {"hyp": hyp, "word": ANSWER_FORMS.get(hyp or ""), "frames": n,
                     "decode_ms": 1000 * (time.perf_counter() - t0)}
+        cal = self.calibration
+        pcm = trim_to_speech(np.frombuffer(pcm, dtype=np.int16), cal.trim_relative_db, cal.trim_margin_s).tobytes()
         hyp, score, n, segs = self._run("answers", pcm)
         result = {"hyp": hyp, "word": ANSWER_FORMS.get(hyp or ""), "frames": n}
-        if result["word"] is None:
-            result["decode_ms"] = 1000 * (time.perf_counter() - t0)
-            return result
-        ghyp, gscore, _, _ = self._run("garbage", pcm)
-        word_seg = next(s for s in segs if s[0] in ANSWER_FORMS)
-        word_frames = word_seg[2] - word_seg[1] + 1
-        result.update(
-            garbage_hyp=ghyp,
-            features={
-                "word_ascore": word_seg[3] / word_frames,
-                "word_frames": word_frames / 100.0,
-                "utt_score": score / max(n, 1),
-                "garbage_margin": ((score - gscore) / max(n, 1)) if gscore is not None else 0.0,
-                "garbage_won": 0.0 if ghyp in ANSWER_FORMS else 1.0,
-            },
-            decode_ms=1000 * (time.perf_counter() - t0))
+        if result["word"] is not None:
+            features = self._word_features(segs, score, n)
+            features.update(self._phone_features(pcm))
+            features.update(self._competitor_features(pcm, result))
+            result["features"] = features
+        result["decode_ms"] = 1000 * (time.perf_counter() - t0)
         return result
+
+    @staticmethod
+    def _word_features(segs: list, score: float, n: int) -> dict:
+        word = next(s for s in segs if s[0] in ANSWER_FORMS)
+        frames = word[2] - word[1] + 1
+        return {"word_ascore": word[3] / frames, "word_frames": frames / 100.0, "utt_score": score / max(n, 1)}
+
+    def _phone_features(self, pcm: bytes) -> dict:
+        """A second, phone-level alignment of the answer: a forced fit shows as
+        a phone squeezed to its minimum length or scoring far below the rest
+        ("go" aligned as "no" gives N three frames)."""
+        d = self.decoder
+        try:
+            d.set_alignment()
+            self._decode(d, pcm)               # hyp() in alignment mode crashes: not asked
+            phones = [ph for word in d.get_alignment() if word.name in ANSWER_FORMS for ph in word]
+        except RuntimeError:                   # the alignment pass can fail to end
+            phones = []
+        if not phones:
+            return {"first_phone_frames": 0.0, "first_phone_score": -100.0, "worst_phone_score": -100.0,
+                    "shortest_phone_frames": 0.0, "aligned": 0.0}
+        per_frame = [ph.score / max(ph.duration, 1) for ph in phones]
+        return {"first_phone_frames": phones[0].duration / 100.0, "first_phone_score": per_frame[0],
+                "worst_phone_score": min(per_frame), "shortest_phone_frames": min(ph.duration for ph in phones) / 100.0,
+                "aligned": 1.0}
+
+    def _competitor_features(self, pcm: bytes, result: dict) -> dict:
+        """How sure the lattice is of this answer when common words may win instead."""
+        hyp, _, _, _ = self._run("garbage", pcm, decoder=self.competitor)
+        posterior = self.competitor.hyp().prob if hyp else 0.5
+        posterior = min(max(posterior, 1e-4), 1 - 1e-4)
+        logit = math.log(posterior / (1 - posterior))
+        same = ANSWER_FORMS.get(hyp or "") == result["word"]
+        result["garbage_hyp"] = hyp
+        return {"competitor_logit": logit if same else -logit, "competitor_won": 0.0 if same else 1.0}
 
 
 def serve(reader, writer) -> None:
@@ -343,8 +396,9 @@ class YesNoRecognizer:
             return self._answer(NOT_UNDERSTOOD, 0.5, result["hyp"] or "", t0, audio_s, timings, gate="no_match")
         if self.grammar == PLAIN:
             return self._answer(result["word"], 1.0, result["hyp"], t0, audio_s, timings)
-        p = self.calibration.probability(result["features"])
-        timings["features"] = {k: round(v, 3) for k, v in result["features"].items()}
+        features = dict(result["features"], level=level)
+        p = self.calibration.probability(result["word"], features)
+        timings["features"] = {k: round(v, 3) for k, v in features.items()}
         if p < self.calibration.threshold:
             return self._answer(NOT_UNDERSTOOD, 1.0 - p, result["hyp"], t0, audio_s, timings, gate="confidence")
         return self._answer(result["word"], p, result["hyp"], t0, audio_s, timings)

@@ -179,8 +179,8 @@ class MicrophoneSource:
 
 def describe_missing_device(device, err: Exception) -> str:
     name = "the default input device" if device is None else f"input device {device!r}"
-    return (f"{name} cannot be opened ({err}); choose one with --device "
-            "(see 'hrc talk --list-devices'), e.g. --device pulse")
+    return (f"{name} cannot be opened ({err}); choose an input device with --device "
+            "(see 'hrc talk --list-devices'; scripts/null_sink.sh start provides 'pulse' without a sound card)")
 
 
 def input_devices() -> list[dict]:

@@ -1,0 +1,133 @@
+"""Learn the recogniser's decision numbers from real recordings.
+
+For each answer word the decoder proposes, a logistic model over
+PocketSphinx's own scores says how likely it is that the clip really is
+that word; the threshold is chosen on out-of-fold predictions (folds by
+speaker) so that false accepts stay under a target, not on the fit's own
+optimism.  Only the calibration part of the speakers is used; the report
+part stays unseen for ``hrc asr eval --part report`` and the benchmark.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import replace
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .answers import NO, YES
+from .asr import Calibration, DecoderCore, REJECTING, loudest_frame_dbfs
+from .asr_eval import CALIBRATION, expected_word, labelled_clips, speaker_of
+from .audio_source import read_wav
+
+FEATURES = ["word_ascore", "word_frames", "utt_score", "first_phone_frames", "first_phone_score",
+            "worst_phone_score", "shortest_phone_frames", "aligned", "competitor_logit", "competitor_won", "level"]
+FOLDS = 5
+
+
+def clip_features(root: str | Path, base: Calibration, progress: Callable[[int, int], None] | None = None) -> list[dict]:
+    """Decode every calibration clip once; one row of scores per clip."""
+    clips = labelled_clips(root, CALIBRATION)
+    core = DecoderCore(base)
+    rows, total = [], sum(len(p) for p in clips.values())
+    for folder, paths in clips.items():
+        for path in paths:
+            pcm = read_wav(path)
+            level = loudest_frame_dbfs(pcm)
+            row = {"folder": folder, "speaker": speaker_of(path), "level": level, "word": None}
+            if level >= base.energy_gate_dbfs:
+                result = core.analyse(pcm.tobytes(), REJECTING)
+                row["word"] = result["word"]
+                row.update(result.get("features", {}))
+            rows.append(row)
+            if progress:
+                progress(len(rows), total)
+    return rows
+
+
+def fit_logistic(x: np.ndarray, y: np.ndarray, l2: float = 1.0) -> tuple[np.ndarray, float]:
+    """Newton's method on standardised features; weights returned in raw units."""
+    mean, scale = x.mean(axis=0), x.std(axis=0) + 1e-9
+    z = np.c_[(x - mean) / scale, np.ones(len(x))]
+    w = np.zeros(z.shape[1])
+    penalty = l2 * np.diag(np.r_[np.ones(z.shape[1] - 1), 0.0])
+    for _ in range(100):
+        p = 1 / (1 + np.exp(-np.clip(z @ w, -50, 50)))
+        gradient = z.T @ (p - y) + penalty @ w
+        hessian = (z * (p * (1 - p))[:, None]).T @ z + penalty + 1e-9 * np.eye(len(w))
+        step = np.linalg.solve(hessian, gradient)
+        w -= step
+        if np.abs(step).max() < 1e-8:
+            break
+    weights = w[:-1] / scale
+    return weights, float(w[-1] - np.sum(w[:-1] * mean / scale))
+
+
+def _fold(speaker: str) -> int:
+    return hashlib.sha256(("fold:" + speaker).encode()).digest()[0] % FOLDS
+
+
+def _models(rows: list[dict], l2: float) -> dict:
+    models = {}
+    for word in (YES, NO):
+        chosen = [r for r in rows if r["word"] == word]
+        x = np.array([[r[f] for f in FEATURES] for r in chosen])
+        y = np.array([1.0 if r["folder"] == word else 0.0 for r in chosen])
+        models[word] = fit_logistic(x, y, l2)
+    return models
+
+
+def _probability(model: tuple, row: dict) -> float:
+    weights, bias = model
+    z = bias + float(np.dot(weights, [row[f] for f in FEATURES]))
+    return 1 / (1 + math.exp(-max(-50.0, min(50.0, z))))
+
+
+def out_of_fold(rows: list[dict], l2: float) -> list[float | None]:
+    """Each clip scored by models that never saw its speaker."""
+    scores: list[float | None] = [None] * len(rows)
+    for k in range(FOLDS):
+        train = [r for r in rows if _fold(r["speaker"]) != k]
+        models = _models(train, l2)
+        for i, r in enumerate(rows):
+            if _fold(r["speaker"]) == k and r["word"] is not None:
+                scores[i] = _probability(models[r["word"]], r)
+    return scores
+
+
+def rates(rows: list[dict], scores: list, threshold: float) -> tuple[float, float]:
+    """(accuracy on answer clips, false accepts on the others) at a threshold."""
+    right = n_answers = accepted = n_rejects = 0
+    for r, s in zip(rows, scores):
+        hit = s is not None and s >= threshold
+        if expected_word(r["folder"]):
+            n_answers += 1
+            right += hit and r["word"] == r["folder"]
+        else:
+            n_rejects += 1
+            accepted += hit
+    return right / max(n_answers, 1), accepted / max(n_rejects, 1)
+
+
+def choose_threshold(rows: list[dict], scores: list, max_false_accept: float) -> float:
+    """The lowest threshold (most accuracy) whose false accepts stay under the target."""
+    for threshold in np.round(np.arange(0.05, 0.96, 0.01), 2):
+        if rates(rows, scores, threshold)[1] <= max_false_accept:
+            return float(threshold)
+    return 0.95
+
+
+def calibrate(rows: list[dict], base: Calibration, max_false_accept: float = 0.03, l2: float = 1.0,
+              source: str = "") -> tuple[Calibration, dict]:
+    scores = out_of_fold(rows, l2)
+    threshold = choose_threshold(rows, scores, max_false_accept)
+    accuracy, false_accept = rates(rows, scores, threshold)
+    models = _models(rows, l2)
+    calibration = replace(
+        base, features=list(FEATURES), threshold=threshold, source=source,
+        models={w: {"weights": [round(float(v), 6) for v in m[0]], "bias": round(m[1], 6)} for w, m in models.items()})
+    return calibration, {"out_of_fold_accuracy": round(accuracy, 4), "out_of_fold_false_accept": round(false_accept, 4),
+                         "threshold": threshold, "clips": len(rows)}

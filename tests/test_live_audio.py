@@ -1,0 +1,96 @@
+"""The real audio path: paplay into a PulseAudio null sink, sounddevice records its monitor.
+
+The sink stands in for the room: what is played into it is exactly what
+the robot's "microphone" (device ``pulse``) hears.  The fixture starts the
+sink when no PulseAudio server answers, and fails, not skips, when it
+cannot: a live path that silently does not run proves nothing.
+"""
+
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from dialogue.answers import NO, NO_SPEECH, YES
+from dialogue.endpoint import Endpointing
+from dialogue.listener import MicrophoneListener
+
+ROOT = Path(__file__).resolve().parent.parent
+FIXTURES = ROOT / "audio_fixtures"
+SINK = "robot_ear"
+
+pytestmark = pytest.mark.live_audio
+
+
+def _pulse_answers() -> bool:
+    try:
+        return subprocess.run(["pactl", "info"], capture_output=True, timeout=10).returncode == 0
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+
+
+@pytest.fixture(scope="module")
+def null_sink():
+    started = False
+    if not _pulse_answers():
+        subprocess.run([str(ROOT / "scripts" / "null_sink.sh"), "start"], capture_output=True, timeout=30)
+        started = True
+        if not _pulse_answers():
+            pytest.fail("the PulseAudio null sink could not be started (scripts/null_sink.sh start); "
+                        "install pulseaudio pulseaudio-utils libasound2-plugins")
+    import sounddevice
+
+    sounddevice._terminate()                   # PortAudio lists devices once: look again now
+    sounddevice._initialize()
+    if not any(d["name"] == "pulse" for d in sounddevice.query_devices()):
+        pytest.fail("PortAudio does not list the 'pulse' device; is libasound2-plugins installed?")
+    yield SINK
+    if started:
+        subprocess.run([str(ROOT / "scripts" / "null_sink.sh"), "stop"], capture_output=True, timeout=30)
+
+
+@pytest.fixture(scope="module")
+def microphone(null_sink):
+    with MicrophoneListener(device="pulse", endpointing=Endpointing(max_wait_s=4.0)) as listener:
+        yield listener.open()
+
+
+def play(sink: str, wav: Path) -> subprocess.Popen:
+    return subprocess.Popen(["paplay", f"--device={sink}", str(wav)])
+
+
+@pytest.mark.parametrize("clip, word", [("yes_us_150.wav", YES), ("no_gb_175.wav", NO)])
+def test_an_answer_played_into_the_room_is_heard(null_sink, microphone, clip, word):
+    player = play(null_sink, FIXTURES / clip)
+    answer = microphone.listen()
+    player.wait(10)
+    assert answer.word == word, (answer.heard, answer.timings)
+    assert answer.timings["ended_by"] == "silence"
+    assert 0 < answer.latency_ms < 3000
+
+
+def test_the_robot_does_not_hear_itself_while_muted(null_sink, microphone):
+    """The robot "says" yes while its microphone is muted; then nobody answers."""
+    with microphone.muted():
+        player = play(null_sink, FIXTURES / "yes_us_150.wav")
+        player.wait(10)
+    dropped_before = microphone.source.dropped_frames
+    quiet = MicrophoneListener(source=microphone.source, recognizer=microphone.recognizer,
+                               endpointing=Endpointing(max_wait_s=1.0))
+    assert quiet.listen().word == NO_SPEECH
+    assert dropped_before > 20                 # the robot's own voice was dropped, not zeroed
+
+
+def test_nobody_answering_ends_in_no_speech_within_the_wait(null_sink, microphone):
+    quiet = MicrophoneListener(source=microphone.source, recognizer=microphone.recognizer,
+                               endpointing=Endpointing(max_wait_s=1.0))
+    answer = quiet.listen()
+    assert answer.word == NO_SPEECH and 0.9 <= answer.audio_s <= 1.2
+
+
+def test_a_missing_device_is_one_line_naming_it():
+    from architecture.errors import InputError
+
+    with pytest.raises(InputError, match="no-such-device") as err:
+        MicrophoneListener(device="no-such-device").open()
+    assert "--device" in str(err.value) and "\n" not in str(err.value)
