@@ -95,7 +95,7 @@ class RunOptions:
     quiet: bool = False
     runs_dir: str = "runs"
     #: stands in for the human at the microphone (tests play answers into the room with it);
-    #: called with the run's microphone listener, returns the listener the dialogue uses
+    #: called with (the run's microphone listener, the scenario, the bus), returns the listener the dialogue uses
     human_at_mic: object = None
 
 
@@ -234,7 +234,7 @@ class _Parts:
             listener = MicrophoneListener(options.device, recognizer=self.recognizer).open()
             self.closers.append(listener.close)
             self.microphone = listener
-            return options.human_at_mic(listener, self.scenario) if options.human_at_mic else listener
+            return options.human_at_mic(listener, self.scenario, self.bus) if options.human_at_mic else listener
         from .answers import ScriptedAnswers
 
         return ScriptedAnswers(self.bus, self.scenario.answers, self.recognizer, self.report.file("audio/answers"))

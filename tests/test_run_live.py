@@ -1,0 +1,64 @@
+"""The paper's scenario with every answer on the live audio path.
+
+The PulseAudio null sink is the room: the robot's prompts are played into
+it (its microphone, the sink's monitor, is muted meanwhile), and each
+scripted answer WAV is played into it with paplay while the run's
+microphone listener listens through sounddevice.  Nothing of the answer
+reaches the dialogue except through that microphone.
+"""
+
+import json
+import subprocess
+
+import pytest
+
+from hrc.commands.run import resolve_scenario
+from hrc.run import RunOptions, run_scenario
+from tests.test_dialogue_live import null_sink  # noqa: F401  (the fixture)
+
+pytestmark = [pytest.mark.live_audio, pytest.mark.slow]
+
+
+class HumanSpeakingIntoTheRoom:
+    """Plays the scenario's answer for the fault under discussion into the sink, then lets the microphone hear it."""
+
+    def __init__(self, microphone, scenario, bus):
+        self.microphone = microphone
+        self.answers = {(f.object, f.issue): [a.wav for a in f.answers] for f in reversed(scenario.answers)}
+        self.bus = bus
+        self.played = []
+
+    def muted(self):
+        return self.microphone.muted()
+
+    def listen(self):
+        issue = next(m.payload for m in reversed(self.bus.messages) if m.topic == "dialogue")
+        queue = self.answers.get((issue["object"], issue["issue"]), [])
+        player = None
+        if queue:
+            wav = queue.pop(0)
+            self.played.append(wav.name)
+            player = subprocess.Popen(["paplay", "--device=robot_ear", str(wav)])
+        try:
+            return self.microphone.listen()
+        finally:
+            if player:
+                player.wait(timeout=10)
+
+
+def test_paper_scenario_answered_through_the_microphone(null_sink, tmp_path):
+    humans = []
+
+    def human_at_mic(microphone, scenario, bus):
+        humans.append(HumanSpeakingIntoTheRoom(microphone, scenario, bus))
+        return humans[-1]
+
+    options = RunOptions(mic=True, device=null_sink, out=str(tmp_path / "live"), quiet=True, human_at_mic=human_at_mic)
+    result = run_scenario(resolve_scenario("paper"), options)
+    s = result.summary
+    assert s["expected"]["met"], s["expected"]["differences"]
+    assert s["completed"] and s["constraint_violations"] == 0
+    assert len(humans[0].played) == 5
+    sessions = json.loads((result.report / "transcript.json").read_text())
+    heard = [t["heard"] for session in sessions for t in session["turns"] if t["heard"]]
+    assert heard == ["no", "yes", "yes", "yes", "yes"]
