@@ -12,8 +12,8 @@ table:
   top_z: 0.625
 robot:
   torso_lift: 0.30
-  head_pan: 0.0
-  head_tilt: 0.75
+  head_pan: -0.1
+  head_tilt: 1.0
   # gripper pointing down, torso at 0.30: every point within this distance of
   # r_shoulder_pan_link at working heights (table to 0.13 m above) has an IK
   # solution with this IK (measured on a grid; 0.88 let 4 unsolvable points through)
