@@ -7,7 +7,7 @@ install:
 	./scripts/install.sh
 
 demo: install
-	.venv/bin/hrc tree run data/trees/eket.yaml --potentials pink_bar=2,yellow_bar=1,purple_top=2,orange_top=1 --faults pink_bar:dropped:human_finish,yellow_bar:dropped:robot_retry,blue_leg:missed:robot_retry,purple_top:unreachable:robot_finish
+	.venv/bin/hrc run
 
 test: install
 	./scripts/test.sh
