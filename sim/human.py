@@ -40,6 +40,9 @@ LIFT = 0.12  # m above the table when carrying
 SETTLE_S = 0.3  # the hand stays still this long before letting go
 STEADY_DAMPING = 2.0  # N s/m: how firmly a steadying hand damps a part's motion
 HAND_OVER_APPROACH = 0.15  # m in front of the fingers where a hand-over starts sliding in
+SOFT_HAND_FORCE = 8.0  # N: still carries the part's weight, but the closing fingers win
+NUDGE_SPEED = 0.03  # m/s sideways until the part touches a fingertip
+MAX_NUDGE = 0.05
 AWAY_X = 1.25  # the human's side of the table, beyond the robot's reach
 
 
@@ -53,15 +56,12 @@ def _smooth(s: float) -> float:
 
 
 class Hand:
-    """One part carried along waypoints by a moving fixed constraint, then let go (or held on)."""
+    """One part carried along waypoints by a moving fixed constraint, then let go."""
 
-    def __init__(self, world: World, part: str, waypoints, yaw: float, speed: float,
-                 keep_until: Callable[[], bool] | None = None, follow: Callable[[], np.ndarray] | None = None) -> None:
+    def __init__(self, world: World, part: str, waypoints, yaw: float, speed: float) -> None:
         self.world = world
         self.part = part
         self.yaw = yaw
-        self.keep_until = keep_until
-        self.follow = follow
         start = world.part_pose(part)[0]
         self.points = [start] + [np.asarray(p, dtype=float) for p in waypoints]
         self.lengths = [float(np.linalg.norm(b - a)) for a, b in zip(self.points, self.points[1:])]
@@ -69,11 +69,10 @@ class Hand:
         self.t = 0.0
         self.settle = 0.0
         self.done = False
-        body = world.parts[part]
-        self.constraint = pb.createConstraint(body, -1, -1, -1, pb.JOINT_FIXED, (0, 0, 0), (0, 0, 0), start.tolist(),
-                                              childFrameOrientation=world.part_pose(part)[1].tolist(),
+        self.constraint = pb.createConstraint(world.parts[part], -1, -1, -1, pb.JOINT_FIXED, (0, 0, 0), (0, 0, 0),
+                                              start.tolist(), childFrameOrientation=world.part_pose(part)[1].tolist(),
                                               physicsClientId=world.client)
-        pb.changeConstraint(self.constraint, maxForce=HAND_FORCE, physicsClientId=world.client)
+        self.move_to(start, HAND_FORCE)
         world.add_step_hook(self.tick)
 
     def position_at(self, t: float) -> np.ndarray:
@@ -88,18 +87,23 @@ class Hand:
     def path_time(self) -> float:
         return sum(self.lengths) / self.speed
 
+    def move_to(self, target, force: float) -> None:
+        pb.changeConstraint(self.constraint, jointChildPivot=list(target),
+                            jointChildFrameOrientation=pb.getQuaternionFromEuler((0, 0, self.yaw)),
+                            maxForce=force, physicsClientId=self.world.client)
+
     def tick(self) -> None:
         self.t += DT
-        target = self.follow() if self.follow and self.t >= self.path_time else self.position_at(self.t)
-        orientation = pb.getQuaternionFromEuler((0, 0, self.yaw))
-        pb.changeConstraint(self.constraint, jointChildPivot=target.tolist(), jointChildFrameOrientation=orientation,
-                            maxForce=HAND_FORCE, physicsClientId=self.world.client)
         if self.t < self.path_time:
+            self.move_to(self.position_at(self.t), HAND_FORCE)
             return
-        if self.keep_until is not None and not self.keep_until():
-            return
+        self.arrived()
+
+    def arrived(self) -> None:
+        """At the end of the path: hold still a moment, then let go."""
+        self.move_to(self.points[-1], HAND_FORCE)
         self.settle += DT
-        if self.settle >= SETTLE_S or self.keep_until is not None:
+        if self.settle >= SETTLE_S:
             self.let_go()
 
     def let_go(self) -> None:
@@ -108,6 +112,30 @@ class Hand:
         self.done = True
         self.world.remove_step_hook(self.tick)
         pb.removeConstraint(self.constraint, physicsClientId=self.world.client)
+
+
+class OfferingHand(Hand):
+    """A hand-over: the part is brought between the open fingers and nudged sideways until it
+    touches a fingertip (what the robot feels); when the fingers close the hand goes soft so
+    they can centre the part, and it lets go once the grasp holds."""
+
+    def __init__(self, world: World, part: str, waypoints, yaw: float, speed: float) -> None:
+        super().__init__(world, part, waypoints, yaw, speed)
+        self.nudge = 0.0
+
+    def arrived(self) -> None:
+        gripper = self.world.gripper
+        if gripper.held == self.part:
+            self.let_go()
+            return
+        rotation = np.array(pb.getMatrixFromQuaternion(self.world.link_pose(TOOL_LINK)[1])).reshape(3, 3)
+        finger_axis = rotation[:, 1]
+        if gripper.closed:  # the robot is closing on it: yield to the fingers
+            self.move_to(self.world.tool_position(), SOFT_HAND_FORCE)
+            return
+        if not gripper.in_contact(self.part) and self.nudge < MAX_NUDGE:
+            self.nudge += NUDGE_SPEED * DT
+        self.move_to(self.world.tool_position() + self.nudge * finger_axis, HAND_FORCE)
 
 
 class SteadyingHand:
@@ -179,8 +207,8 @@ class SimulatedHuman:
     def hand_over(self, part: str) -> None:
         """Slide the part in between the open fingers, aligned with them, and hold it there until the robot grasps.
 
-        It comes in level with the fingertips from the side the fingers open
-        towards, away from the robot, so it never meets the palm or the table.
+        It comes in level with the fingertips from the side away from the
+        robot, so it never meets the palm or the table (see :class:`OfferingHand`).
         """
         from .pick_and_place import tool_yaw  # the hand aligns the part with the fingers
 
@@ -192,8 +220,7 @@ class SimulatedHuman:
         here = world.part_pose(part)[0]
         level = max(tool[2], here[2] + 0.02)
         approach = tool + HAND_OVER_APPROACH * entry
-        self._carry(part, [np.array([here[0], here[1], level]), approach, tool], "hand_over", yaw=yaw,
-                    keep_until=lambda: world.gripper.held == part, follow=world.tool_position)
+        self._carry(part, [np.array([here[0], here[1], level]), approach, tool], "hand_over", yaw=yaw, hand=OfferingHand)
 
     def hold(self, part: str) -> None:
         """Steady the part while the robot positions it; let go once the robot has released it."""
@@ -218,7 +245,7 @@ class SimulatedHuman:
         return np.array([float(xy[0]), float(xy[1]), self.world.scene.part_z(part)])
 
     def _carry(self, part: str, waypoints, action: str, yaw: float | None = None, speed: float = HAND_SPEED,
-               keep_until=None, follow=None) -> None:
+               hand: type[Hand] = Hand) -> None:
         if part not in self.world.parts:
             raise KeyError(f"no part {part!r} in the scene")
         previous = self.hands.get(part)
@@ -230,7 +257,7 @@ class SimulatedHuman:
                 self.world.remove_step_hook(previous.tick)
         yaw = self.world.part_yaw(part) if yaw is None else yaw
         self._log(action, part)
-        self.hands[part] = Hand(self.world, part, waypoints, yaw, speed, keep_until=keep_until, follow=follow)
+        self.hands[part] = hand(self.world, part, waypoints, yaw, speed)
 
     def _log(self, action: str, part: str) -> None:
         self.log.append((round(self.world.now, 3), action, part))

@@ -47,9 +47,10 @@ OPEN_MARGIN = 0.03  # opened this much wider than the part before grasping
 PLACE_TOLERANCE = 0.03  # m, perceived part centre to place target (blob centroids are 1-2 cm off)
 NEUTRAL_SPEED = 1.0  # rad/s per joint when the arm backs off to neutral
 HUMAN_WAIT_S = 20.0  # after a resolution, how long the robot waits for the human's part to come to rest
-STILL_CYCLES = 10  # control cycles the perceived part must keep still (0.5 s) before the robot acts
+STILL_CYCLES = 20  # control cycles a put-down part must keep still (1 s) before the robot picks it again
 STILL_DISTANCE = 0.002  # m per cycle that still counts as still
-IN_HAND_DISTANCE = 0.04  # m from the tool: the part is between the fingers
+RESTING_TOLERANCE = 0.04  # m between the perceived height and the part lying on the table
+TOUCH_CYCLES = 4  # control cycles of contact with the open gripper that mean "handed over"
 
 ARRIVAL_TOLERANCE = 0.005  # m between the tool and its goal
 GRACE_S = 2.0  # time allowed beyond the planned duration to settle
@@ -171,17 +172,20 @@ class GripperMotion:
 
 
 class WaitForHuman:
-    """After a resolution: wait until the part the human is moving comes to rest, then say where.
+    """After a resolution: wait for the human's turn to end, then say where the part is.
 
-    It either ends up between the open fingers (handed over) or lying
-    somewhere (put back); the robot then closes on it or picks it from
-    step 1.  A human who never finishes makes this fail at its deadline.
+    Handed over: the robot feels the part against its open fingers (contact
+    with a gripper link) for a moment.  Put back: the perceived part has
+    kept still at resting height on the table for a second.  The robot then
+    closes on it or picks it again from step 1; a human who never finishes
+    makes this fail at its deadline.
     """
 
     def __init__(self, behavior: "PickAndPlace") -> None:
         self.behavior = behavior
         self.elapsed = 0.0
         self.still = 0
+        self.touching = 0
         self.last: np.ndarray | None = None
         self.in_hand = False
         self.failure = ""
@@ -193,22 +197,28 @@ class WaitForHuman:
     def advance(self, dt: float) -> Progress:
         self.elapsed += dt
         b = self.behavior
-        seen = b.locate(b.object_name)
-        if seen is not None:
-            seen = np.asarray(seen, dtype=float)
-            moved = math.inf if self.last is None else float(np.linalg.norm(seen - self.last))
-            self.still = self.still + 1 if moved <= STILL_DISTANCE else 0
-            self.last = seen
-        near_tool = seen is not None and np.linalg.norm(seen - b.world.tool_position()) < IN_HAND_DISTANCE
-        if b.world.gripper.touching(b.object_name) or (self.still >= STILL_CYCLES and near_tool):
+        self.touching = self.touching + 1 if b.world.gripper.in_contact(b.object_name) else 0
+        if self.touching >= TOUCH_CYCLES:
             self.in_hand = True
             return Progress.DONE
-        if self.still >= STILL_CYCLES:
+        if self._lying_still(b):
             return Progress.DONE
         if self.elapsed > HUMAN_WAIT_S:
-            self.failure = f"{b.object_name} did not come to rest within {HUMAN_WAIT_S:.0f} s after the human's turn"
+            self.failure = f"{b.object_name} was neither handed over nor put down within {HUMAN_WAIT_S:.0f} s"
             return Progress.FAILED
         return Progress.MOVING
+
+    def _lying_still(self, b: "PickAndPlace") -> bool:
+        seen = b.locate(b.object_name)
+        if seen is None:
+            self.still = 0
+            return False
+        seen = np.asarray(seen, dtype=float)
+        resting = abs(seen[2] - b.world.scene.part_z(b.object_name)) < RESTING_TOLERANCE
+        moved = math.inf if self.last is None else float(np.linalg.norm(seen - self.last))
+        self.still = self.still + 1 if (resting and moved <= STILL_DISTANCE) else 0
+        self.last = seen
+        return self.still >= STILL_CYCLES
 
 
 class PickAndPlace(Behavior):
@@ -236,6 +246,7 @@ class PickAndPlace(Behavior):
         self._plan: list[int] = []
         self._motion = None
         self._slow_positioning = False
+        self._closed = False
         self._pick_xyz: np.ndarray | None = None
         self._pick_yaw = 0.0
         self._grasp_yaw_offset = 0.0  # tool yaw minus part yaw while held
@@ -244,7 +255,8 @@ class PickAndPlace(Behavior):
 
     @property
     def gripper_closed(self) -> bool:
-        return self.world.gripper.closed
+        """True once step 3 has finished closing the fingers, until they open again."""
+        return self._closed and self.world.gripper.closed
 
     @property
     def holding(self) -> bool:
@@ -279,6 +291,7 @@ class PickAndPlace(Behavior):
         self._plan = list(FULL_PLAN)
         self._motion = None
         self._slow_positioning = False
+        self._closed = False
 
     def step(self) -> Status:
         if self.status is not Status.RUNNING:
@@ -335,26 +348,39 @@ class PickAndPlace(Behavior):
     # -- the eight steps ------------------------------------------------
 
     def _advance_plan(self) -> None:
-        if self._motion is None:
-            if not self._plan:
-                self._finish()
-                return
-            self.step_index = self._plan.pop(0)
-            self._motion = self._plan_step(self.step_index)
-            if self._motion is None or not self._motion.feasible():
-                self._fail(self._motion.failure if self._motion else self.failure)
-                return
+        if self._motion is None and not self._start_next_step():
+            return
         if isinstance(self._motion, CartesianMotion):
             self._motion.speed = SPEED * (SLOW_FACTOR if self.slow_now else 1.0)
         progress = self._motion.advance(CONTROL_STEPS / 240.0)
         if progress is Progress.FAILED:
             self._fail(self._motion.failure)
-        elif progress is Progress.DONE:
-            if isinstance(self._motion, WaitForHuman):
-                self._resume_after_human(self._motion.in_hand)
-            self._motion = None
-            if self.step_index == 8:
-                self._slow_positioning = False
+            return
+        if progress is not Progress.DONE:
+            return
+        finished, self._motion = self._motion, None
+        if self.step_index == 3:
+            self._closed = True
+        if self.step_index == 8:
+            self._slow_positioning = False
+        if isinstance(finished, WaitForHuman):
+            # start the next step at once: the monitor must never see "step 0" again in this run
+            self._resume_after_human(finished.in_hand)
+            self._start_next_step()
+
+    def _start_next_step(self) -> bool:
+        """Pop and plan the next step; False if there is none (the run ends) or it cannot be done."""
+        if not self._plan:
+            self._finish()
+            return False
+        self.step_index = self._plan.pop(0)
+        if self.step_index in (1, 7):
+            self._closed = False
+        self._motion = self._plan_step(self.step_index)
+        if self._motion is None or not self._motion.feasible():
+            self._fail(self._motion.failure if self._motion else self.failure)
+            return False
+        return True
 
     def _resume_after_human(self, in_hand: bool) -> None:
         self.activation += 1

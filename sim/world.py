@@ -92,6 +92,12 @@ class Gripper:
         return all(pb.getContactPoints(w.robot, w.parts[part], w.link_index(tip), -1, physicsClientId=w.client)
                    for tip in self.FINGER_TIPS)
 
+    def in_contact(self, part: str) -> bool:
+        """Does any gripper link (palm, fingers, tips) touch ``part``?  The robot's sense of touch."""
+        w = self.world
+        return any(w.link_name(c[3]).startswith("r_gripper")
+                   for c in pb.getContactPoints(w.robot, w.parts[part], physicsClientId=w.client))
+
     def attach(self, part: str) -> bool:
         """Make the grasp hold if both fingertips touch ``part``; returns whether it holds."""
         if self.held == part:
@@ -133,6 +139,7 @@ class World:
         self.table = self._load_table()
         self._joint_index = self._index_joints()
         self._link_index = {pb.getJointInfo(self.robot, j, physicsClientId=client)[12].decode(): j for j in range(self.num_joints)}
+        self._link_names = {i: name for name, i in self._link_index.items()}
         self._targets: dict[int, float] = {}
         self._pose_robot()
         self.parts = {name: self._load_part(name) for name in scene.parts}
@@ -231,6 +238,9 @@ class World:
             return self._link_index[name]
         except KeyError:
             raise KeyError(f"the PR2 has no link {name!r}") from None
+
+    def link_name(self, index: int) -> str:
+        return self._link_names[index] if index >= 0 else "base"
 
     def joint_index(self, name: str) -> int:
         try:

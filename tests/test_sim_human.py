@@ -87,7 +87,8 @@ def test_hand_over_holds_the_part_between_the_fingers_until_the_robot_grasps(wor
     world.gripper.open()
     human.hand_over("purple_top")
     settle(world, 4.0)
-    assert np.linalg.norm(world.part_pose("purple_top")[0] - world.tool_position()) < 0.01
+    assert np.linalg.norm(world.part_pose("purple_top")[0] - world.tool_position()) < 0.03
+    assert world.gripper.in_contact("purple_top")  # pressed against a fingertip: the robot can feel it
     assert human.busy("purple_top")  # still holding it up
     world.gripper.close_on("purple_top")
     for _ in range(60):
@@ -96,7 +97,7 @@ def test_hand_over_holds_the_part_between_the_fingers_until_the_robot_grasps(wor
     assert world.gripper.held == "purple_top"
     assert not human.busy("purple_top")  # let go once the grasp holds
     settle(world, 1.0)
-    assert np.linalg.norm(world.part_pose("purple_top")[0] - world.tool_position()) < 0.01
+    assert np.linalg.norm(world.part_pose("purple_top")[0] - world.tool_position()) < 0.005  # centred by the fingers
 
 
 def test_a_steadying_hand_really_damps_the_part(world):
