@@ -149,7 +149,7 @@ class TtsSpeaker:
         if self.out_dir is None:
             self.out_dir = Path(tempfile.mkdtemp(prefix="hrc-tts-"))
         self.out_dir.mkdir(parents=True, exist_ok=True)
-        final = self.out_dir / f"prompt_{len(self.utterances) + 1:03d}.wav"
+        final = self._next_prompt_path()
         partial = final.with_name(f".{final.stem}.part.wav")
         engine = _engine()
         if self.voice:
@@ -161,6 +161,11 @@ class TtsSpeaker:
             engine.runAndWait()
         os.replace(partial, final)
         return Utterance(text, str(final), wav_duration(final))
+
+    def _next_prompt_path(self) -> Path:
+        """prompt_001.wav, prompt_002.wav, ...: never over an earlier run's record in the same folder."""
+        taken = [int(p.stem[7:]) for p in self.out_dir.glob("prompt_*.wav") if p.stem[7:].isdigit()]
+        return self.out_dir / f"prompt_{max(taken, default=0) + 1:03d}.wav"
 
     def play(self, wav_path: str) -> None:
         """Play one rendered prompt on the speaker, the microphone muted meanwhile."""

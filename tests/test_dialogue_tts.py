@@ -31,6 +31,12 @@ def test_each_prompt_becomes_a_kept_wav_whose_length_is_the_speaking_time(tmp_pa
     assert capsys.readouterr().out == ""  # pyttsx3's "Audio saved to" chatter is swallowed
 
 
+def test_a_second_speaker_on_the_same_folder_keeps_the_first_ones_record(tmp_path):
+    first = TtsSpeaker(out_dir=tmp_path).say("One.")
+    second = TtsSpeaker(out_dir=tmp_path).say("Two.")
+    assert first.wav_path != second.wav_path and second.wav_path.endswith("prompt_002.wav")
+
+
 def test_the_synthesised_voice_is_understood_by_the_recogniser(tmp_path):
     utterance = TtsSpeaker(voice="en-us", rate=150, out_dir=tmp_path).say("yes")
     with YesNoRecognizer() as recognizer:
