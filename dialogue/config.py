@@ -46,7 +46,7 @@ DEFAULT_REPROMPTS = {
 }
 _NAME = re.compile(r"^[a-z][a-z0-9_]*$")
 _TOP_FIELDS = ("issue", "description", "initial", "states", "transitions", "retry", "max_turns")
-_STATE_FIELDS = ("say", "resolution", "on_enter")
+_STATE_FIELDS = ("say", "question", "resolution", "on_enter")
 _TRANSITION_FIELDS = ("trigger", "source", "dest", "conditions", "unless", "before", "after")
 _RETRY_FIELDS = ("max_tries", "fallback") + RETRY_TRIGGERS
 
@@ -88,6 +88,7 @@ class StateSpec:
     say: str
     resolution: str | None = None
     on_enter: tuple[str, ...] = ()   # empty: the machine picks by the state's kind
+    question: str | None = None       # what a re-prompt asks again; None: all of `say`
 
 
 @dataclass(frozen=True)
@@ -261,7 +262,8 @@ class _Validator:
             if resolution is not None and resolution not in RESOLUTIONS:
                 self.fail(where, f"resolution {resolution!r} is not one of {', '.join(RESOLUTIONS)}")
             on_enter = self._callbacks(body["on_enter"], f"{where} on_enter", ACTION_CALLBACKS) if "on_enter" in body else ()
-            states[name] = StateSpec(name, self._template(body.get("say"), f"{where} say", PROMPT_FIELDS), resolution, on_enter)
+            question = self._template(body["question"], f"{where} question", PROMPT_FIELDS) if "question" in body else None
+            states[name] = StateSpec(name, self._template(body.get("say"), f"{where} say", PROMPT_FIELDS), resolution, on_enter, question)
         return states
 
     def _transitions(self, raw, states: dict) -> tuple[TransitionSpec, ...]:
@@ -316,6 +318,8 @@ class _Validator:
             if duplicates:
                 self.fail(where, f"has two unconditional transitions for {sorted(duplicates)[0]!r}; keep one")
             self._check_on_enter(config, name)
+            if state.question is not None and not config.listens(name):
+                self.fail(where, "has a 'question' but listens for no answer; only a question state re-asks, so remove it")
             if config.listens(name):
                 for answer in ANSWER_TRIGGERS:
                     if answer not in (t.trigger for t in config.outgoing(name)):

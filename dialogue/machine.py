@@ -140,7 +140,9 @@ class DialogueSession:
 
     def reprompt(self, event) -> None:
         template = self.config.retry.prompts[event.event.name]
-        self._speak(template.format(question=self.prompt(self.state), **self.fields))
+        spec = self.config.states[self.state]
+        question = (spec.question or spec.say).format(**self.fields)
+        self._speak(template.format(question=question, **self.fields))
 
     def listen(self, event=None) -> None:
         if len(self.turns) >= self.config.max_turns:

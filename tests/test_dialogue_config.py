@@ -77,6 +77,8 @@ def test_yaml_syntax_error_names_the_line():
     ("  - {trigger: no, source: ask, dest: later}\n", "", "state 'ask': is a question with no transition for 'no'"),
     ("source: ask, dest: thanks}", "source: ask, dest: thanks, after: shout}", "transition 1 after: unknown callback 'shout'"),
     ("say: \"I will try", "say: \"I will {try", "state 'later' say: prompt"),
+    ("    resolution: robot_retry\n", "    resolution: robot_retry\n    question: Really?\n", "state 'later': has a 'question' but listens for no answer"),
+    ("one the right part?\"", "one the right part?\"\n    question: \"Right {size}?\"", "state 'ask' question: prompt names unknown field {size}"),
 ])
 def test_each_mistake_is_one_line_naming_where_and_what(old, new, expected):
     assert old in GOOD

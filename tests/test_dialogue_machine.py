@@ -78,8 +78,13 @@ def test_prompts_name_the_part_and_the_final_turn_needs_no_answer():
 def test_not_understood_reprompts_saying_what_answers_are_expected():
     result, said = run("dropped", NOT_UNDERSTOOD, YES)
     assert result.resolution == "robot_retry" and result.final_state == "put_back"
-    assert said[1].startswith("Sorry, I did not understand.") and "Please answer yes or no" in said[1]
-    assert "Should I try again?" in said[1]
+    assert said[1] == "Sorry, I did not understand. Should I try again with the pink bar? Please answer yes or no."
+
+
+def test_a_question_without_its_own_reprompt_text_is_asked_again_whole():
+    said = FakeSpeaker()  # state a ("Again?") has no 'question' field
+    run_dialogue(parse_config(LOOP), "x", said, FakeAnswers(NO_SPEECH, YES, YES, YES, YES, YES))
+    assert said.said[1] == "I did not hear an answer. Again? Please answer yes or no."
 
 
 def test_no_speech_reprompts_then_falls_back_after_max_tries():

@@ -14,6 +14,7 @@ retry:
 states:
   should_i:
     say: "I dropped the {part}. Should I try again?"
+    question: "Should I try again with the {part}?"
     on_enter: [say, listen]
   put_back:
     say: "Please put the {part} back on the table where I can reach it. I will try again later."

@@ -14,6 +14,7 @@ retry:
 states:
   should_i:
     say: "My motion with the {part} failed. Should I try again?"
+    question: "Should I try again?"
     on_enter: [say, listen]
   retry_now:
     say: "All right. I will try again."

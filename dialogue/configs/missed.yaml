@@ -14,6 +14,7 @@ retry:
 states:
   should_i:
     say: "I missed the {part}. Should I try to pick it up again?"
+    question: "Should I try to pick up the {part} again?"
     on_enter: [say, listen]
   put_back:
     say: "Please put the {part} back where it was. I will try again later."

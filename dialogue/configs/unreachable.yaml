@@ -14,6 +14,7 @@ retry:
 states:
   should_i:
     say: "I cannot reach the {part}. Should I place it if you hand it to me?"
+    question: "Should I place the {part} if you hand it to me?"
     on_enter: [say, listen]
   hand_over:
     say: "Please hand me the {part}. I will place it."
