@@ -153,6 +153,6 @@ def _turn_printer(prompts_already_printed: bool):
         if not prompts_already_printed:
             print(f"robot: {turn.robot}")
         if turn.heard is not None:
-            text = f", heard {turn.text!r}" if turn.text else ""
+            text = "" if not turn.text else f", heard {turn.text!r}" if turn.heard in ("yes", "no") else f", best guess {turn.text!r} rejected"
             print(f"human: {turn.heard} (confidence {turn.confidence:.2f}, {turn.latency_ms:.0f} ms{text})")
     return show
