@@ -193,8 +193,8 @@ class _SceneReader:
             size=size,
             rgb=self.color(spec, name, where),
             mass=self.number(spec, "mass", where, default=0.1, low=0.01, high=2.0),
-            start=self.pose(spec, "start", where, extent),
-            place=self.pose(spec, "place", where, extent),
+            start=self.pose(spec, "start", where),
+            place=self.pose(spec, "place", where),
         )
         self.check_on_table(part, "start", extent)
         self.check_on_table(part, "place", extent)
@@ -211,7 +211,7 @@ class _SceneReader:
                             f"needs hue {low}-{high} and saturation >= {min_sat} on the OpenCV scale)")
         return rgb
 
-    def pose(self, spec: dict, key: str, where: str, extent) -> Pose2D:
+    def pose(self, spec: dict, key: str, where: str) -> Pose2D:
         field_name = f"{where}.{key}"
         data = self.section(self.get(spec, key, where), field_name)
         x = self.number(data, "x", field_name)
