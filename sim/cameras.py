@@ -146,7 +146,7 @@ def hide_renderer_hazards(world) -> None:
 
 
 #: the head camera with depth (stands in for the PR2's head Kinect)
-HEAD_CAMERA = Camera("wide_stereo_optical_frame", horizontal_fov_deg=90.0, width=320, height=240)
+HEAD_CAMERA = Camera("wide_stereo_optical_frame", horizontal_fov_deg=70.0, width=320, height=240)
 #: the right forearm camera, looking along the forearm at the gripper; RGB only
 FOREARM_CAMERA = Camera("r_forearm_cam_optical_frame", horizontal_fov_deg=90.0, width=160, height=120, with_depth=False)
 

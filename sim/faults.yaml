@@ -34,5 +34,9 @@ needs_human: [yellow_bar, blue_leg]
 
 # forearm checks run at most this often (simulated seconds) to keep each control cycle cheap
 forearm_period_s: 0.02
-# consecutive forearm frames that must agree before missed/dropped fires
+# consecutive not-held forearm frames before missed fires
 confirm_frames: 2
+# dropped: frames in a row in which the part's coverage of the tool window fell
+# under the held threshold, or under drop_ratio of its running level
+lost_frames: 1
+drop_ratio: 0.8

@@ -18,8 +18,12 @@ The faults (sim/faults.yaml):
 - dropped (steps 4-5): the part was seen held and no longer is.
 - positioning (step 5, minor): the part is on the needs-human list.
 
-missed and dropped need ``confirm_frames`` agreeing frames in a row, so a
-single noisy frame never raises a fault.
+missed needs ``confirm_frames`` not-held frames in a row, so a single
+noisy frame never raises it; dropped needs ``lost_frames`` frames in which
+the part's coverage of the tool window has fallen below the held
+threshold or under ``drop_ratio`` of its running level
+(:class:`perception.held.GraspWatch`), which sees a falling part within
+one control cycle.
 """
 
 from __future__ import annotations
@@ -34,7 +38,7 @@ import yaml
 
 from architecture.errors import InputError
 from architecture.messages import Issue
-from perception.held import HeldCheck
+from perception.held import GraspWatch, HeldCheck
 
 DEFAULT_FAULTS = Path(__file__).with_name("faults.yaml")
 SHOULDER_LINK = "r_shoulder_pan_link"
@@ -64,6 +68,8 @@ class FaultConfig:
     needs_human: tuple[str, ...] = ()
     forearm_period_s: float = 0.02
     confirm_frames: int = 2
+    lost_frames: int = 1
+    drop_ratio: float = 0.8
     path: Path | None = None
 
 
@@ -75,11 +81,11 @@ def _beyond_reach(monitor: "FaultMonitor", pnp) -> bool:
 
 
 def _never_held(monitor: "FaultMonitor", pnp) -> bool:
-    return not monitor.seen_held and monitor.not_held_streak >= monitor.config.confirm_frames
+    return not monitor.grasp.seen_held and monitor.not_held_streak >= monitor.config.confirm_frames
 
 
 def _lost_from_gripper(monitor: "FaultMonitor", pnp) -> bool:
-    return monitor.seen_held and monitor.not_held_streak >= monitor.config.confirm_frames
+    return monitor.grasp.seen_held and monitor.lost_streak >= monitor.config.lost_frames
 
 
 def _needs_human(monitor: "FaultMonitor", pnp) -> bool:
@@ -156,10 +162,17 @@ def _read_config(path: Path, data) -> FaultConfig:
     period = data.get("forearm_period_s", 0.02)
     if isinstance(period, bool) or not isinstance(period, (int, float)) or not 0 < period <= 1:
         raise fail("forearm_period_s", f"expected seconds in (0, 1], got {period!r}")
-    confirm = data.get("confirm_frames", 2)
-    if isinstance(confirm, bool) or not isinstance(confirm, int) or not 1 <= confirm <= 10:
-        raise fail("confirm_frames", f"expected a whole number 1..10, got {confirm!r}")
-    return FaultConfig(tuple(faults), tuple(needs_human), float(period), confirm, path)
+    frames = {}
+    for key, default in (("confirm_frames", 2), ("lost_frames", 1)):
+        value = data.get(key, default)
+        if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 10:
+            raise fail(key, f"expected a whole number 1..10, got {value!r}")
+        frames[key] = value
+    ratio = data.get("drop_ratio", 0.8)
+    if isinstance(ratio, bool) or not isinstance(ratio, (int, float)) or not 0 < ratio < 1:
+        raise fail("drop_ratio", f"expected a fraction in (0, 1), got {ratio!r}")
+    return FaultConfig(tuple(faults), tuple(needs_human), float(period), frames["confirm_frames"],
+                       frames["lost_frames"], float(ratio), path)
 
 
 # -- the monitor -------------------------------------------------------------
@@ -171,6 +184,7 @@ class Observation:
     sim_t: float
     step: int
     check: HeldCheck
+    state: str
 
 
 class FaultMonitor:
@@ -194,8 +208,9 @@ class FaultMonitor:
     def start(self) -> None:
         """A new activation: every fault may fire once again."""
         self.fired: set[str] = set()
-        self.seen_held = False
+        self.grasp = GraspWatch(self.config.drop_ratio)
         self.not_held_streak = 0
+        self.lost_streak = 0
         self._last_forearm_t = -math.inf
         self._reach_distance: float | None = None
         self._reach_measured = False
@@ -251,9 +266,7 @@ class FaultMonitor:
             return
         self._last_forearm_t = now
         held = self.cameras.held(self.object_name)
-        self.observations.append(Observation(now, step, held))
-        if held.held:
-            self.seen_held = True
-            self.not_held_streak = 0
-        else:
-            self.not_held_streak += 1
+        state = self.grasp.update(held)
+        self.observations.append(Observation(now, step, held, state))
+        self.not_held_streak = self.not_held_streak + 1 if state == GraspWatch.NOT_HELD else 0
+        self.lost_streak = self.lost_streak + 1 if state == GraspWatch.LOST else 0

@@ -24,7 +24,7 @@ from perception.histogram import HsvHistogramModel
 from perception.imageio import read_model
 from perception.locate import PartSighting, locate
 
-from .cameras import FOREARM_CAMERA, HEAD_CAMERA, Camera, Frame
+from .cameras import FOREARM_CAMERA, HEAD_CAMERA, Camera, Frame, base_pose
 
 TOOL_LINK = "r_gripper_tool_frame"
 
@@ -42,15 +42,18 @@ class Sensing:
     """Perceived part positions (head camera) and held checks (forearm camera)."""
 
     def __init__(self, world, model: HsvHistogramModel | None = None, head_camera: Camera = HEAD_CAMERA,
-                 forearm_camera: Camera = FOREARM_CAMERA, noise_sigma: float = 0.0, seed: int = 0) -> None:
+                 forearm_camera: Camera = FOREARM_CAMERA, noise_sigma: float = 0.0, seed: int = 0,
+                 locate_max_age_s: float = 0.2) -> None:
         self.world = world
         self.model = model or read_model()
         self.detector = BlobDetector(self.model)
         self.head_camera = head_camera
         self.forearm_camera = forearm_camera
         self.noise_sigma = noise_sigma
+        self.locate_max_age_s = locate_max_age_s
         self.rng = np.random.default_rng(seed)
         self._head: HeadView | None = None
+        self.last_seen: dict[str, PartSighting] = {}
         self.frames_rendered = {"head": 0, "forearm": 0}
 
     def _noisy(self, frame: Frame) -> Frame:
@@ -67,10 +70,17 @@ class Sensing:
             self.frames_rendered["head"] += 1
             robot = frame.robot_mask
             blobs = self.detector.detect(frame.rgb, robot)
-            sightings = {colour: locate(blob, frame.depth_m, frame.intrinsics, frame.pose, self._others(robot, blobs, colour))
+            sightings = {colour: locate(blob, frame.depth_m, frame.intrinsics, frame.pose,
+                                        self._others(robot, blobs, colour), robot, self._footprint(colour))
                          for colour, blob in blobs.items()}
             self._head = HeadView(frame, sightings, now)
+            self.last_seen.update(sightings)
         return self._head
+
+    def _footprint(self, name: str) -> tuple[float, float] | None:
+        """The part's known (length, width): the robot knows the parts it assembles."""
+        spec = getattr(self.world, "scene", None) and self.world.scene.parts.get(name)
+        return (spec.size[0], spec.size[1]) if spec else None
 
     @staticmethod
     def _others(robot: np.ndarray, blobs: dict, colour: str) -> np.ndarray:
@@ -82,9 +92,20 @@ class Sensing:
                 others[vs, us] = True
         return others
 
-    def locate(self, name: str, max_age_s: float = 0.0) -> np.ndarray | None:
-        """Perceived centre of part ``name`` in the robot's base frame, or None if not seen."""
-        sighting = self.head_view(max_age_s).sightings.get(name)
+    def sighting(self, name: str, max_age_s: float = 0.0) -> PartSighting | None:
+        """Part ``name`` in the current head frame, or None if it is not in view."""
+        return self.head_view(max_age_s).sightings.get(name)
+
+    def locate(self, name: str, max_age_s: float | None = None) -> np.ndarray | None:
+        """Perceived centre of part ``name`` in the robot's base frame.
+
+        When the arm hides the part, its last sighting stands in (None if it
+        was never seen).  Frames are reused for ``max_age_s`` simulated
+        seconds (``locate_max_age_s`` by default), since every leaf asks every
+        cycle for its potential.
+        """
+        age = self.locate_max_age_s if max_age_s is None else max_age_s
+        sighting = self.head_view(age).sightings.get(name) or self.last_seen.get(name)
         return None if sighting is None else np.array(sighting.centre)
 
     # -- forearm camera -------------------------------------------------
@@ -92,15 +113,19 @@ class Sensing:
         self.frames_rendered["forearm"] += 1
         return self._noisy(self.forearm_camera.render(self.world))
 
-    def tool_pixel(self, frame: Frame) -> tuple[float, float] | None:
-        """Where the tool point projects in a forearm frame (from the arm's forward kinematics)."""
+    def tool_projection(self, frame: Frame) -> tuple[float, float, float] | None:
+        """Pixel (u, v) and depth of the tool point in a forearm frame (from the arm's forward kinematics)."""
         tool_world = np.append(self.world.link_pose(TOOL_LINK)[0], 1.0)
-        from .cameras import base_pose
         tool_in_base = (np.linalg.inv(base_pose(self.world)) @ tool_world)[:3]
-        projected = project(tool_in_base, frame.pose, frame.intrinsics)
-        return None if projected is None else projected[:2]
+        return project(tool_in_base, frame.pose, frame.intrinsics)
 
     def held(self, name: str, frame: Frame | None = None) -> HeldCheck:
         """Does the forearm camera see part ``name`` in the gripper?"""
         frame = frame or self.forearm_frame()
-        return held_in_gripper(frame.rgb, name, self.model, self.tool_pixel(frame), frame.robot_mask)
+        tool = self.tool_projection(frame)
+        radius_px = None
+        spec = self.world.scene.parts.get(name) if hasattr(self.world, "scene") else None
+        if tool is not None and spec is not None:
+            radius = 0.5 * float(np.linalg.norm(spec.size))
+            radius_px = frame.intrinsics.focal * radius / max(tool[2] - radius, 0.02)
+        return held_in_gripper(frame.rgb, name, self.model, None if tool is None else tool[:2], frame.robot_mask, radius_px)
