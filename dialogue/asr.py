@@ -55,6 +55,7 @@ class Calibration:
     energy_gate_dbfs: float = -45.0
     trim_relative_db: float = 35.0
     trim_margin_s: float = 0.2
+    decoder_options: dict = field(default_factory=dict)
     garbage_words: list[str] = field(default_factory=list)
     garbage_word_prob: float = 1e-6
     features: list[str] = field(default_factory=lambda: ["word_ascore"])
@@ -107,12 +108,12 @@ def trim_to_speech(pcm: np.ndarray, relative_db: float, margin_s: float) -> np.n
     return pcm[start * 160: stop * 160]
 
 
-def _new_decoder(bestpath: bool):
+def _new_decoder(bestpath: bool, options: dict):
     import pocketsphinx
 
     model = pocketsphinx.get_model_path()
     return pocketsphinx.Decoder(hmm=f"{model}/en-us/en-us", dict=f"{model}/en-us/cmudict-en-us.dict",
-                                lm=None, logfn="/dev/null", bestpath=bestpath)
+                                lm=None, logfn="/dev/null", bestpath=bestpath, **options)
 
 
 class DecoderCore:
@@ -129,8 +130,8 @@ class DecoderCore:
 
     def __init__(self, calibration: Calibration) -> None:
         self.calibration = calibration
-        self.decoder = _new_decoder(bestpath=False)
-        self.competitor = _new_decoder(bestpath=True)
+        self.decoder = _new_decoder(False, calibration.decoder_options)
+        self.competitor = _new_decoder(True, calibration.decoder_options)
         self.logmath = self.decoder.get_logmath()
         self.garbage_words = [w for w in calibration.garbage_words
                               if w not in ANSWER_FORMS and self.competitor.lookup_word(w)]

@@ -26,6 +26,45 @@ from .audio_source import read_wav
 FEATURES = ["word_ascore", "word_frames", "utt_score", "first_phone_frames", "first_phone_score",
             "worst_phone_score", "shortest_phone_frames", "aligned", "competitor_logit", "competitor_won", "level"]
 FOLDS = 5
+GATE_MARGIN_DB = 12.0                 # below the quietest real answer heard in calibration
+
+# Forms of yes/no a person may well say; they must never be garbage.
+ANSWER_LIKE = {"yes", "yeah", "no", "nope", "yep", "yup", "yeh", "ya", "yah", "yea", "nah", "naw", "nay",
+               "know", "knows", "noes", "noh", "knope", "gnaw"}
+
+
+def confusable_words(dictionary: str | Path | None = None) -> list[str]:
+    """Dictionary words one phone away from an answer form ("go", "guess", "nose").
+
+    These compete with the answers exactly where PocketSphinx confuses
+    them; one word per distinct pronunciation keeps the grammar small.
+    """
+    import pocketsphinx
+
+    path = Path(dictionary or Path(pocketsphinx.get_model_path()) / "en-us" / "cmudict-en-us.dict")
+    pronunciations: dict[str, tuple] = {}
+    for line in path.read_text().splitlines():
+        word, *phones = line.split()
+        if word.isalpha() and word.islower():
+            pronunciations.setdefault(word, tuple(phones))
+    answers = [pronunciations[w] for w in ("yes", "yeah", "no", "nope")]
+    seen, words = set(answers), []
+    for word, phones in sorted(pronunciations.items()):
+        if word in ANSWER_LIKE or phones in seen or len(phones) < 2:
+            continue
+        if any(_edit_distance(a, phones) == 1 for a in answers):
+            seen.add(phones)
+            words.append(word)
+    return words
+
+
+def _edit_distance(a: tuple, b: tuple) -> int:
+    row = list(range(len(b) + 1))
+    for i in range(1, len(a) + 1):
+        diagonal, row[0] = row[0], i
+        for j in range(1, len(b) + 1):
+            diagonal, row[j] = row[j], min(row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1]))
+    return row[-1]
 
 
 def clip_features(root: str | Path, base: Calibration, progress: Callable[[int, int], None] | None = None) -> list[dict]:
@@ -38,10 +77,9 @@ def clip_features(root: str | Path, base: Calibration, progress: Callable[[int, 
             pcm = read_wav(path)
             level = loudest_frame_dbfs(pcm)
             row = {"folder": folder, "speaker": speaker_of(path), "level": level, "word": None}
-            if level >= base.energy_gate_dbfs:
-                result = core.analyse(pcm.tobytes(), REJECTING)
-                row["word"] = result["word"]
-                row.update(result.get("features", {}))
+            result = core.analyse(pcm.tobytes(), REJECTING)   # no gate yet: it is learned here too
+            row["word"] = result["word"]
+            row.update(result.get("features", {}))
             rows.append(row)
             if progress:
                 progress(len(rows), total)
@@ -126,8 +164,10 @@ def calibrate(rows: list[dict], base: Calibration, max_false_accept: float = 0.0
     threshold = choose_threshold(rows, scores, max_false_accept)
     accuracy, false_accept = rates(rows, scores, threshold)
     models = _models(rows, l2)
+    quietest = min(r["level"] for r in rows if expected_word(r["folder"]))
     calibration = replace(
         base, features=list(FEATURES), threshold=threshold, source=source,
+        energy_gate_dbfs=round(float(quietest - GATE_MARGIN_DB), 1),
         models={w: {"weights": [round(float(v), 6) for v in m[0]], "bias": round(m[1], 6)} for w, m in models.items()})
     return calibration, {"out_of_fold_accuracy": round(accuracy, 4), "out_of_fold_false_accept": round(false_accept, 4),
                          "threshold": threshold, "clips": len(rows)}

@@ -1,12 +1,162 @@
-# Placeholder until 'hrc asr calibrate' writes the calibrated numbers.
-energy_gate_dbfs: -45.0
+# Written by 'hrc asr calibrate'; the numbers YesNoRecognizer decides with.
+energy_gate_dbfs: -42.0
 trim_relative_db: 35.0
 trim_margin_s: 0.2
-garbage_words: []
-garbage_word_prob: 1.0e-03
-features: [word_ascore]
+decoder_options: {}
+garbage_words:
+- anno
+- ayo
+- beau
+- bess
+- chau
+- ches
+- cho
+- co
+- cope
+- dau
+- des
+- dope
+- eno
+- es
+- ewe
+- fess
+- foe
+- gau
+- gess
+- gnau
+- gnome
+- gnu
+- guess
+- hess
+- ho
+- hope
+- inno
+- io
+- ja
+- jo
+- kess
+- knape
+- knapp
+- knaup
+- knee
+- kneip
+- knepp
+- kness
+- knipe
+- knipp
+- knode
+- knoell
+- knoke
+- knoop
+- knop
+- knouff
+- knower
+- known
+- knoy
+- les
+- lo
+- lope
+- mau
+- mess
+- mope
+- na
+- neigh
+- neo
+- nigh
+- noa
+- noce
+- noeth
+- nose
+- note
+- nov
+- nurr
+- onno
+- ono
+- pah
+- pesce
+- po
+- pope
+- reaux
+- ress
+- rope
+- schoepe
+- sew
+- snow
+- soap
+- tess
+- tho
+- toe
+- tope
+- uno
+- use
+- vess
+- vo
+- wes
+- whoa
+- yack
+- yaffe
+- yahn
+- yam
+- yang
+- yao
+- yap
+- yass
+- yau
+- yaw
+- yay
+- ye
+- yeck
+- yell
+- yen
+- yer
+- yeske
+- yest
+- yet
+- yoss
+- youse
+- yoy
+- zoh
+garbage_word_prob: 0.001
+features:
+- word_ascore
+- word_frames
+- utt_score
+- first_phone_frames
+- first_phone_score
+- worst_phone_score
+- shortest_phone_frames
+- aligned
+- competitor_logit
+- competitor_won
+- level
 models:
-  "yes": {weights: [0.3], bias: 7.5}
-  "no": {weights: [0.3], bias: 7.5}
-threshold: 0.5
-source: hand-set placeholder
+  'yes':
+    weights:
+    - 0.099398
+    - 1.226219
+    - 0.184868
+    - -1.334284
+    - 0.054333
+    - 0.007191
+    - 18.545085
+    - 0.0
+    - 0.074655
+    - -1.825962
+    - 0.012011
+    bias: 8.882205
+  'no':
+    weights:
+    - 0.059943
+    - 1.570495
+    - 0.045471
+    - 1.128904
+    - 0.043165
+    - 0.036881
+    - 6.423824
+    - 0.0
+    - 0.266148
+    - -3.062808
+    - 0.034914
+    bias: 6.763359
+threshold: 0.52
+source: hrc asr calibrate on the calibration speakers of speech_commands_dev

@@ -2,10 +2,15 @@
 
 The sink stands in for the room: what is played into it is exactly what
 the robot's "microphone" (device ``pulse``) hears.  The fixture starts the
-sink when no PulseAudio server answers, and fails, not skips, when it
-cannot: a live path that silently does not run proves nothing.
+PulseAudio server (scripts/null_sink.sh) when none answers, and fails, not
+skips, when it cannot: a live path that silently does not run proves
+nothing.  The test then adds a null sink of its own and points the pulse
+device at its monitor (PULSE_SOURCE), so that other audio played to the
+shared robot_ear sink at the same time (another test's TTS) is not in
+this test's room.
 """
 
+import os
 import subprocess
 from pathlib import Path
 
@@ -17,7 +22,7 @@ from dialogue.listener import MicrophoneListener
 
 ROOT = Path(__file__).resolve().parent.parent
 FIXTURES = ROOT / "audio_fixtures"
-SINK = "robot_ear"
+SINK = f"hrc_asr_test_{os.getpid()}"
 
 pytestmark = pytest.mark.live_audio
 
@@ -38,6 +43,12 @@ def null_sink():
         if not _pulse_answers():
             pytest.fail("the PulseAudio null sink could not be started (scripts/null_sink.sh start); "
                         "install pulseaudio pulseaudio-utils libasound2-plugins")
+    module = subprocess.run(["pactl", "load-module", "module-null-sink", f"sink_name={SINK}"],
+                            capture_output=True, text=True, timeout=10)
+    if module.returncode != 0:
+        pytest.fail(f"pactl could not add a null sink: {module.stderr.strip()}")
+    previous = os.environ.get("PULSE_SOURCE")
+    os.environ["PULSE_SOURCE"] = f"{SINK}.monitor"
     import sounddevice
 
     sounddevice._terminate()                   # PortAudio lists devices once: look again now
@@ -45,6 +56,11 @@ def null_sink():
     if not any(d["name"] == "pulse" for d in sounddevice.query_devices()):
         pytest.fail("PortAudio does not list the 'pulse' device; is libasound2-plugins installed?")
     yield SINK
+    if previous is None:
+        os.environ.pop("PULSE_SOURCE", None)
+    else:
+        os.environ["PULSE_SOURCE"] = previous
+    subprocess.run(["pactl", "unload-module", module.stdout.strip()], capture_output=True, timeout=10)
     if started:
         subprocess.run([str(ROOT / "scripts" / "null_sink.sh"), "stop"], capture_output=True, timeout=30)
 

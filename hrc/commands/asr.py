@@ -24,8 +24,10 @@ def register(subparsers) -> None:
     calibrate = commands.add_parser("calibrate", help="learn the decision numbers from the calibration speakers")
     calibrate.add_argument("dir", help="folder with yes/ and no/ subfolders and folders of clips to reject")
     calibrate.add_argument("--out", default=None, help="where to write the calibration (default: the shipped file)")
-    calibrate.add_argument("--max-false-accept", type=float, default=0.03,
-                           help="false-accept target on out-of-fold predictions (default 0.03)")
+    calibrate.add_argument("--max-false-accept", type=float, default=0.02,
+                           help="false-accept target on out-of-fold predictions (default 0.02)")
+    calibrate.add_argument("--garbage-prob", type=float, default=1e-3,
+                           help="grammar prior of each confusable garbage word (default 0.001)")
     calibrate.set_defaults(func=run_calibrate)
 
     decode = commands.add_parser("decode", help="what the recogniser hears in WAV files")
@@ -54,13 +56,17 @@ def run_eval(args) -> int:
 
 
 def run_calibrate(args) -> int:
+    from dataclasses import replace
+
     from dialogue.asr import CALIBRATION_FILE, Calibration
-    from dialogue.asr_calibration import calibrate, clip_features
+    from dialogue.asr_calibration import calibrate, clip_features, confusable_words
     from dialogue.asr_eval import stderr_progress
 
     if not 0 < args.max_false_accept < 1:
-        raise InputError(f"--max-false-accept {args.max_false_accept}: give a rate between 0 and 1, e.g. 0.03")
-    base = Calibration.load()
+        raise InputError(f"--max-false-accept {args.max_false_accept}: give a rate between 0 and 1, e.g. 0.02")
+    if not 0 < args.garbage_prob < 0.005:
+        raise InputError(f"--garbage-prob {args.garbage_prob}: give a prior between 0 and 0.005, e.g. 0.001")
+    base = replace(Calibration.load(), garbage_words=confusable_words(), garbage_word_prob=args.garbage_prob)
     rows = clip_features(args.dir, base, stderr_progress("asr calibrate"))
     calibration, summary = calibrate(rows, base, args.max_false_accept,
                                      source=f"hrc asr calibrate on the calibration speakers of {Path(args.dir).name}")
