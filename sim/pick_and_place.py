@@ -1,7 +1,9 @@
 """``PickAndPlace(object)``: the paper's eight-step skill, as a tree behaviour.
 
 Steps: 1 above pick, 2 to pick, 3 close gripper, 4 back above pick,
-5 above place, 6 to place, 7 open gripper, 8 back above place.  One call of
+5 above place, 6 to place, 7 open gripper, 8 back above place; before
+step 1 (step_index 0) the arm first backs off to its neutral pose if it is
+elsewhere, so that the head camera sees the part unoccluded.  One call of
 :meth:`PickAndPlace.step` is one control cycle (50 ms, 12 physics steps):
 it asks the fault monitor, moves the current motion on and runs physics.
 Every motion has a deadline, so the skill never hangs, and it reports
@@ -28,19 +30,21 @@ import pybullet as pb
 from architecture.behavior import Behavior, ReportIssue, Status
 from architecture.messages import COLLAB_FINISH, ROBOT_FINISH, Issue
 
-from .ik import arm_kinematics, neutral_arm_configuration
+from .ik import NEUTRAL_TOOL_POSITION, arm_kinematics, neutral_arm_configuration
 from .world import MAX_OPENING, RIGHT_ARM_JOINTS, TOOL_LINK, World
 
 STEP_NAMES = {
-    1: "above pick", 2: "to pick", 3: "close gripper", 4: "back above pick",
+    0: "back to neutral to look", 1: "above pick", 2: "to pick", 3: "close gripper", 4: "back above pick",
     5: "above place", 6: "to place", 7: "open gripper", 8: "back above place",
 }
 FULL_PLAN = (1, 2, 3, 4, 5, 6, 7, 8)
 HANDED_OVER_PLAN = (3, 5, 6, 7, 8)  # the part is already between the fingers
+LOOK = 0  # before step 1: back to neutral, out of the head camera's view, so the part is seen whole
+LOOK_DISTANCE = 0.05  # m from neutral beyond which the arm backs off before looking
 CONTROL_STEPS = 12  # physics steps per control cycle: 50 ms at 240 Hz
 APPROACH_HEIGHT = 0.10  # m above the part's resting height for steps 1, 4, 5, 8
 RELEASE_HEIGHT = 0.004  # m above the resting height where the part is let go
-SPEED = 0.15  # m/s of the tool, normal
+SPEED = 0.2  # m/s of the tool, normal
 SLOW_FACTOR = 0.3  # collaborative positioning speed, relative
 CLOSE_S, OPEN_S = 0.6, 0.4
 OPEN_MARGIN = 0.03  # opened this much wider than the part before grasping
@@ -288,7 +292,7 @@ class PickAndPlace(Behavior):
         self.step_index = 0
         self.paused = False
         self.failure = ""
-        self._plan = list(FULL_PLAN)
+        self._plan = [LOOK, *FULL_PLAN]
         self._motion = None
         self._slow_positioning = False
         self._closed = False
@@ -374,6 +378,8 @@ class PickAndPlace(Behavior):
             self._finish()
             return False
         self.step_index = self._plan.pop(0)
+        if self.step_index == LOOK and np.linalg.norm(self.world.tool_position() - NEUTRAL_TOOL_POSITION) <= LOOK_DISTANCE:
+            return self._start_next_step()
         if self.step_index in (1, 7):
             self._closed = False
         self._motion = self._plan_step(self.step_index)
@@ -393,6 +399,8 @@ class PickAndPlace(Behavior):
     def _plan_step(self, step: int):
         name = self.object_name
         reason = f"step {step} ({STEP_NAMES[step]}) of {name}"
+        if step == LOOK:
+            return CartesianMotion(self.world, NEUTRAL_TOOL_POSITION, tool_yaw(self.world), SPEED, reason)
         if step == 1:
             seen = self.locate(name)
             if seen is None:

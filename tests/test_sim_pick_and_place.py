@@ -35,7 +35,9 @@ def test_each_reachable_part_is_placed_within_a_centimetre(shared_world, name):
     behavior.start(issues.append)
     status, trace = run(behavior)
     assert status is Status.SUCCESS, behavior.failure
-    assert [step for step, _ in trace] == [1, 2, 3, 4, 5, 6, 7, 8]
+    steps = [step for step, _ in trace]
+    assert steps in ([1, 2, 3, 4, 5, 6, 7, 8], [0, 1, 2, 3, 4, 5, 6, 7, 8])  # 0: back to neutral to look first
+    assert steps[0] == (0 if name != "green_leg" else 1)  # the first part starts from neutral
     assert not issues and not behavior.holding
     shared_world.advance_to(shared_world.now + 1.0)  # it stays put once let go
     assert place_error(shared_world, name) < 0.01
