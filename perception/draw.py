@@ -1,4 +1,9 @@
-"""Annotated images: blob outlines, centroids and names drawn on a copy."""
+"""Annotated images: blob outlines, centroids and names drawn on a copy.
+
+Labels are placed above their blob when there is room, else below, and
+nudged down until they overlap no other label and stay inside the frame,
+so neighbouring parts stay readable.
+"""
 
 from __future__ import annotations
 
@@ -8,13 +13,36 @@ import numpy as np
 from .blobs import Blob
 from .colours import DRAW_RGB
 
+FONT = cv2.FONT_HERSHEY_SIMPLEX
+
+
+def _overlaps(a, b) -> bool:
+    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+
+
+def _place_label(size, blob: Blob, placed: list, frame_shape) -> tuple[int, int]:
+    (text_w, text_h), baseline = size
+    height, width = frame_shape[:2]
+    x, y, w, h = blob.bbox
+    left = int(min(max(0, x + w / 2 - text_w / 2), max(0, width - text_w)))
+    candidates = [y - 4, y + h + text_h + 4] + [y + h + text_h + 4 + k * (text_h + 4) for k in range(1, 8)]
+    for bottom in candidates:
+        bottom = int(min(max(text_h + 2, bottom), height - baseline))
+        rect = (left, bottom - text_h - 2, left + text_w, bottom + baseline)
+        if not any(_overlaps(rect, other) for other in placed):
+            placed.append(rect)
+            return left, bottom
+    placed.append((left, candidates[0] - text_h, left + text_w, candidates[0]))
+    return left, max(text_h + 2, candidates[0])
+
 
 def annotate(rgb: np.ndarray, blobs: dict[str, Blob], labels: dict[str, str] | None = None) -> np.ndarray:
     """A copy of ``rgb`` with each blob's outline, centre and name (or ``labels[colour]``)."""
     out = np.ascontiguousarray(rgb.copy())
-    scale = max(0.35, out.shape[1] / 900.0)
+    scale = max(0.35, out.shape[1] / 1200.0)
     thickness = 1 if out.shape[1] <= 400 else 2
-    for colour, blob in blobs.items():
+    placed: list = []
+    for colour, blob in sorted(blobs.items(), key=lambda item: item[1].bbox[1]):
         colour_rgb = DRAW_RGB.get(colour, (255, 255, 255))
         x, y, _, _ = blob.bbox
         contours, _ = cv2.findContours(blob.mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
@@ -24,7 +52,8 @@ def annotate(rgb: np.ndarray, blobs: dict[str, Blob], labels: dict[str, str] | N
         u, v = (int(round(c)) for c in blob.centroid)
         cv2.drawMarker(out, (u, v), (255, 255, 255), cv2.MARKER_CROSS, 8 + 4 * thickness, thickness + 1)
         text = (labels or {}).get(colour, colour)
-        origin = (max(0, x), max(12, y - 4))
-        cv2.putText(out, text, origin, cv2.FONT_HERSHEY_SIMPLEX, scale, (0, 0, 0), thickness + 2, cv2.LINE_AA)
-        cv2.putText(out, text, origin, cv2.FONT_HERSHEY_SIMPLEX, scale, colour_rgb, thickness, cv2.LINE_AA)
+        size = cv2.getTextSize(text, FONT, scale, thickness + 2)
+        origin = _place_label(size, blob, placed, out.shape)
+        cv2.putText(out, text, origin, FONT, scale, (0, 0, 0), thickness + 2, cv2.LINE_AA)
+        cv2.putText(out, text, origin, FONT, scale, colour_rgb, thickness, cv2.LINE_AA)
     return out

@@ -1,0 +1,194 @@
+"""Camera perception: detection and render speed, drop-detection latency, precision and recall.
+
+Figures (medians of repeats; this machine varies by +-40 %):
+
+- blob_ms_320, blob_ms_640: six-colour detection of one head frame with
+  the trained histogram model; the hand-set HSV bands (cv2.inRange per
+  colour) are the peer timed on the same frames, same run.
+- render_ms_320, render_ms_640: one head-camera frame with depth and
+  segmentation (ER_TINY_RENDERER); render_ms_forearm: the 160x120
+  forearm frame the monitor renders each control cycle it watches.
+- detect_latency_sim_ms: simulated ms from the grasp letting go of a part
+  being carried (step 5) to the dropped issue; the release falls at
+  different points of the 50 ms control cycle.  take_latency_sim_ms:
+  the same from the moment the simulated human starts taking the part out
+  of the gripper (it slides out slowly at first).
+- precision / recall: blobs against the segmentation ground truth on
+  noisy, re-lit rendered frames (parts scattered, head and forearm
+  cameras), for the model and for the bands.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+
+import numpy as np
+
+from architecture.behavior import Status
+from perception.augment import vary_light
+from perception.blobs import BandDetector, BlobDetector
+from perception.colours import HSV_BANDS
+from perception.evaluation import DetectionScore, score_frame
+from perception.imageio import read_model
+from sim.cameras import FOREARM_CAMERA, HEAD_CAMERA, training_frames
+from sim.human import SimulatedHuman
+from sim.monitor import FaultMonitor
+from sim.pick_and_place import CONTROL_STEPS, PickAndPlace
+from sim.sensing import Sensing
+from sim.world import World
+
+GOALS = {"blob_ms_320": 2.0, "detect_latency_sim_ms": 100.0}
+
+
+def _median_ms(fn, repeats: int) -> float:
+    fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append((time.perf_counter() - t0) * 1000)
+    return statistics.median(times)
+
+
+def speed(world: World, model, repeats: int) -> dict:
+    out = {}
+    ours, bands = BlobDetector(model), BandDetector(HSV_BANDS)
+    for width, height in ((320, 240), (640, 480)):
+        camera = HEAD_CAMERA.at(width, height)
+        out[f"render_ms_{width}"] = round(_median_ms(lambda: camera.render(world), max(3, repeats // 10)), 2)
+        frame = camera.render(world)
+        mask = frame.robot_mask
+        out[f"blob_ms_{width}"] = round(_median_ms(lambda: ours.detect(frame.rgb, mask), repeats), 3)
+        out[f"bands_blob_ms_{width}"] = round(_median_ms(lambda: bands.detect(frame.rgb, mask), repeats), 3)
+    out["render_ms_forearm"] = round(_median_ms(lambda: FOREARM_CAMERA.render(world), max(3, repeats // 10)), 2)
+    return out
+
+
+def accuracy(world: World, model, frames: int, seed: int) -> dict:
+    rng = np.random.default_rng(seed)
+    detectors = {"model": BlobDetector(model), "bands": BandDetector(HSV_BANDS)}
+    scores = {name: DetectionScore() for name in detectors}
+    cameras = (HEAD_CAMERA, FOREARM_CAMERA.at(320, 240))
+    for frame in training_frames(world, frames, seed=seed + 1, cameras=cameras):
+        noisy = vary_light(frame.rgb, rng)
+        truth = {name: frame.part_mask(name) & ~frame.robot_mask for name in frame.part_ids}
+        for name, detector in detectors.items():
+            scores[name].add(score_frame(detector.detect(noisy, frame.robot_mask), truth))
+    out = {}
+    for name, score in scores.items():
+        prefix = "" if name == "model" else "bands_"
+        out[f"{prefix}precision"] = round(score.precision, 4)
+        out[f"{prefix}recall"] = round(score.recall, 4)
+    out["accuracy_frames"] = frames
+    out["accuracy_detections"] = scores["model"].true_positives + scores["model"].false_negatives
+    return out
+
+
+def _carry(part: str, noise: float, seed: int):
+    world = World.load(seed=seed)
+    sensing = Sensing(world, noise_sigma=noise, seed=seed)
+    monitor = FaultMonitor(world, part, cameras=sensing, needs_human=[])
+    pnp = PickAndPlace(world, part, monitor=monitor, locate=sensing.locate)
+    pnp.start(lambda issue: None)
+    while pnp.step_index < 5 and pnp.step() is Status.RUNNING:
+        pass
+    for _ in range(4):
+        pnp.step()
+    return world, monitor, pnp
+
+
+def drop_latency(part: str, phase_steps: int, how: str, noise: float = 6.0, seed: int = 0) -> float | None:
+    """Simulated ms from letting go (or the human starting to take it) to the dropped issue."""
+    world, monitor, pnp = _carry(part, noise, seed)
+    human = SimulatedHuman(world)
+    released = {}
+
+    def let_go() -> None:
+        if "t" not in released and world.steps >= start + phase_steps:
+            released["t"] = world.now
+            if how == "release":
+                world.gripper.release()
+                world.gripper.open()
+            else:
+                human.take_from_gripper(part)
+            world.remove_step_hook(let_go)
+
+    start = world.steps
+    world.add_step_hook(let_go)
+    try:
+        for _ in range(40):
+            if pnp.step() is not Status.RUNNING or pnp.paused:
+                break
+        dropped = [t for t, issue in monitor.issues if issue.issue == "dropped"]
+        if not dropped or "t" not in released:
+            return None
+        return (dropped[0] - released["t"]) * 1000.0
+    finally:
+        world.close()
+
+
+def latency(repeats: int) -> dict:
+    phases = [round(i * CONTROL_STEPS / repeats) for i in range(repeats)]
+    parts = ("green_leg", "orange_top", "pink_bar")
+    release = [drop_latency(parts[i % len(parts)], p, "release", seed=i) for i, p in enumerate(phases)]
+    take = [drop_latency(parts[i % len(parts)], p, "take", seed=i) for i, p in enumerate(phases[:max(2, repeats // 2)])]
+    seen_release = [x for x in release if x is not None]
+    seen_take = [x for x in take if x is not None]
+    return {
+        "detect_latency_sim_ms": round(statistics.mean(seen_release), 1) if seen_release else None,
+        "detect_latency_sim_ms_max": round(max(seen_release), 1) if seen_release else None,
+        "drops_detected": f"{len(seen_release)}/{len(release)}",
+        "take_latency_sim_ms": round(statistics.mean(seen_take), 1) if seen_take else None,
+        "takes_detected": f"{len(seen_take)}/{len(take)}",
+    }
+
+
+def measure(quick: bool = False) -> dict:
+    model = read_model()
+    world = World.load()
+    try:
+        figures = speed(world, model, repeats=50 if quick else 200)
+        figures.update(accuracy(world, model, frames=12 if quick else 40, seed=7))
+    finally:
+        world.close()
+    figures.update(latency(repeats=2 if quick else 4))
+    figures["blob_bands_over_model_320"] = round(figures["bands_blob_ms_320"] / figures["blob_ms_320"], 3)
+    figures["goals_met"] = {name: figures[name] is not None and figures[name] <= goal for name, goal in GOALS.items()}
+    return figures
+
+
+def report(figures: dict) -> str:
+    lines = [
+        f"six-colour blob detection, 320x240: {figures['blob_ms_320']:7.3f} ms   (bands peer {figures['bands_blob_ms_320']:.3f} ms; goal < 2 ms)",
+        f"six-colour blob detection, 640x480: {figures['blob_ms_640']:7.3f} ms   (bands peer {figures['bands_blob_ms_640']:.3f} ms)",
+        f"head render with depth, 320x240:    {figures['render_ms_320']:7.2f} ms",
+        f"head render with depth, 640x480:    {figures['render_ms_640']:7.2f} ms",
+        f"forearm render, 160x120:            {figures['render_ms_forearm']:7.2f} ms",
+        f"dropped latency (grasp lets go):    {figures['detect_latency_sim_ms']} ms simulated, max {figures['detect_latency_sim_ms_max']} "
+        f"({figures['drops_detected']} detected; goal <= 100 ms)",
+        f"dropped latency (human takes it):   {figures['take_latency_sim_ms']} ms simulated ({figures['takes_detected']} detected)",
+        f"precision / recall, noisy frames:   {figures['precision']:.4f} / {figures['recall']:.4f}   "
+        f"(bands {figures['bands_precision']:.4f} / {figures['bands_recall']:.4f}; {figures['accuracy_detections']} visible parts "
+        f"in {figures['accuracy_frames']} frames)",
+    ]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", action="store_true", help="print only the figures as JSON")
+    parser.add_argument("--quick", action="store_true", help="fewer repeats")
+    args = parser.parse_args(argv or [])
+    figures = measure(quick=args.quick)
+    if args.json:
+        print(json.dumps(figures, indent=2))
+    else:
+        print(report(figures))
+        print(json.dumps(figures))
+
+
+if __name__ == "__main__":
+    main()
