@@ -1,6 +1,6 @@
 """End of speech -> decision over the live audio path (PulseAudio null sink).
 
-Each yes/no fixture is played into the sink with paplay while a
+Each yes/no fixture is played into a private null sink with paplay while a
 MicrophoneListener on device ``pulse`` listens, as in a real exchange.
 Two latencies per answer:
 
@@ -16,6 +16,7 @@ Goal: p90 of after_speech_ms under 500 ms.
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 from pathlib import Path
 
@@ -25,6 +26,7 @@ import yaml
 ROOT = Path(__file__).resolve().parent.parent
 FIXTURES = ROOT / "audio_fixtures"
 ROUNDS = 2
+SINK = f"hrc_latency_{os.getpid()}"          # a room of its own: no one else's TTS in it
 
 
 def _pulse_up() -> bool:
@@ -53,7 +55,7 @@ def measure(rounds: int = ROUNDS) -> dict:
         listener.open()
         for _ in range(rounds):
             for clip in clips:
-                player = subprocess.Popen(["paplay", "--device=robot_ear", str(FIXTURES / clip["file"])])
+                player = subprocess.Popen(["paplay", f"--device={SINK}", str(FIXTURES / clip["file"])])
                 answer = listener.listen()
                 player.wait(10)
                 right += answer.word == clip["says"]
@@ -86,11 +88,16 @@ def main() -> None:
     except RuntimeError as err:
         print(f"live_latency: skipped: {err}")
         return
+    module = subprocess.run(["pactl", "load-module", "module-null-sink", f"sink_name={SINK}"],
+                            capture_output=True, text=True, timeout=10).stdout.strip()
+    os.environ["PULSE_SOURCE"] = f"{SINK}.monitor"
     sounddevice._terminate()                   # see the pulse device if the sink just started
     sounddevice._initialize()
     try:
         figures = measure()
     finally:
+        os.environ.pop("PULSE_SOURCE", None)
+        subprocess.run(["pactl", "unload-module", module], capture_output=True, timeout=10)
         if started:
             subprocess.run([str(ROOT / "scripts" / "null_sink.sh"), "stop"], capture_output=True, timeout=30)
     d, a = figures["decision_ms"], figures["after_speech_ms"]
