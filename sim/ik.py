@@ -60,6 +60,7 @@ class ArmKinematics:
                         if pb.getJointInfo(self.robot, j, physicsClientId=self.client)[2] != pb.JOINT_FIXED]
         self.damping = [ARM_DAMPING if j in self.arm else OTHER_DAMPING for j in self.movable]
         self.limits = [world.joint_limits(n) for n in RIGHT_ARM_JOINTS]
+        self.neutral: tuple[float, ...] | None = None
         self.mirror_posture()
 
     def close(self) -> None:
@@ -72,6 +73,12 @@ class ArmKinematics:
             q = pb.getJointState(self.world.robot, j, physicsClientId=self.world.client)[0]
             pb.resetJointState(self.robot, j, q, physicsClientId=self.client)
 
+    def _mirror_torso(self) -> None:
+        """The torso moves the whole arm; keep the twin's where the world's is."""
+        j = self.world.joint_index("torso_lift_joint")
+        q = pb.getJointState(self.world.robot, j, physicsClientId=self.world.client)[0]
+        pb.resetJointState(self.robot, j, q, physicsClientId=self.client)
+
     def forward(self, joints) -> tuple[np.ndarray, np.ndarray]:
         for j, q in zip(self.arm, joints):
             pb.resetJointState(self.robot, j, q, physicsClientId=self.client)
@@ -80,6 +87,7 @@ class ArmKinematics:
 
     def solve(self, position, yaw: float = 0.0, seed=None) -> IKSolution | None:
         """Arm joints putting the tool at ``position`` pointing down, or None if no valid solution."""
+        self._mirror_torso()
         position = np.asarray(position, dtype=float)
         orientation = gripper_down(yaw)
         seed = list(seed) if seed is not None else [pb.getJointState(self.world.robot, j, physicsClientId=self.world.client)[0] for j in self.arm]
@@ -139,11 +147,13 @@ class ArmKinematics:
 def neutral_arm_configuration(world) -> tuple[float, ...]:
     """Arm joints holding the tool at the neutral pose; solved once per world."""
     kinematics = arm_kinematics(world)
-    seed = [-0.6, 0.3, -1.57, -1.6, 0.0, -1.0, 0.0]
-    solution = kinematics.solve(NEUTRAL_TOOL_POSITION, 0.0, seed=seed)
-    if solution is None:
-        raise RuntimeError(f"no IK solution for the neutral tool position {NEUTRAL_TOOL_POSITION}")
-    return solution.joints
+    if kinematics.neutral is None:
+        seed = [-0.6, 0.3, -1.57, -1.6, 0.0, -1.0, 0.0]
+        solution = kinematics.solve(NEUTRAL_TOOL_POSITION, 0.0, seed=seed)
+        if solution is None:
+            raise RuntimeError(f"no IK solution for the neutral tool position {NEUTRAL_TOOL_POSITION}")
+        kinematics.neutral = solution.joints
+    return kinematics.neutral
 
 
 def arm_kinematics(world) -> ArmKinematics:

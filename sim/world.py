@@ -40,6 +40,7 @@ LEFT_ARM_TUCK = {
 #: the torso carries the whole upper body
 ARM_FORCE = {"r_shoulder_lift_joint": 150.0, "l_shoulder_lift_joint": 150.0, "torso_lift_joint": 10000.0}
 DEFAULT_FORCE = 100.0
+UNCAPPED_VELOCITY = 10.0  # rad/s (m/s for the torso): far above what any motion asks
 FINGER_FORCE = 20.0
 
 
@@ -297,9 +298,9 @@ class World:
         for j, q in targets.items():
             name = pb.getJointInfo(self.robot, j, physicsClientId=self.client)[1].decode()
             force = FINGER_FORCE if "finger" in name else ARM_FORCE.get(name, DEFAULT_FORCE)
-            kwargs = {"maxVelocity": max_velocity} if max_velocity else {}
+            # always given: PyBullet keeps a joint's last velocity cap until it is replaced
             pb.setJointMotorControl2(self.robot, j, pb.POSITION_CONTROL, targetPosition=q, force=force,
-                                     physicsClientId=self.client, **kwargs)
+                                     maxVelocity=max_velocity or UNCAPPED_VELOCITY, physicsClientId=self.client)
 
     def add_step_hook(self, hook) -> None:
         """Call ``hook()`` before every physics step (the simulated human holding a part uses this)."""
