@@ -5,6 +5,8 @@ moves when :meth:`World.step` (or :meth:`World.advance_to`) runs physics at
 240 Hz, so a run is deterministic and never depends on wall time.  The
 robot holds every movable joint with position control (otherwise its arms
 sag); motions change those targets (:meth:`World.set_joint_targets`).
+The right gripper (:class:`Gripper`) is the only way a part gets attached
+to the robot, so "held" means one thing for the robot, the human and tests.
 """
 
 from __future__ import annotations

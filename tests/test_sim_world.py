@@ -106,3 +106,19 @@ def test_an_unreachable_place_target_is_refused_with_one_line(tmp_path):
     message = str(err.value)
     assert str(path) in message and "parts.orange_top.place" in message and "reach" in message
     assert "\n" not in message
+
+
+def test_the_same_run_twice_ends_in_exactly_the_same_state():
+    from architecture.behavior import Status
+    from sim.pick_and_place import PickAndPlace
+
+    finals = []
+    for _ in range(2):
+        with World.load(seed=3) as w:
+            behavior = PickAndPlace(w, "blue_leg")
+            behavior.start(lambda issue: None)
+            while behavior.step() is Status.RUNNING:
+                pass
+            assert behavior.status is Status.SUCCESS
+            finals.append((w.steps, *w.part_pose("blue_leg")[0], *w.tool_position()))
+    assert finals[0] == finals[1]
