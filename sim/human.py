@@ -13,6 +13,9 @@ following physics steps, while the robot runs or while the tree is paused.
       do: take_from_gripper
     - when: {object: purple_top, event: resolution, resolution: robot_finish}
       do: hand_over
+    - when: {object: blue_leg, event: step, step: 6}
+      do: take_away
+      part: purple_top          # acts on another part than the one that triggers it
 
 evaluated every control cycle against the running PickAndPlace and on the
 bus messages ``*/resolution`` (event ``resolution``) and ``dialogue``
@@ -43,7 +46,8 @@ HAND_OVER_APPROACH = 0.15  # m in front of the fingers where a hand-over starts 
 SOFT_HAND_FORCE = 8.0  # N: still carries the part's weight, but the closing fingers win
 NUDGE_SPEED = 0.03  # m/s sideways until the part touches a fingertip
 MAX_NUDGE = 0.05
-AWAY_X = 1.25  # the human's side of the table, beyond the robot's reach
+AWAY_X = 1.25
+TAKEN_AWAY_SPOT = (1.2, -1.8)  # on the floor, right of the table and behind the head camera's view  # the human's side of the table, beyond the robot's reach
 
 
 class ScriptError(InputError):
@@ -182,6 +186,15 @@ class SimulatedHuman:
         target = self._resting(part, xyz if xyz is not None else (AWAY_X, here[1]))
         self._carry(part, [here + (0, 0, 0.05), target + (0, 0, LIFT), target], "take_from_gripper")
 
+    def take_away(self, part: str, xyz=None) -> None:
+        """Take the part off the table altogether and put it on the floor out of the robot's sight."""
+        self._release_robot_grasp(part)
+        here = self.world.part_pose(part)[0]
+        spot = np.array(xyz if xyz is not None else TAKEN_AWAY_SPOT, dtype=float)
+        floor = np.array([spot[0], spot[1], self.world.scene.parts[part].size[2] / 2])
+        self._carry(part, [here + (0, 0, LIFT), np.array([here[0], spot[1], here[2] + LIFT]), floor + (0, 0, 0.05), floor],
+                    "take_away")
+
     def move_part(self, part: str, xyz) -> None:
         """Slide the part quickly to ``xyz`` (x, y on the table), e.g. just before the robot grasps it."""
         here = self.world.part_pose(part)[0]
@@ -263,17 +276,23 @@ class SimulatedHuman:
         self.log.append((round(self.world.now, 3), action, part))
 
 
-ACTIONS = ("take_from_gripper", "move_part", "put_back", "hand_over", "place", "hold")
+#: each action and the arguments it takes (required ones first in the tuple, see REQUIRED_ARGS)
+ACTION_ARGS = {"take_from_gripper": ("xyz",), "move_part": ("xyz",), "put_back": ("xyz",), "take_away": ("xyz",),
+               "hand_over": (), "place": (), "hold": ()}
+REQUIRED_ARGS = {"move_part": ("xyz",)}
+ACTIONS = tuple(ACTION_ARGS)
 EVENTS = ("step", "resolution", "issue")
 
 
 @dataclass
 class Rule:
-    """When ``object``'s behaviour reaches ``step`` (or a resolution / issue about it arrives), do ``action``."""
+    """When ``object``'s behaviour reaches ``step`` (or a resolution / issue about it arrives), do
+    ``action`` to ``part`` (``object`` itself unless the rule names another part)."""
 
     object: str
     event: str
     action: str
+    part: str = ""
     step: int | None = None
     resolution: str | None = None
     issue: str | None = None
@@ -324,8 +343,9 @@ class HumanScript:
 
     def _fire(self, rule: Rule) -> None:
         rule.fired += 1
-        self.fired.append((round(self.human.world.now, 3), rule.action, rule.object))
-        getattr(self.human, rule.action)(rule.object, **rule.args)
+        target = rule.part or rule.object
+        self.fired.append((round(self.human.world.now, 3), rule.action, target))
+        getattr(self.human, rule.action)(target, **rule.args)
 
 
 def _about(payload: dict, part: str) -> bool:
@@ -348,8 +368,20 @@ def _parse_rule(item, index: int, source: str, world: World) -> Rule:
     action = item.get("do")
     if action not in ACTIONS:
         raise ScriptError(f"{where}.do: {action!r}; expected one of {', '.join(ACTIONS)}")
-    rule = Rule(object=part, event=event, action=action, times=int(item.get("times", 1)),
-                args={k: v for k, v in item.items() if k not in ("when", "do", "times")})
+    times = item.get("times", 1)
+    if isinstance(times, bool) or not isinstance(times, int) or times < 1:
+        raise ScriptError(f"{where}.times: {times!r}; expected a whole number >= 1")
+    target = item.get("part", part)
+    if target not in world.parts:
+        raise ScriptError(f"{where}.part: {target!r} is not a part of the scene ({', '.join(world.parts)})")
+    args = {k: v for k, v in item.items() if k not in ("when", "do", "times", "part")}
+    for name in args:
+        if name not in ACTION_ARGS[action]:
+            raise ScriptError(f"{where}.{name}: {action} takes {', '.join(ACTION_ARGS[action]) or 'no arguments'}")
+    for name in REQUIRED_ARGS.get(action, ()):
+        if name not in args:
+            raise ScriptError(f"{where}.{name}: missing; {action} needs it")
+    rule = Rule(object=part, event=event, action=action, part=target, times=times, args=args)
     if event == "step":
         step = when.get("step")
         if not isinstance(step, int) or isinstance(step, bool) or not 0 <= step <= 8:

@@ -57,11 +57,16 @@ def prepared_urdf() -> Path:
     """Path of the fixed PR2 URDF, building the cached copy on first use."""
     source = source_urdf()
     key = hashlib.sha1(f"{CACHE_FORMAT}:{source}:{source.stat().st_mtime_ns}".encode()).hexdigest()[:12]
-    target_dir = cache_root() / f"pr2-{key}"
+    root = cache_root()
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+    except OSError:  # a read-only home: fall back to the temporary directory
+        root = Path(tempfile.gettempdir()) / "hrc-recovery"
+        root.mkdir(parents=True, exist_ok=True)
+    target_dir = root / f"pr2-{key}"
     urdf = target_dir / "pr2.urdf"
     if urdf.exists():
         return urdf
-    target_dir.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix="pr2-", dir=target_dir.parent))
     try:
         _build_copy(source, staging)

@@ -148,6 +148,10 @@ def test_script_rules_fire_on_steps_and_on_bus_messages(world):
     ([{"when": {"object": "blue_leg", "step": 12}, "do": "put_back"}], "rule 1.when.step"),
     ([{"when": {"object": "blue_leg", "event": "resolution"}, "do": "put_back"}], "rule 1.when.resolution"),
     ([{"when": {"object": "blue_leg", "step": 1}, "do": "juggle"}], "rule 1.do"),
+    ([{"when": {"object": "blue_leg", "step": 1}, "do": "move_part"}], "rule 1.xyz"),
+    ([{"when": {"object": "blue_leg", "step": 1}, "do": "hold", "speed": 3}], "rule 1.speed"),
+    ([{"when": {"object": "blue_leg", "step": 1}, "do": "put_back", "xyz": [1, 2, 3, 4]}], "rule 1.xyz"),
+    ([{"when": {"object": "blue_leg", "step": 1}, "do": "put_back", "times": 0}], "rule 1.times"),
 ])
 def test_bad_script_rules_get_one_line(world, rules, field):
     rules = rules if isinstance(rules, list) else [rules]
@@ -156,3 +160,18 @@ def test_bad_script_rules_get_one_line(world, rules, field):
     assert isinstance(err.value, InputError)
     message = str(err.value)
     assert "scenario.yaml" in message and field in message and "\n" not in message
+
+
+def test_take_away_puts_a_part_out_of_sight_and_a_rule_can_name_another_part(world):
+    human = SimulatedHuman(world)
+    script = HumanScript.from_data(human, [
+        {"when": {"object": "blue_leg", "event": "step", "step": 6}, "do": "take_away", "part": "purple_top"},
+    ])
+    count_before, _ = pixels_of(world, "purple_top")
+    script.observe(SimpleNamespace(object_name="blue_leg", step_index=6))
+    assert script.fired[-1][1:] == ("take_away", "purple_top")
+    settle(world, 6.0)
+    position = world.part_pose("purple_top")[0]
+    assert position[2] < 0.05  # on the floor
+    assert count_before > 20 and pixels_of(world, "purple_top")[0] == 0  # gone from the view of the table
+    assert np.linalg.norm(world.part_pose("blue_leg")[0] - world.scene.start_xyz("blue_leg")) < 0.003
