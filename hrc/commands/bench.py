@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import importlib
 import inspect
 import json
@@ -25,10 +26,16 @@ def register(commands) -> None:
     bench.add_argument("--json", action="store_true", help="print the figures as JSON only")
     bench.add_argument("--quick", action="store_true", help="fewer repeats, where the benchmark supports it")
     bench.add_argument("--list", action="store_true", help="list the benchmarks")
+    bench.add_argument("options", nargs=argparse.REMAINDER,
+                       help="further options for the benchmark itself, e.g. 'hrc bench tree --nodes 10000 --json'")
     bench.set_defaults(func=bench_command)
 
 
 def bench_command(args) -> int:
+    for flag in ("--json", "--quick"):  # given after the name, they land among the options
+        if flag in args.options:
+            args.options.remove(flag)
+            setattr(args, flag[2:], True)
     names = available()
     if args.list or not args.name:
         print("\n".join(names))
@@ -46,7 +53,7 @@ def bench_command(args) -> int:
             print(json.dumps(figures, indent=2))
         return 0
     if inspect.signature(module.main).parameters:
-        argv = (["--json"] if args.json else []) + (["--quick"] if args.quick else [])
+        argv = (["--json"] if args.json else []) + (["--quick"] if args.quick else []) + args.options
         module.main(argv)
     else:
         module.main()
