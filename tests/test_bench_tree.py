@@ -2,7 +2,7 @@
 
 import json
 
-from benchmarks.tree import build_shape, level_sizes, our_tree, py_trees_tree
+from benchmarks.tree import level_sizes, our_tree, py_trees_tree
 from hrc.cli import main
 
 
