@@ -19,7 +19,8 @@ from typing import Callable
 import numpy as np
 
 from .answers import NO, YES
-from .asr import Calibration, DecoderCore, REJECTING, loudest_frame_dbfs
+from .asr import Calibration, REJECTING, loudest_frame_dbfs
+from .asr_decoder import DecoderCore
 from .asr_eval import CALIBRATION, expected_word, labelled_clips, speaker_of
 from .audio_source import read_wav
 

@@ -110,3 +110,41 @@ def test_a_missing_device_is_one_line_naming_it():
     with pytest.raises(InputError, match="no-such-device") as err:
         MicrophoneListener(device="no-such-device").open()
     assert "--device" in str(err.value) and "\n" not in str(err.value)
+
+
+def test_hrc_talk_asks_and_prints_what_it_heard(null_sink, monkeypatch, capsys):
+    """The human answers "no" once the question has been asked."""
+    import json
+
+    from dialogue import tts
+    from hrc.cli import main
+
+    players = []
+    original_say = tts.TtsSpeaker.say
+
+    def say_then_answer(self, text):
+        utterance = original_say(self, text)
+        players.append(play(null_sink, FIXTURES / "no_us_150.wav"))
+        return utterance
+
+    monkeypatch.setattr(tts.TtsSpeaker, "say", say_then_answer)
+    assert main(["talk", "--device", "pulse", "--text-only", "--json", "--wait", "4"]) == 0
+    players[0].wait(10)
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[0].startswith("robot: Should I do it?")
+    assert json.loads(lines[-1])["heard"] == NO
+
+
+def test_hrc_talk_with_a_missing_device_is_one_line_and_exit_2(capsys):
+    from hrc.cli import main
+
+    assert main(["talk", "--device", "no-such-device", "--text-only"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no-such-device" in err and "--list-devices" in err
+
+
+def test_hrc_talk_lists_the_pulse_device(null_sink, capsys):
+    from hrc.cli import main
+
+    assert main(["talk", "--list-devices"]) == 0
+    assert "pulse" in capsys.readouterr().out

@@ -1,0 +1,155 @@
+"""The PocketSphinx side of the recogniser: searches, scores, features.
+
+Runs inside the decode worker process (see asr_worker.py); it never sees
+a microphone or a dialogue, only 16 kHz int16 bytes in and a dict out.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from .answers import NO, YES
+from .asr_params import Calibration
+
+ANSWER_FORMS = {"yes": YES, "yeah": YES, "no": NO, "nope": NO}
+PLAIN = "plain"
+REJECTING = "rejecting"
+
+
+def trim_to_speech(pcm: np.ndarray, relative_db: float, margin_s: float) -> np.ndarray:
+    """Keep the loud part and a margin: decoding silence costs time, not accuracy."""
+    n = len(pcm) // 160
+    if n == 0:
+        return pcm
+    power = np.mean(pcm[: n * 160].astype(np.float64).reshape(n, 160) ** 2, axis=1)
+    level = 10 * np.log10(power + 1.0)
+    loud = np.flatnonzero(level >= level.max() - relative_db)
+    margin = int(margin_s * 100)
+    start, stop = max(0, loud[0] - margin), min(n, loud[-1] + 1 + margin)
+    return pcm[start * 160: stop * 160]
+
+
+def _new_decoder(bestpath: bool, options: dict):
+    import pocketsphinx
+
+    model = pocketsphinx.get_model_path()
+    return pocketsphinx.Decoder(hmm=f"{model}/en-us/en-us", dict=f"{model}/en-us/cmudict-en-us.dict",
+                                lm=None, logfn="/dev/null", bestpath=bestpath, **options)
+
+
+class DecoderCore:
+    """The PocketSphinx decoders and their searches; lives in the worker process.
+
+    Two decoders, because the two jobs want opposite settings:
+    ``decoder`` (bestpath off, so it cannot hang in a lattice search) finds
+    the best answer word and aligns its phones; ``competitor`` (bestpath on,
+    no loops in its grammar) lets the answer words compete with common
+    English words and gives the answer's lattice posterior.  Scores are only
+    compared within one search: PocketSphinx normalises them per frame by
+    the best active senone, so two searches' scores are not on one scale.
+    """
+
+    def __init__(self, calibration: Calibration) -> None:
+        self.calibration = calibration
+        self.decoder = _new_decoder(False, calibration.decoder_options)
+        self.competitor = _new_decoder(True, calibration.decoder_options)
+        self.logmath = self.decoder.get_logmath()
+        self.garbage_words = [w for w in calibration.garbage_words
+                              if w not in ANSWER_FORMS and self.competitor.lookup_word(w)]
+        self._add_search(self.decoder, PLAIN, [(0, 1, 0.5, "yes"), (0, 1, 0.5, "no")])
+        self._add_search(self.decoder, "answers", self._answer_transitions(1.0))
+        self._add_search(self.competitor, "garbage", self._garbage_transitions(calibration))
+        self.competitor.activate_search("garbage")
+
+    @staticmethod
+    def _add_search(decoder, name: str, transitions: list) -> None:
+        decoder.add_fsg(name, decoder.create_fsg(name, 0, 1, transitions))
+
+    @staticmethod
+    def _answer_transitions(mass: float) -> list:
+        share = {"yes": 0.3, "yeah": 0.2, "no": 0.3, "nope": 0.2}
+        return [(0, 1, mass * p, word) for word, p in share.items()]
+
+    def _garbage_transitions(self, cal: Calibration) -> list:
+        """The answer forms beside common words, each word with a small prior."""
+        words = self.garbage_words
+        t = self._answer_transitions(1.0 - cal.garbage_word_prob * len(words))
+        return t + [(0, 1, cal.garbage_word_prob, w) for w in words]
+
+    @staticmethod
+    def _decode(d, pcm: bytes) -> None:
+        """One whole utterance from a fresh feature state (no history leaks in)."""
+        d.reinit_feat()
+        d.start_utt()
+        d.process_raw(pcm, full_utt=True)
+        d.end_utt()
+
+    def _run(self, search: str, pcm: bytes, decoder=None) -> tuple:
+        d = decoder or self.decoder
+        if decoder is None:
+            d.activate_search(search)
+        self._decode(d, pcm)
+        hyp = d.hyp()
+        if hyp is None:
+            return None, None, d.n_frames(), []
+        segs = [(s.word, s.start_frame, s.end_frame, self._log(s.ascore)) for s in d.seg()]
+        return hyp.hypstr, self._log(hyp.score), d.n_frames(), segs
+
+    def _log(self, value: float) -> float:
+        return float(self.logmath.log(value)) if value > 0 else -1e9
+
+    def analyse(self, pcm: bytes, grammar: str) -> dict:
+        t0 = time.perf_counter()
+        if grammar == PLAIN:
+            hyp, _, n, _ = self._run(PLAIN, pcm)
+            return {"hyp": hyp, "word": ANSWER_FORMS.get(hyp or ""), "frames": n,
+                    "decode_ms": 1000 * (time.perf_counter() - t0)}
+        cal = self.calibration
+        pcm = trim_to_speech(np.frombuffer(pcm, dtype=np.int16), cal.trim_relative_db, cal.trim_margin_s).tobytes()
+        hyp, score, n, segs = self._run("answers", pcm)
+        result = {"hyp": hyp, "word": ANSWER_FORMS.get(hyp or ""), "frames": n}
+        if result["word"] is not None:
+            features = self._word_features(segs, score, n)
+            features.update(self._phone_features(pcm))
+            features.update(self._competitor_features(pcm, result))
+            result["features"] = features
+        result["decode_ms"] = 1000 * (time.perf_counter() - t0)
+        return result
+
+    @staticmethod
+    def _word_features(segs: list, score: float, n: int) -> dict:
+        word = next(s for s in segs if s[0] in ANSWER_FORMS)
+        frames = word[2] - word[1] + 1
+        return {"word_ascore": word[3] / frames, "word_frames": frames / 100.0, "utt_score": score / max(n, 1)}
+
+    def _phone_features(self, pcm: bytes) -> dict:
+        """A second, phone-level alignment of the answer: a forced fit shows as
+        a phone squeezed to its minimum length or scoring far below the rest
+        ("go" aligned as "no" gives N three frames)."""
+        d = self.decoder
+        try:
+            d.set_alignment()
+            self._decode(d, pcm)               # hyp() in alignment mode crashes: not asked
+            phones = [ph for word in d.get_alignment() if word.name in ANSWER_FORMS for ph in word]
+        except RuntimeError:                   # the alignment pass can fail to end
+            phones = []
+        if not phones:
+            return {"first_phone_frames": 0.0, "first_phone_score": -100.0, "worst_phone_score": -100.0,
+                    "shortest_phone_frames": 0.0, "aligned": 0.0}
+        per_frame = [ph.score / max(ph.duration, 1) for ph in phones]
+        return {"first_phone_frames": phones[0].duration / 100.0, "first_phone_score": per_frame[0],
+                "worst_phone_score": min(per_frame), "shortest_phone_frames": min(ph.duration for ph in phones) / 100.0,
+                "aligned": 1.0}
+
+    def _competitor_features(self, pcm: bytes, result: dict) -> dict:
+        """How sure the lattice is of this answer when common words may win instead."""
+        hyp, _, _, _ = self._run("garbage", pcm, decoder=self.competitor)
+        posterior = self.competitor.hyp().prob if hyp else 0.5
+        posterior = min(max(posterior, 1e-4), 1 - 1e-4)
+        logit = math.log(posterior / (1 - posterior))
+        same = ANSWER_FORMS.get(hyp or "") == result["word"]
+        result["garbage_hyp"] = hyp
+        return {"competitor_logit": logit if same else -logit, "competitor_won": 0.0 if same else 1.0}

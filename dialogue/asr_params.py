@@ -1,0 +1,52 @@
+"""The recogniser's decision numbers, as learned by ``hrc asr calibrate``.
+
+They ship as data (asr_calibration.yaml beside this module), not code
+constants, so recalibrating on new recordings changes no code.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from .answers import NO, YES
+
+CALIBRATION_FILE = Path(__file__).with_name("asr_calibration.yaml")
+
+
+@dataclass
+class Calibration:
+    """What was learned on the calibration speakers; see asr_calibration.yaml."""
+
+    energy_gate_dbfs: float = -45.0
+    trim_relative_db: float = 35.0
+    trim_margin_s: float = 0.2
+    decoder_options: dict = field(default_factory=dict)
+    garbage_words: list[str] = field(default_factory=list)
+    garbage_word_prob: float = 1e-6
+    features: list[str] = field(default_factory=lambda: ["word_ascore"])
+    models: dict = field(default_factory=lambda: {w: {"weights": [0.3], "bias": 7.5} for w in (YES, NO)})
+    threshold: float = 0.5
+    source: str = "defaults"
+
+    @classmethod
+    def load(cls, path: str | Path = CALIBRATION_FILE) -> "Calibration":
+        data = yaml.safe_load(Path(path).read_text()) or {}
+        known = {k: v for k, v in data.items() if k in cls.__dataclass_fields__}
+        return cls(**known)
+
+    def save(self, path: str | Path = CALIBRATION_FILE) -> None:
+        path = Path(path)
+        tmp = path.with_name(path.name + ".part")
+        header = "# Written by 'hrc asr calibrate'; the numbers YesNoRecognizer decides with.\n"
+        tmp.write_text(header + yaml.safe_dump(self.__dict__, sort_keys=False, width=100))
+        tmp.replace(path)
+
+    def probability(self, word: str, features: dict) -> float:
+        """How likely the clip really is ``word``, from the decoder's scores."""
+        model = self.models[word]
+        z = model["bias"] + sum(w * features[name] for name, w in zip(self.features, model["weights"]))
+        return 1.0 / (1.0 + math.exp(-max(-50.0, min(50.0, z))))
