@@ -104,20 +104,24 @@ def robot_neighbourhood(blob: Blob, robot_mask: np.ndarray) -> tuple[np.ndarray,
 
 
 def _complete(top_xy: np.ndarray, weights: np.ndarray, near_robot_end: np.ndarray,
-              footprint: tuple[float, float]) -> np.ndarray | None:
-    """Centre of a footprint whose visible part is ``top_xy``, extended away from the robot."""
+              footprint: tuple[float, float]) -> tuple[np.ndarray | None, bool]:
+    """Centre of a footprint whose visible part is ``top_xy``, extended away from the robot.
+
+    Returns (centre or None if it cannot be completed, whether any extent was short).
+    """
     mean = np.average(top_xy, axis=0, weights=weights)
     centred = top_xy - mean
     covariance = (centred * weights[:, None]).T @ centred / weights.sum()
     _, vectors = np.linalg.eigh(covariance)
     centre = mean.copy()
-    completed = False
+    completed = short = False
     for axis, full in zip((vectors[:, 1], vectors[:, 0]), footprint):
         s = centred @ axis
         low, high = float(s.min()), float(s.max())
         visible = high - low
         if visible >= full - COMPLETION_SLACK:
             continue
+        short = True
         end = END_SHARE * max(visible, 1e-3)
         hidden_low = near_robot_end[s <= low + end].mean() if np.any(s <= low + end) else 0.0
         hidden_high = near_robot_end[s >= high - end].mean() if np.any(s >= high - end) else 0.0
@@ -126,7 +130,7 @@ def _complete(top_xy: np.ndarray, weights: np.ndarray, near_robot_end: np.ndarra
         middle = (high - full / 2) if hidden_low > hidden_high else (low + full / 2)
         centre += axis * middle
         completed = True
-    return centre if completed else None
+    return (centre if completed else None), short
 
 
 def locate(blob: Blob, depth_m: np.ndarray, intrinsics: Intrinsics, pose: np.ndarray,
@@ -154,7 +158,8 @@ def locate(blob: Blob, depth_m: np.ndarray, intrinsics: Intrinsics, pose: np.nda
         occluded = share >= OCCLUSION_SHARE
         if occluded and footprint is not None:
             near_end = near_robot[vs[on_top] - y0, us[on_top] - x0].astype(float)
-            guess = _complete(points[on_top][:, :2], weights, near_end, footprint)
+            guess, short = _complete(points[on_top][:, :2], weights, near_end, footprint)
+            occluded = short  # touching the robot but showing its whole top face is not occluded
             if guess is not None:
                 centre_xy, completed = guess, True
     centre = (float(centre_xy[0]), float(centre_xy[1]), (float(top[2]) + support) / 2.0)

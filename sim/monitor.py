@@ -213,7 +213,6 @@ class FaultMonitor:
         self.lost_streak = 0
         self._last_forearm_t = -math.inf
         self._reach_distance: float | None = None
-        self._reach_measured = False
         self._activation = None
 
     reset = start
@@ -247,14 +246,27 @@ class FaultMonitor:
 
     # -- what the cameras say ---------------------------------------------
     def perceived_reach_distance(self) -> float | None:
-        """Distance from the shoulder to the part's first perceived position (head camera), measured once."""
-        if not self._reach_measured:
-            self._reach_measured = True
-            position = self.cameras.locate(self.object_name)
+        """Distance from the shoulder to the part's first clear sighting (head camera), measured once.
+
+        While the arm still hides the part (it is backing off to look), a
+        sighting that could not be completed is not trusted; the monitor
+        looks again next cycle.
+        """
+        if self._reach_distance is None:
+            position = self._clear_position()
             if position is not None:
                 shoulder = self._in_base_frame(self.world.link_pose(SHOULDER_LINK)[0])
                 self._reach_distance = float(np.linalg.norm(np.asarray(position) - shoulder))
         return self._reach_distance
+
+    def _clear_position(self):
+        sighting_of = getattr(self.cameras, "sighting", None)
+        if sighting_of is None:
+            return self.cameras.locate(self.object_name)
+        sighting = sighting_of(self.object_name)
+        if sighting is None or (sighting.occluded and not sighting.completed):
+            return None
+        return sighting.centre
 
     def _in_base_frame(self, point) -> np.ndarray:
         from .cameras import base_pose
