@@ -15,17 +15,20 @@ from typing import Iterable, Iterator
 
 from .answers import NO_SPEECH, Answer
 from .asr import YesNoRecognizer
-from .audio_source import MicrophoneSource, WavSource, read_wav
+from .audio_source import MicrophoneSource, WavSource, read_wav, write_wav
 from .endpoint import Endpointing
 
 
 class FrameListener:
     """Endpoint one utterance out of a frame stream and decode it."""
 
-    def __init__(self, recognizer: YesNoRecognizer | None = None, endpointing: Endpointing | None = None) -> None:
+    def __init__(self, recognizer: YesNoRecognizer | None = None, endpointing: Endpointing | None = None,
+                 record_dir: str | Path | None = None) -> None:
         self.recognizer = recognizer or YesNoRecognizer()
         self.endpointing = endpointing or Endpointing()
+        self.record_dir = Path(record_dir) if record_dir else None
         self._owns_recognizer = recognizer is None
+        self._heard = 0
 
     def hear(self, frames: Iterable[bytes]) -> Answer:
         self.recognizer.warm_up()              # decoder start-up is not answer latency
@@ -38,7 +41,17 @@ class FrameListener:
         answer.audio_s = consumed
         answer.timings.update(speech_start_s=round(segment.start_s, 3), speech_end_s=round(segment.end_s, 3),
                               ended_by=segment.ended_by, end_wall=segment.end_wall)
+        if self.record_dir is not None:
+            answer.wav_path = str(self._record(segment.pcm))
         return answer
+
+    def _record(self, pcm) -> Path:
+        """Keep what was heard for the run's record (answer_001.wav, ...)."""
+        self._heard += 1
+        self.record_dir.mkdir(parents=True, exist_ok=True)
+        path = self.record_dir / f"answer_{self._heard:03d}.wav"
+        write_wav(path, pcm)
+        return path
 
     def close(self) -> None:
         if self._owns_recognizer:
@@ -89,8 +102,9 @@ class MicrophoneListener(FrameListener):
     """Answers spoken at the microphone (sounddevice, 16 kHz mono)."""
 
     def __init__(self, device: str | int | None = None, recognizer: YesNoRecognizer | None = None,
-                 endpointing: Endpointing | None = None, source: MicrophoneSource | None = None) -> None:
-        super().__init__(recognizer, endpointing)
+                 endpointing: Endpointing | None = None, source: MicrophoneSource | None = None,
+                 record_dir: str | Path | None = None) -> None:
+        super().__init__(recognizer, endpointing, record_dir)
         self.source = source or MicrophoneSource(device)
 
     def open(self) -> "MicrophoneListener":

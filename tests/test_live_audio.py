@@ -148,3 +148,15 @@ def test_hrc_talk_lists_the_pulse_device(null_sink, capsys):
 
     assert main(["talk", "--list-devices"]) == 0
     assert "pulse" in capsys.readouterr().out
+
+
+def test_heard_answers_are_kept_as_wavs_when_asked(null_sink, microphone, tmp_path):
+    from dialogue.audio_source import read_wav
+
+    keeping = MicrophoneListener(source=microphone.source, recognizer=microphone.recognizer, record_dir=tmp_path)
+    player = play(null_sink, FIXTURES / "nope_us_150.wav")
+    answer = keeping.listen()
+    player.wait(10)
+    assert answer.word == NO
+    assert Path(answer.wav_path) == tmp_path / "answer_001.wav"
+    assert 0.3 < len(read_wav(answer.wav_path)) / 16000 < 3.0
