@@ -329,6 +329,7 @@ class PickAndPlace(Behavior):
         self._plan = []
         self._motion = None
         self._slow_positioning = False
+        self._closed = False
 
     # -- faults ---------------------------------------------------------
 
