@@ -176,3 +176,12 @@ def test_potential_is_finite_and_grows_as_the_gripper_nears_the_part(world):
     at_tool = PickAndPlace(world, "green_leg", locate=lambda name: world.tool_position())
     assert at_tool.potential() == pytest.approx(1.0)
     assert all(math.isfinite(PickAndPlace(world, n).potential()) for n in world.parts)
+
+
+def test_closing_fingers_absorb_a_perception_error_across_the_part(world):
+    """Blob centroids are 1-2 cm off; an error across the part is taken up by the squeeze."""
+    behavior = PickAndPlace(world, "green_leg", locate=lambda name: world.part_pose(name)[0] + (0.0, 0.013, 0.01))
+    behavior.start(lambda issue: None)
+    status, _ = run(behavior)
+    assert status is Status.SUCCESS, behavior.failure
+    assert place_error(world, "green_leg") < 0.01
