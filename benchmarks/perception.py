@@ -12,7 +12,9 @@ Figures (medians of repeats; this machine varies by +-40 %):
   being carried (step 5) to the dropped issue; the release falls at
   different points of the 50 ms control cycle.  take_latency_sim_ms:
   the same from the moment the simulated human starts taking the part out
-  of the gripper (it slides out slowly at first).
+  of the gripper (the part squeezes out between the fingers slowly at
+  first).  The ``..._after_out`` figures count from the moment the part is
+  3 cm out of where the grasp held it.
 - precision / recall: blobs against the segmentation ground truth on
   noisy, re-lit rendered frames (parts scattered, head and forearm
   cameras), for the model and for the bands.
@@ -100,32 +102,41 @@ def _carry(part: str, noise: float, seed: int):
     return world, monitor, pnp
 
 
-def drop_latency(part: str, phase_steps: int, how: str, noise: float = 6.0, seed: int = 0) -> float | None:
-    """Simulated ms from letting go (or the human starting to take it) to the dropped issue."""
+OUT_OF_GRASP = 0.03  # m the part has moved from where the grasp held it: it has left the fingers
+
+
+def drop_latency(part: str, phase_steps: int, how: str, noise: float = 6.0, seed: int = 0) -> tuple[float, float] | None:
+    """Simulated ms to the dropped issue from letting go (or the human starting to take it),
+    and from the part being OUT_OF_GRASP out of the grasp."""
     world, monitor, pnp = _carry(part, noise, seed)
     human = SimulatedHuman(world)
-    released = {}
+    events = {}
 
-    def let_go() -> None:
-        if "t" not in released and world.steps >= start + phase_steps:
-            released["t"] = world.now
+    def offset() -> float:
+        return float(np.linalg.norm(world.part_pose(part)[0] - world.tool_position()))
+
+    def watch() -> None:
+        if "release" not in events and world.steps >= start + phase_steps:
+            events["release"], events["held_offset"] = world.now, offset()
             if how == "release":
                 world.gripper.release()
                 world.gripper.open()
             else:
                 human.take_from_gripper(part)
-            world.remove_step_hook(let_go)
+        elif "release" in events and "out" not in events and offset() > events["held_offset"] + OUT_OF_GRASP:
+            events["out"] = world.now
 
     start = world.steps
-    world.add_step_hook(let_go)
+    world.add_step_hook(watch)
     try:
         for _ in range(40):
             if pnp.step() is not Status.RUNNING or pnp.paused:
                 break
         dropped = [t for t, issue in monitor.issues if issue.issue == "dropped"]
-        if not dropped or "t" not in released:
+        if not dropped or "release" not in events:
             return None
-        return (dropped[0] - released["t"]) * 1000.0
+        out = events.get("out", dropped[0])
+        return (dropped[0] - events["release"]) * 1000.0, (dropped[0] - out) * 1000.0
     finally:
         world.close()
 
@@ -135,13 +146,21 @@ def latency(repeats: int) -> dict:
     parts = ("green_leg", "orange_top", "pink_bar")
     release = [drop_latency(parts[i % len(parts)], p, "release", seed=i) for i, p in enumerate(phases)]
     take = [drop_latency(parts[i % len(parts)], p, "take", seed=i) for i, p in enumerate(phases[:max(2, repeats // 2)])]
-    seen_release = [x for x in release if x is not None]
-    seen_take = [x for x in take if x is not None]
+    seen_release = [x[0] for x in release if x is not None]
+    release_out = [x[1] for x in release if x is not None]
+    seen_take = [x[0] for x in take if x is not None]
+    take_out = [x[1] for x in take if x is not None]
+
+    def mean(values):
+        return round(statistics.mean(values), 1) if values else None
+
     return {
-        "detect_latency_sim_ms": round(statistics.mean(seen_release), 1) if seen_release else None,
+        "detect_latency_sim_ms": mean(seen_release),
         "detect_latency_sim_ms_max": round(max(seen_release), 1) if seen_release else None,
+        "detect_latency_after_out_sim_ms": mean(release_out),
         "drops_detected": f"{len(seen_release)}/{len(release)}",
-        "take_latency_sim_ms": round(statistics.mean(seen_take), 1) if seen_take else None,
+        "take_latency_sim_ms": mean(seen_take),
+        "take_latency_after_out_sim_ms": mean(take_out),
         "takes_detected": f"{len(seen_take)}/{len(take)}",
     }
 
@@ -169,7 +188,10 @@ def report(figures: dict) -> str:
         f"forearm render, 160x120:            {figures['render_ms_forearm']:7.2f} ms",
         f"dropped latency (grasp lets go):    {figures['detect_latency_sim_ms']} ms simulated, max {figures['detect_latency_sim_ms_max']} "
         f"({figures['drops_detected']} detected; goal <= 100 ms)",
-        f"dropped latency (human takes it):   {figures['take_latency_sim_ms']} ms simulated ({figures['takes_detected']} detected)",
+        f"  ... after it is {OUT_OF_GRASP * 100:.0f} cm out of the grasp: {figures['detect_latency_after_out_sim_ms']} ms",
+        f"dropped latency (human takes it):   {figures['take_latency_sim_ms']} ms simulated from the start of the take "
+        f"({figures['takes_detected']} detected)",
+        f"  ... after it is {OUT_OF_GRASP * 100:.0f} cm out of the grasp: {figures['take_latency_after_out_sim_ms']} ms",
         f"precision / recall, noisy frames:   {figures['precision']:.4f} / {figures['recall']:.4f}   "
         f"(bands {figures['bands_precision']:.4f} / {figures['bands_recall']:.4f}; {figures['accuracy_detections']} visible parts "
         f"in {figures['accuracy_frames']} frames)",
