@@ -75,3 +75,33 @@ def test_frames_captured_while_muted_are_dropped_not_zeroed():
         queued.append(mic._frames.get_nowait())
     assert queued == [after]                       # nothing of the muted time, not even zeros
     assert mic.dropped_frames == 10
+
+
+class FakeNoSoundCardStream:
+    """What PortAudio does with no sound card: every stream fails to open."""
+
+    def __init__(self, *args, **kwargs):
+        import sounddevice
+
+        raise sounddevice.PortAudioError("Error querying device -1")
+
+
+def test_no_sound_card_is_one_line_naming_the_device(monkeypatch):
+    import sounddevice
+
+    monkeypatch.setattr(sounddevice, "RawInputStream", FakeNoSoundCardStream)
+    with pytest.raises(InputError) as err:
+        MicrophoneSource().open()
+    message = str(err.value)
+    assert "default input device" in message and "-1" in message and "--device" in message
+    assert "\n" not in message
+
+
+def test_hrc_talk_without_any_input_device_exits_2_with_one_line(monkeypatch, capsys):
+    import dialogue.audio_source
+    from hrc.cli import main
+
+    monkeypatch.setattr(dialogue.audio_source, "input_devices", lambda: [])
+    assert main(["talk"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--device" in err and "--list-devices" in err
