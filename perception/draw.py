@@ -1,8 +1,8 @@
 """Annotated images: blob outlines, centroids and names drawn on a copy.
 
 Labels are placed above their blob when there is room, else below, and
-nudged down until they overlap no other label and stay inside the frame,
-so neighbouring parts stay readable.
+nudged down until they cover no other label or blob and stay inside the
+frame, so neighbouring parts stay readable.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ def _overlaps(a, b) -> bool:
     return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
 
 
-def _place_label(size, blob: Blob, placed: list, frame_shape) -> tuple[int, int]:
+def _place_label(size, blob: Blob, placed: list, frame_shape, avoid: list = ()) -> tuple[int, int]:
     (text_w, text_h), baseline = size
     height, width = frame_shape[:2]
     x, y, w, h = blob.bbox
@@ -29,7 +29,7 @@ def _place_label(size, blob: Blob, placed: list, frame_shape) -> tuple[int, int]
     for bottom in candidates:
         bottom = int(min(max(text_h + 2, bottom), height - baseline))
         rect = (left, bottom - text_h - 2, left + text_w, bottom + baseline)
-        if not any(_overlaps(rect, other) for other in placed):
+        if not any(_overlaps(rect, other) for other in [*placed, *avoid]):
             placed.append(rect)
             return left, bottom
     placed.append((left, candidates[0] - text_h, left + text_w, candidates[0]))
@@ -42,6 +42,7 @@ def annotate(rgb: np.ndarray, blobs: dict[str, Blob], labels: dict[str, str] | N
     scale = max(0.35, out.shape[1] / 1200.0)
     thickness = 1 if out.shape[1] <= 400 else 2
     placed: list = []
+    boxes = {c: (b.bbox[0], b.bbox[1], b.bbox[0] + b.bbox[2], b.bbox[1] + b.bbox[3]) for c, b in blobs.items()}
     for colour, blob in sorted(blobs.items(), key=lambda item: item[1].bbox[1]):
         colour_rgb = DRAW_RGB.get(colour, (255, 255, 255))
         x, y, _, _ = blob.bbox
@@ -53,7 +54,7 @@ def annotate(rgb: np.ndarray, blobs: dict[str, Blob], labels: dict[str, str] | N
         cv2.drawMarker(out, (u, v), (255, 255, 255), cv2.MARKER_CROSS, 8 + 4 * thickness, thickness + 1)
         text = (labels or {}).get(colour, colour)
         size = cv2.getTextSize(text, FONT, scale, thickness + 2)
-        origin = _place_label(size, blob, placed, out.shape)
+        origin = _place_label(size, blob, placed, out.shape, [box for c, box in boxes.items() if c != colour])
         cv2.putText(out, text, origin, FONT, scale, (0, 0, 0), thickness + 2, cv2.LINE_AA)
         cv2.putText(out, text, origin, FONT, scale, colour_rgb, thickness, cv2.LINE_AA)
     return out
