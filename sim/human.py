@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 import pybullet as pb
@@ -143,25 +142,32 @@ class OfferingHand(Hand):
 
 
 class SteadyingHand:
-    """A hand resting on a part while the robot positions it: damps its motion, then lets go."""
+    """A hand resting on a part while the robot positions it: damps its motion, and lets go
+    once the robot, having held the part, has released it."""
 
-    def __init__(self, world: World, part: str, release_when: Callable[[], bool]) -> None:
+    def __init__(self, world: World, part: str) -> None:
         self.world = world
         self.part = part
-        self.release_when = release_when
+        self.robot_had_it = False
         self.done = False
         world.add_step_hook(self.tick)
 
     def tick(self) -> None:
-        if self.release_when():
-            self.done = True
-            self.world.remove_step_hook(self.tick)
+        held = self.world.gripper.held == self.part
+        self.robot_had_it = self.robot_had_it or held
+        if self.robot_had_it and not held:
+            self.let_go()
             return
         body = self.world.parts[self.part]
         velocity, _ = pb.getBaseVelocity(body, physicsClientId=self.world.client)
         force = [-STEADY_DAMPING * v for v in velocity]
         pb.applyExternalForce(body, -1, force, self.world.part_pose(self.part)[0].tolist(), pb.WORLD_FRAME,
                               physicsClientId=self.world.client)
+
+    def let_go(self) -> None:
+        if not self.done:
+            self.done = True
+            self.world.remove_step_hook(self.tick)
 
 
 class SimulatedHuman:
@@ -180,8 +186,7 @@ class SimulatedHuman:
 
     def take_from_gripper(self, part: str, xyz=None) -> None:
         """Take the part out of the robot's gripper and put it down on the human's side (beyond reach)."""
-        if self.world.gripper.held == part:
-            self.world.gripper.release()
+        self._release_robot_grasp(part)
         here = self.world.part_pose(part)[0]
         target = self._resting(part, xyz if xyz is not None else (AWAY_X, here[1]))
         self._carry(part, [here + (0, 0, 0.05), target + (0, 0, LIFT), target], "take_from_gripper")
@@ -223,10 +228,8 @@ class SimulatedHuman:
         It comes in level with the fingertips from the side away from the
         robot, so it never meets the palm or the table (see :class:`OfferingHand`).
         """
-        from .pick_and_place import tool_yaw  # the hand aligns the part with the fingers
-
         world = self.world
-        tool, yaw = world.tool_position(), tool_yaw(world)
+        tool, yaw = world.tool_position(), world.tool_yaw()  # the hand aligns the part with the fingers
         entry = np.array([math.cos(yaw), math.sin(yaw), 0.0])
         if entry[0] < 0:  # approach from the human's side of the gripper
             entry = -entry
@@ -237,16 +240,8 @@ class SimulatedHuman:
 
     def hold(self, part: str) -> None:
         """Steady the part while the robot positions it; let go once the robot has released it."""
-        gripper = self.world.gripper
-        seen_held = {"yes": gripper.held == part}
-
-        def released() -> bool:
-            if gripper.held == part:
-                seen_held["yes"] = True
-            return seen_held["yes"] and gripper.held != part
-
         self._log("hold", part)
-        self.hands[part] = SteadyingHand(self.world, part, released)
+        self.hands[part] = SteadyingHand(self.world, part)
 
     # -- helpers ------------------------------------------------------
 
@@ -262,12 +257,8 @@ class SimulatedHuman:
         if part not in self.world.parts:
             raise KeyError(f"no part {part!r} in the scene")
         previous = self.hands.get(part)
-        if previous is not None and not previous.done:
-            if isinstance(previous, Hand):
-                previous.let_go()
-            else:
-                previous.done = True
-                self.world.remove_step_hook(previous.tick)
+        if previous is not None:
+            previous.let_go()
         yaw = self.world.part_yaw(part) if yaw is None else yaw
         self._log(action, part)
         self.hands[part] = hand(self.world, part, waypoints, yaw, speed)

@@ -25,13 +25,12 @@ from enum import Enum
 from typing import Callable
 
 import numpy as np
-import pybullet as pb
 
 from architecture.behavior import Behavior, ReportIssue, Status
 from architecture.messages import COLLAB_FINISH, ROBOT_FINISH, Issue
 
 from .ik import NEUTRAL_TOOL_POSITION, arm_kinematics, neutral_arm_configuration
-from .world import MAX_OPENING, RIGHT_ARM_JOINTS, TOOL_LINK, World
+from .world import MAX_OPENING, RIGHT_ARM_JOINTS, World
 
 STEP_NAMES = {
     0: "back to neutral to look", 1: "above pick", 2: "to pick", 3: "close gripper", 4: "back above pick",
@@ -69,13 +68,6 @@ class Progress(Enum):
     FAILED = "failed"
 
 
-def tool_yaw(world: World) -> float:
-    """Yaw of a downward-pointing tool: the direction its fingers close across."""
-    rotation = np.array(pb.getMatrixFromQuaternion(world.link_pose(TOOL_LINK)[1])).reshape(3, 3)
-    finger_axis = rotation[:, 1]
-    return math.atan2(-finger_axis[0], finger_axis[1])
-
-
 def _smooth(s: float) -> float:
     s = min(max(s, 0.0), 1.0)
     return s * s * (3 - 2 * s)
@@ -94,7 +86,7 @@ class CartesianMotion:
         self.kinematics = arm_kinematics(world)
         self.start = world.tool_position()
         self.goal = np.asarray(goal, dtype=float)
-        self.start_yaw = tool_yaw(world)
+        self.start_yaw = world.tool_yaw()
         self.goal_yaw = self.start_yaw + math.remainder(goal_yaw - self.start_yaw, 2 * math.pi)
         self.speed = speed
         self.elapsed = 0.0
@@ -401,7 +393,7 @@ class PickAndPlace(Behavior):
         name = self.object_name
         reason = f"step {step} ({STEP_NAMES[step]}) of {name}"
         if step == LOOK:
-            return CartesianMotion(self.world, NEUTRAL_TOOL_POSITION, tool_yaw(self.world), SPEED, reason)
+            return CartesianMotion(self.world, NEUTRAL_TOOL_POSITION, self.world.tool_yaw(), SPEED, reason)
         if step == 1:
             seen = self.locate(name)
             if seen is None:
@@ -430,7 +422,7 @@ class PickAndPlace(Behavior):
 
     def _choose_grasp_yaw(self, part_yaw: float) -> float:
         """Of the two grasps across the part (yaw and yaw + pi), the one nearer the wrist's current roll."""
-        current = tool_yaw(self.world)
+        current = self.world.tool_yaw()
         options = (part_yaw, part_yaw + math.pi)
         yaw = min(options, key=lambda y: abs(math.remainder(y - current, 2 * math.pi)))
         self._grasp_yaw_offset = yaw - part_yaw

@@ -268,6 +268,12 @@ class World:
     def tool_position(self) -> np.ndarray:
         return self.link_pose(TOOL_LINK)[0]
 
+    def tool_yaw(self) -> float:
+        """Yaw of the downward-pointing tool: the direction its fingers close across."""
+        rotation = np.array(pb.getMatrixFromQuaternion(self.link_pose(TOOL_LINK)[1])).reshape(3, 3)
+        finger_axis = rotation[:, 1]
+        return math.atan2(-finger_axis[0], finger_axis[1])
+
     def part_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """Ground-truth position and quaternion of a part (for tests and the simulated human)."""
         position, orientation = pb.getBasePositionAndOrientation(self.parts[name], physicsClientId=self.client)
