@@ -185,3 +185,21 @@ def test_closing_fingers_absorb_a_perception_error_across_the_part(world):
     status, _ = run(behavior)
     assert status is Status.SUCCESS, behavior.failure
     assert place_error(world, "green_leg") < 0.01
+
+
+def test_purple_top_from_a_reachable_start_turns_a_quarter_on_the_way(tmp_path):
+    import yaml
+
+    from sim.scene import DEFAULT_SCENE
+
+    data = yaml.safe_load(DEFAULT_SCENE.read_text())
+    data["parts"] = {"purple_top": {**data["parts"]["purple_top"], "start": {"x": 0.55, "y": -0.45, "yaw_deg": 0}}}
+    path = tmp_path / "purple_near.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with World.load(path) as world:
+        behavior = PickAndPlace(world, "purple_top")
+        behavior.start(lambda issue: None)
+        status, _ = run(behavior)
+        assert status is Status.SUCCESS, behavior.failure
+        assert place_error(world, "purple_top") < 0.01
+        assert abs(math.remainder(world.part_yaw("purple_top") - math.pi / 2, math.pi)) < 0.05
