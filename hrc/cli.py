@@ -43,6 +43,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("hrc: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # e.g. 'hrc tree show x | head': the reader has gone, not an error of ours
+        sys.stdout = None
+        return 0
 
 
 if __name__ == "__main__":
