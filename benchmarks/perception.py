@@ -17,7 +17,8 @@ Figures (medians of repeats; this machine varies by +-40 %):
   3 cm out of where the grasp held it.
 - precision / recall: blobs against the segmentation ground truth on
   noisy, re-lit rendered frames (parts scattered, head and forearm
-  cameras), for the model and for the bands.
+  cameras), for the model and for the bands; harsh_*: stronger light
+  changes plus sensor noise of sigma 12.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ import time
 import numpy as np
 
 from architecture.behavior import Status
-from perception.augment import vary_light
+from perception.augment import sensor_noise, vary_light
 from perception.blobs import BandDetector, BlobDetector
 from perception.colours import HSV_BANDS
 from perception.evaluation import DetectionScore, score_frame
@@ -69,23 +70,31 @@ def speed(world: World, model, repeats: int) -> dict:
     return out
 
 
+CONDITIONS = {"": (1.0, 0.0), "harsh_": (1.5, 12.0)}  # light-variation strength, extra sensor noise sigma
+
+
 def accuracy(world: World, model, frames: int, seed: int) -> dict:
-    rng = np.random.default_rng(seed)
-    detectors = {"model": BlobDetector(model), "bands": BandDetector(HSV_BANDS)}
-    scores = {name: DetectionScore() for name in detectors}
+    """Precision and recall of the model and of the bands, on re-lit noisy frames and on harsher ones."""
+    detectors = {"": BlobDetector(model), "bands_": BandDetector(HSV_BANDS)}
+    scores = {(c, d): DetectionScore() for c in CONDITIONS for d in detectors}
     cameras = (HEAD_CAMERA, FOREARM_CAMERA.at(320, 240))
+    rng = np.random.default_rng(seed)
+    visible = 0
     for frame in training_frames(world, frames, seed=seed + 1, cameras=cameras):
-        noisy = vary_light(frame.rgb, rng)
         truth = {name: frame.part_mask(name) & ~frame.robot_mask for name in frame.part_ids}
-        for name, detector in detectors.items():
-            scores[name].add(score_frame(detector.detect(noisy, frame.robot_mask), truth))
+        visible += sum(int(mask.sum()) >= 30 for mask in truth.values())
+        for condition, (strength, sigma) in CONDITIONS.items():
+            noisy = vary_light(frame.rgb, rng, strength)
+            if sigma:
+                noisy = sensor_noise(noisy, rng, sigma)
+            for prefix, detector in detectors.items():
+                scores[condition, prefix].add(score_frame(detector.detect(noisy, frame.robot_mask), truth))
     out = {}
-    for name, score in scores.items():
-        prefix = "" if name == "model" else "bands_"
-        out[f"{prefix}precision"] = round(score.precision, 4)
-        out[f"{prefix}recall"] = round(score.recall, 4)
+    for (condition, prefix), score in scores.items():
+        out[f"{prefix}{condition}precision"] = round(score.precision, 4)
+        out[f"{prefix}{condition}recall"] = round(score.recall, 4)
     out["accuracy_frames"] = frames
-    out["accuracy_detections"] = scores["model"].true_positives + scores["model"].false_negatives
+    out["accuracy_detections"] = visible
     return out
 
 
@@ -195,6 +204,8 @@ def report(figures: dict) -> str:
         f"precision / recall, noisy frames:   {figures['precision']:.4f} / {figures['recall']:.4f}   "
         f"(bands {figures['bands_precision']:.4f} / {figures['bands_recall']:.4f}; {figures['accuracy_detections']} visible parts "
         f"in {figures['accuracy_frames']} frames)",
+        f"  harsher light, noise sigma 12:    {figures['harsh_precision']:.4f} / {figures['harsh_recall']:.4f}   "
+        f"(bands {figures['bands_harsh_precision']:.4f} / {figures['bands_harsh_recall']:.4f})",
     ]
     return "\n".join(lines)
 

@@ -121,8 +121,7 @@ class Camera:
         rgba = np.asarray(rgba, np.uint8).reshape(self.height, self.width, 4)
         depth_m = metric_depth(np.asarray(depth, np.float32).reshape(self.height, self.width), intrinsics) if self.with_depth else None
         segmentation = np.asarray(seg, np.int32).reshape(self.height, self.width)
-        link_in_world = pose_matrix(eye, rotation)
-        pose = np.linalg.inv(base_pose(world)) @ link_in_world
+        pose = np.linalg.inv(base_pose(world)) @ pose_matrix(eye, rotation)
         return Frame(np.ascontiguousarray(rgba[..., :3]), depth_m, segmentation, intrinsics, pose,
                      world.robot, dict(world.parts))
 
@@ -176,7 +175,6 @@ def scatter_parts(world, rng: np.random.Generator) -> None:
 
 def parts_before(world, camera: Camera, rng: np.random.Generator) -> None:
     """Teleport the parts into ``camera``'s view, 0.12-0.5 m in front of it (close-ups for training)."""
-    pose = np.linalg.inv(base_pose(world)) @ np.eye(4)
     cam_world = base_pose(world) @ camera.pose(world)
     for body in world.parts.values():
         depth = rng.uniform(0.12, 0.5)
@@ -184,7 +182,6 @@ def parts_before(world, camera: Camera, rng: np.random.Generator) -> None:
         position = (cam_world @ local)[:3]
         orientation = pb.getQuaternionFromEuler(tuple(rng.uniform(-np.pi, np.pi, size=3)))
         pb.resetBasePositionAndOrientation(body, position.tolist(), orientation, physicsClientId=world.client)
-    del pose
 
 
 def training_frames(world, count: int, seed: int = 0, cameras: tuple[Camera, ...] | None = None):
