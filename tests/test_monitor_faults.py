@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pybullet as pb
 import pytest
 
 from architecture.behavior import Status
@@ -94,6 +95,29 @@ def test_unreachable_before_step_1_agrees_with_the_reach_and_with_ik(run_of):
         other = FaultMonitor(run.world, part, cameras=run.sensing)
         assert other.perceived_reach_distance() <= other.reach_radius
         assert run.world.reachable(run.world.part_pose(part)[0])
+
+
+REACH_GRID = [(0.45, -0.5), (0.55, -0.2), (0.6, 0.1), (0.5, 0.25), (0.65, -0.35),
+              (0.75, -0.1), (0.85, -0.3), (0.7, 0.3), (0.95, 0.0), (1.1, -0.2)]
+
+
+def test_the_perceived_reach_check_agrees_with_ik_over_the_table():
+    """Part moved over a grid: the monitor flags it unreachable exactly where IK has no solution."""
+    with World.load() as world:
+        kinematics = arm_kinematics(world)
+        shoulder = world.link_pose("r_shoulder_pan_link")[0]
+        verdicts = []
+        for x, y in REACH_GRID:
+            xyz = np.array([x, y, world.scene.part_z("purple_top")])
+            pb.resetBasePositionAndOrientation(world.parts["purple_top"], xyz.tolist(), (0, 0, 0, 1),
+                                               physicsClientId=world.client)
+            monitor = FaultMonitor(world, "purple_top", cameras=Sensing(world))
+            issue = monitor.check(FakeLeafState("purple_top", step_index=0))
+            solvable = kinematics.solve(xyz) is not None
+            assert abs(monitor.perceived_reach_distance() - np.linalg.norm(xyz - shoulder)) < 0.01
+            assert (issue is not None and issue.issue == "unreachable") == (not solvable), (x, y)
+            verdicts.append(solvable)
+        assert 3 <= sum(verdicts) <= len(REACH_GRID) - 3  # the grid straddles the reach
 
 
 def test_missed_when_the_part_is_slid_away_just_before_the_grasp(run_of):
