@@ -19,6 +19,8 @@ Figures (medians of repeats; this machine varies by +-40 %):
   noisy, re-lit rendered frames (parts scattered, head and forearm
   cameras), for the model and for the bands; harsh_*: stronger light
   changes plus sensor noise of sigma 12.
+- false_alarms: faults raised over clean pick-and-places of the five
+  reachable parts with camera noise (sigma 8) on; should be 0.
 """
 
 from __future__ import annotations
@@ -174,6 +176,31 @@ def latency(repeats: int) -> dict:
     }
 
 
+CLEAN_PARTS = ("green_leg", "blue_leg", "pink_bar", "yellow_bar", "orange_top")
+
+
+def false_alarms(seeds: int, noise: float = 8.0) -> dict:
+    """Faults raised over clean pick-and-places of every reachable part, camera noise on (should be none)."""
+    alarms, runs, placed = [], 0, 0
+    for seed in range(seeds):
+        for part in CLEAN_PARTS:
+            world = World.load(seed=seed)
+            try:
+                sensing = Sensing(world, noise_sigma=noise, seed=seed)
+                monitor = FaultMonitor(world, part, cameras=sensing, needs_human=[])
+                pnp = PickAndPlace(world, part, monitor=monitor, locate=sensing.locate)
+                pnp.start(lambda issue: None)
+                for _ in range(400):
+                    if pnp.step() is not Status.RUNNING or pnp.paused:
+                        break
+                alarms += [f"{part}:{issue.issue}@{issue.step}" for _, issue in monitor.issues]
+                placed += pnp.status is Status.SUCCESS
+                runs += 1
+            finally:
+                world.close()
+    return {"clean_runs": runs, "clean_runs_placed": placed, "false_alarms": len(alarms), "false_alarm_list": alarms}
+
+
 def measure(quick: bool = False) -> dict:
     model = read_model()
     world = World.load()
@@ -183,6 +210,7 @@ def measure(quick: bool = False) -> dict:
     finally:
         world.close()
     figures.update(latency(repeats=2 if quick else 4))
+    figures.update(false_alarms(seeds=1 if quick else 2))
     figures["blob_bands_over_model_320"] = round(figures["bands_blob_ms_320"] / figures["blob_ms_320"], 3)
     figures["goals_met"] = {name: figures[name] is not None and figures[name] <= goal for name, goal in GOALS.items()}
     return figures
@@ -206,6 +234,8 @@ def report(figures: dict) -> str:
         f"in {figures['accuracy_frames']} frames)",
         f"  harsher light, noise sigma 12:    {figures['harsh_precision']:.4f} / {figures['harsh_recall']:.4f}   "
         f"(bands {figures['bands_harsh_precision']:.4f} / {figures['bands_harsh_recall']:.4f})",
+        f"false alarms over clean noisy runs: {figures['false_alarms']} in {figures['clean_runs']} runs "
+        f"({figures['clean_runs_placed']} placed)",
     ]
     return "\n".join(lines)
 
