@@ -7,6 +7,7 @@ microphone listener listens through sounddevice.  Nothing of the answer
 reaches the dialogue except through that microphone.
 """
 
+import dataclasses
 import json
 import subprocess
 
@@ -54,7 +55,8 @@ def test_paper_scenario_answered_through_the_microphone(null_sink, tmp_path):
         return humans[-1]
 
     options = RunOptions(mic=True, device=null_sink, out=str(tmp_path / "live"), quiet=True, human_at_mic=human_at_mic)
-    result = run_scenario(resolve_scenario("paper"), options)
+    quick_speaker = dataclasses.replace(resolve_scenario("paper"), robot_rate=330)  # prompts play in real time
+    result = run_scenario(quick_speaker, options)
     s = result.summary
     assert s["expected"]["met"], s["expected"]["differences"]
     assert s["completed"] and s["constraint_violations"] == 0
