@@ -29,6 +29,11 @@ from .cameras import FOREARM_CAMERA, HEAD_CAMERA, Camera, Frame, base_pose
 TOOL_LINK = "r_gripper_tool_frame"
 
 
+def _clear(sighting: PartSighting) -> bool:
+    """Seen whole, or completed from its known footprint."""
+    return not sighting.occluded or sighting.completed
+
+
 @dataclass
 class HeadView:
     """One head-camera frame and the parts seen in it."""
@@ -53,7 +58,7 @@ class Sensing:
         self.locate_max_age_s = locate_max_age_s
         self.rng = np.random.default_rng(seed)
         self._head: HeadView | None = None
-        self.last_seen: dict[str, PartSighting] = {}
+        self.last_seen: dict[str, PartSighting] = {}  # last clear sighting of each part
         self.frames_rendered = {"head": 0, "forearm": 0}
 
     def _noisy(self, frame: Frame) -> Frame:
@@ -74,7 +79,7 @@ class Sensing:
                                         self._others(robot, blobs, colour), robot, self._footprint(colour))
                          for colour, blob in blobs.items()}
             self._head = HeadView(frame, sightings, now)
-            self.last_seen.update(sightings)
+            self.last_seen.update({c: s for c, s in sightings.items() if _clear(s)})
         return self._head
 
     def _footprint(self, name: str) -> tuple[float, float] | None:
@@ -99,14 +104,17 @@ class Sensing:
     def locate(self, name: str, max_age_s: float | None = None) -> np.ndarray | None:
         """Perceived centre of part ``name`` in the robot's base frame.
 
-        When the arm hides the part, its last sighting stands in (None if it
-        was never seen).  Frames are reused for ``max_age_s`` simulated
+        When the arm hides the part (wholly, or so much that its footprint
+        cannot be completed), its last clear sighting stands in; a partial
+        sighting is used only when there is none (None if never seen).  Frames are reused for ``max_age_s`` simulated
         seconds (``locate_max_age_s`` by default), since every leaf asks every
         cycle for its potential.
         """
         age = self.locate_max_age_s if max_age_s is None else max_age_s
-        sighting = self.head_view(age).sightings.get(name) or self.last_seen.get(name)
-        return None if sighting is None else np.array(sighting.centre)
+        current = self.head_view(age).sightings.get(name)
+        if current is None or not _clear(current):
+            current = self.last_seen.get(name, current)
+        return None if current is None else np.array(current.centre)
 
     # -- forearm camera -------------------------------------------------
     def forearm_frame(self) -> Frame:
