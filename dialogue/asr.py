@@ -31,7 +31,7 @@ import time
 import numpy as np
 
 from .answers import NO_SPEECH, NOT_UNDERSTOOD, Answer
-from .asr_decoder import ANSWER_FORMS, PLAIN, REJECTING
+from .asr_decoder import ALL, ANSWER_FORMS, ANSWER_PART, COMPETITOR_PART, PLAIN, REJECTING, competitor_features
 from .asr_params import CALIBRATION_FILE, Calibration
 from .asr_worker import DecodeWorker
 
@@ -55,6 +55,10 @@ class YesNoRecognizer:
 
     ``grammar='plain'`` is the paper's ``yes | no`` with no rejection at all
     (kept as the baseline the benchmarks compare against).
+
+    The rejecting grammar uses two worker processes, one for the answer
+    search and its alignment, one for the competitor search, so that on a
+    machine with two cores the decision waits for the slower, not the sum.
     """
 
     def __init__(self, grammar: str = REJECTING, calibration: Calibration | None = None,
@@ -63,15 +67,22 @@ class YesNoRecognizer:
             raise ValueError(f"grammar {grammar!r}: expected one of {', '.join(GRAMMARS)}")
         self.grammar = grammar
         self.calibration = calibration or Calibration.load()
-        self.worker = DecodeWorker(self.calibration, timeout_s=timeout_s)
+        rejecting = grammar == REJECTING
+        self.worker = DecodeWorker(self.calibration, timeout_s, parts=ANSWER_PART if rejecting else ALL)
+        self.helper = DecodeWorker(self.calibration, timeout_s, parts=COMPETITOR_PART) if rejecting else None
+        self._workers = [w for w in (self.worker, self.helper) if w is not None]
 
     def warm_up(self) -> "YesNoRecognizer":
-        """Start the decoder process now rather than on the first answer."""
-        self.worker.start()
+        """Start the decoder processes now rather than on the first answer."""
+        for worker in self._workers:
+            worker.launch()
+        for worker in self._workers:
+            worker.wait_ready()
         return self
 
     def close(self) -> None:
-        self.worker.stop()
+        for worker in self._workers:
+            worker.stop()
 
     def __enter__(self) -> "YesNoRecognizer":
         return self.warm_up()
@@ -89,7 +100,7 @@ class YesNoRecognizer:
             return self._answer(NO_SPEECH, 1.0, "", t0, audio_s, timings, gate="energy")
         if len(pcm) < 480:
             return self._answer(NO_SPEECH, 1.0, "", t0, audio_s, timings, gate="too_short")
-        result = self.worker.request(("decode", pcm.tobytes(), self.grammar))
+        result = self._analyse(pcm.tobytes())
         if result is None:
             return self._answer(NOT_UNDERSTOOD, 0.0, "", t0, audio_s, timings, gate="watchdog")
         timings["decode_ms"] = round(result["decode_ms"], 2)
@@ -103,6 +114,21 @@ class YesNoRecognizer:
         if p < self.calibration.threshold:
             return self._answer(NOT_UNDERSTOOD, 1.0 - p, result["hyp"], t0, audio_s, timings, gate="confidence")
         return self._answer(result["word"], p, result["hyp"], t0, audio_s, timings)
+
+    def _analyse(self, pcm: bytes) -> dict | None:
+        """Both searches at once; None if either worker hung or died."""
+        sent = [w.submit(("decode", pcm, self.grammar)) for w in self._workers]
+        replies = [w.collect() if ok else None for w, ok in zip(self._workers, sent)]
+        if any(r is None for r in replies):
+            return None
+        result = replies[0]
+        if self.helper is not None and result["word"] is not None:
+            competitor = replies[1]
+            result["features"].update(competitor_features(result["word"], competitor["garbage_hyp"],
+                                                          competitor["posterior"]))
+            result["garbage_hyp"] = competitor["garbage_hyp"]
+            result["decode_ms"] = max(result["decode_ms"], competitor["decode_ms"])
+        return result
 
     @staticmethod
     def _answer(word, confidence, heard, t0, audio_s, timings, gate=None) -> Answer:

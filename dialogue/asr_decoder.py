@@ -17,6 +17,15 @@ from .asr_params import Calibration
 ANSWER_FORMS = {"yes": YES, "yeah": YES, "no": NO, "nope": NO}
 PLAIN = "plain"
 REJECTING = "rejecting"
+ALL, ANSWER_PART, COMPETITOR_PART = "all", "answer", "competitor"
+
+
+def competitor_features(word: str, competitor_hyp: str | None, posterior: float) -> dict:
+    """How sure the competitor lattice is of ``word`` when other words may win instead."""
+    posterior = min(max(posterior, 1e-4), 1 - 1e-4)
+    logit = math.log(posterior / (1 - posterior))
+    same = ANSWER_FORMS.get(competitor_hyp or "") == word
+    return {"competitor_logit": logit if same else -logit, "competitor_won": 0.0 if same else 1.0}
 
 
 def trim_to_speech(pcm: np.ndarray, relative_db: float, margin_s: float) -> np.ndarray:
@@ -50,19 +59,27 @@ class DecoderCore:
     English words and gives the answer's lattice posterior.  Scores are only
     compared within one search: PocketSphinx normalises them per frame by
     the best active senone, so two searches' scores are not on one scale.
+
+    ``parts`` says which job this core does: both (``all``, in-process
+    calibration), or one of them, so that two worker processes can run the
+    answer and competitor searches of one clip on two cores at once.
     """
 
-    def __init__(self, calibration: Calibration) -> None:
+    def __init__(self, calibration: Calibration, parts: str = ALL) -> None:
         self.calibration = calibration
-        self.decoder = _new_decoder(False, calibration.decoder_options)
-        self.competitor = _new_decoder(True, calibration.decoder_options)
-        self.logmath = self.decoder.get_logmath()
-        self.garbage_words = [w for w in calibration.garbage_words
-                              if w not in ANSWER_FORMS and self.competitor.lookup_word(w)]
-        self._add_search(self.decoder, PLAIN, [(0, 1, 0.5, "yes"), (0, 1, 0.5, "no")])
-        self._add_search(self.decoder, "answers", self._answer_transitions(1.0))
-        self._add_search(self.competitor, "garbage", self._garbage_transitions(calibration))
-        self.competitor.activate_search("garbage")
+        self.parts = parts
+        if parts in (ALL, ANSWER_PART):
+            self.decoder = _new_decoder(False, calibration.decoder_options)
+            self.logmath = self.decoder.get_logmath()
+            self._add_search(self.decoder, PLAIN, [(0, 1, 0.5, "yes"), (0, 1, 0.5, "no")])
+            self._add_search(self.decoder, "answers", self._answer_transitions(1.0))
+        if parts in (ALL, COMPETITOR_PART):
+            self.competitor = _new_decoder(True, calibration.decoder_options)
+            self.logmath = self.competitor.get_logmath()
+            self.garbage_words = [w for w in calibration.garbage_words
+                                  if w not in ANSWER_FORMS and self.competitor.lookup_word(w)]
+            self._add_search(self.competitor, "garbage", self._garbage_transitions(calibration))
+            self.competitor.activate_search("garbage")
 
     @staticmethod
     def _add_search(decoder, name: str, transitions: list) -> None:
@@ -101,23 +118,37 @@ class DecoderCore:
     def _log(self, value: float) -> float:
         return float(self.logmath.log(value)) if value > 0 else -1e9
 
-    def analyse(self, pcm: bytes, grammar: str) -> dict:
+    def analyse(self, pcm: bytes, grammar: str, part: str | None = None) -> dict:
+        """Scores for one clip: the answer part, the competitor part, or both combined."""
         t0 = time.perf_counter()
+        part = part or self.parts
         if grammar == PLAIN:
             hyp, _, n, _ = self._run(PLAIN, pcm)
             return {"hyp": hyp, "word": ANSWER_FORMS.get(hyp or ""), "frames": n,
                     "decode_ms": 1000 * (time.perf_counter() - t0)}
         cal = self.calibration
         pcm = trim_to_speech(np.frombuffer(pcm, dtype=np.int16), cal.trim_relative_db, cal.trim_margin_s).tobytes()
+        result: dict = {}
+        if part in (ALL, COMPETITOR_PART):
+            result.update(self._competitor(pcm))
+        if part in (ALL, ANSWER_PART):
+            result.update(self._answer(pcm))
+        if part == ALL and result["word"] is not None:
+            result["features"].update(competitor_features(result["word"], result["garbage_hyp"], result["posterior"]))
+        result["decode_ms"] = 1000 * (time.perf_counter() - t0)
+        return result
+
+    def _answer(self, pcm: bytes) -> dict:
         hyp, score, n, segs = self._run("answers", pcm)
         result = {"hyp": hyp, "word": ANSWER_FORMS.get(hyp or ""), "frames": n}
         if result["word"] is not None:
-            features = self._word_features(segs, score, n)
-            features.update(self._phone_features(pcm))
-            features.update(self._competitor_features(pcm, result))
-            result["features"] = features
-        result["decode_ms"] = 1000 * (time.perf_counter() - t0)
+            result["features"] = self._word_features(segs, score, n)
+            result["features"].update(self._phone_features(pcm))
         return result
+
+    def _competitor(self, pcm: bytes) -> dict:
+        hyp, _, _, _ = self._run("garbage", pcm, decoder=self.competitor)
+        return {"garbage_hyp": hyp, "posterior": self.competitor.hyp().prob if hyp else 0.5}
 
     @staticmethod
     def _word_features(segs: list, score: float, n: int) -> dict:
@@ -143,13 +174,3 @@ class DecoderCore:
         return {"first_phone_frames": phones[0].duration / 100.0, "first_phone_score": per_frame[0],
                 "worst_phone_score": min(per_frame), "shortest_phone_frames": min(ph.duration for ph in phones) / 100.0,
                 "aligned": 1.0}
-
-    def _competitor_features(self, pcm: bytes, result: dict) -> dict:
-        """How sure the lattice is of this answer when common words may win instead."""
-        hyp, _, _, _ = self._run("garbage", pcm, decoder=self.competitor)
-        posterior = self.competitor.hyp().prob if hyp else 0.5
-        posterior = min(max(posterior, 1e-4), 1 - 1e-4)
-        logit = math.log(posterior / (1 - posterior))
-        same = ANSWER_FORMS.get(hyp or "") == result["word"]
-        result["garbage_hyp"] = hyp
-        return {"competitor_logit": logit if same else -logit, "competitor_won": 0.0 if same else 1.0}

@@ -25,7 +25,8 @@ def serve(reader, writer) -> None:
     """The worker's loop: pickled requests in, pickled replies out."""
     from .asr_decoder import DecoderCore
 
-    core = DecoderCore(Calibration(**_read_message(reader)))
+    setup = _read_message(reader)
+    core = DecoderCore(Calibration(**setup["calibration"]), setup["parts"])
     _write_message(writer, "ready")
     while True:
         try:
@@ -34,7 +35,7 @@ def serve(reader, writer) -> None:
             return
         kind = request[0]
         if kind == "decode":
-            _write_message(writer, core.analyse(request[1], request[2]))
+            _write_message(writer, core.analyse(*request[1:]))
         elif kind == "stall":                  # only the watchdog test asks for this
             time.sleep(request[1])
             _write_message(writer, {"stalled": True})
@@ -69,19 +70,24 @@ class DecodeWorker:
     caller's main module, which breaks under pytest, ``python -c`` and stdin.
     """
 
-    def __init__(self, calibration: Calibration, timeout_s: float = 2.0, start_timeout_s: float = 30.0) -> None:
+    def __init__(self, calibration: Calibration, timeout_s: float = 2.0, start_timeout_s: float = 30.0,
+                 parts: str = "all") -> None:
         self.calibration = calibration
+        self.parts = parts
         self.timeout_s = timeout_s
         self.start_timeout_s = start_timeout_s
         self.restarts = 0
         self._process: subprocess.Popen | None = None
+        self._ready = False
         self._lock = threading.Lock()
 
     def start(self) -> None:
         with self._lock:
-            self._start()
+            self.launch()
+            self.wait_ready()
 
-    def _start(self) -> None:
+    def launch(self) -> None:
+        """Start the process if none runs; wait_ready() waits for its decoder."""
         if self._process is not None and self._process.poll() is None:
             return
         env = dict(os.environ)
@@ -89,10 +95,16 @@ class DecodeWorker:
         env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
         self._process = subprocess.Popen([sys.executable, "-c", WORKER_COMMAND], stdin=subprocess.PIPE,
                                          stdout=subprocess.PIPE, env=env, cwd=root)
-        _write_message(self._process.stdin, dict(self.calibration.__dict__))
+        _write_message(self._process.stdin, {"calibration": dict(self.calibration.__dict__), "parts": self.parts})
+        self._ready = False
+
+    def wait_ready(self) -> None:
+        if self._ready:
+            return
         if self._reply(self.start_timeout_s) != "ready":
             self._kill()
             raise RuntimeError("the PocketSphinx worker process did not start")
+        self._ready = True
 
     def _reply(self, timeout_s: float):
         ready, _, _ = select.select([self._process.stdout], [], [], timeout_s)
@@ -105,17 +117,31 @@ class DecodeWorker:
 
     def request(self, message: tuple) -> dict | None:
         """The worker's reply, or None when it hung or died (then it is replaced)."""
+        return self.collect() if self.submit(message) else None
+
+    def submit(self, message: tuple) -> bool:
+        """Send without waiting, so that two workers can decode at once."""
         with self._lock:
-            self._start()
+            self.launch()
+            self.wait_ready()
             try:
                 _write_message(self._process.stdin, message)
-                reply = self._reply(self.timeout_s)
+                return True
             except (BrokenPipeError, OSError):
-                reply = None
+                self._replace()
+                return False
+
+    def collect(self) -> dict | None:
+        """The reply to the last submit, within the watchdog's timeout, or None."""
+        with self._lock:
+            reply = self._reply(self.timeout_s) if self._process is not None else None
             if reply is None:
-                self._kill()
-                self.restarts += 1
+                self._replace()
             return reply
+
+    def _replace(self) -> None:
+        self._kill()
+        self.restarts += 1
 
     def _kill(self) -> None:
         if self._process is not None:
@@ -124,6 +150,7 @@ class DecodeWorker:
             for stream in (self._process.stdin, self._process.stdout):
                 stream.close()
         self._process = None
+        self._ready = False
 
     def stop(self) -> None:
         with self._lock:
