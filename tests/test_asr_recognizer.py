@@ -78,3 +78,15 @@ def test_calibration_round_trips_through_its_file(tmp_path):
     again = Calibration.load(tmp_path / "cal.yaml")
     assert again == cal
     assert not list(tmp_path.glob("*.part"))
+
+
+def test_two_worker_decode_gives_the_features_calibration_saw(recognizer):
+    """Calibration decodes in-process with both searches; answers use two workers."""
+    from dialogue.asr_decoder import DecoderCore
+
+    core = DecoderCore(recognizer.calibration)
+    for name in ("nope_f2_140.wav", "table_us_160.wav", "yes_gb_175.wav"):
+        pcm = read_wav(FIXTURES / name)
+        live = recognizer.decode(pcm).timings["features"]
+        offline = core.analyse(pcm.tobytes(), "rejecting")["features"]
+        assert {k: round(v, 3) for k, v in offline.items()} == {k: v for k, v in live.items() if k != "level"}
