@@ -81,10 +81,10 @@ def outside_view(world) -> np.ndarray:
 
 
 def _caption(rgb: np.ndarray, text: str) -> np.ndarray:
-    out = rgb.copy()
-    cv2.rectangle(out, (0, 0), (out.shape[1], 20), (0, 0, 0), -1)
-    cv2.putText(out, text, (6, 14), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (255, 255, 255), 1, cv2.LINE_AA)
-    return out
+    """The picture with a caption strip on top (the strip covers nothing of the image)."""
+    strip = np.zeros((22, rgb.shape[1], 3), np.uint8)
+    cv2.putText(strip, text, (6, 15), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (255, 255, 255), 1, cv2.LINE_AA)
+    return np.vstack([strip, rgb])
 
 
 def view_command(args) -> int:
