@@ -1,8 +1,8 @@
 """Annotated images: blob outlines, centroids and names drawn on a copy.
 
-Labels are placed above their blob when there is room, else below, and
-nudged down until they cover no other label or blob and stay inside the
-frame, so neighbouring parts stay readable.
+Labels go above their blob when there is room, else to its right, below
+or left, else nudged further down, so that they cover no other label or
+blob and stay inside the frame: neighbouring parts stay readable.
 """
 
 from __future__ import annotations
@@ -21,19 +21,25 @@ def _overlaps(a, b) -> bool:
 
 
 def _place_label(size, blob: Blob, placed: list, frame_shape, avoid: list = ()) -> tuple[int, int]:
+    """Origin (left, baseline) for a label: above, right of, below or left of its blob, else nudged down."""
     (text_w, text_h), baseline = size
     height, width = frame_shape[:2]
     x, y, w, h = blob.bbox
-    left = int(min(max(0, x + w / 2 - text_w / 2), max(0, width - text_w)))
-    candidates = [y - 4, y + h + text_h + 4] + [y + h + text_h + 4 + k * (text_h + 4) for k in range(1, 8)]
-    for bottom in candidates:
-        bottom = int(min(max(text_h + 2, bottom), height - baseline))
+    centred = int(x + w / 2 - text_w / 2)
+    middle = int(y + h / 2 + text_h / 2)
+    candidates = [(centred, y - 4), (x + w + 4, middle), (centred, y + h + text_h + 4), (x - text_w - 4, middle)]
+    candidates += [(centred, y + h + text_h + 4 + k * (text_h + 4)) for k in range(1, 8)]
+    for left, bottom in candidates:
         rect = (left, bottom - text_h - 2, left + text_w, bottom + baseline)
+        if rect[0] < 0 or rect[1] < 0 or rect[2] > width or rect[3] > height:
+            continue
         if not any(_overlaps(rect, other) for other in [*placed, *avoid]):
             placed.append(rect)
             return left, bottom
-    placed.append((left, candidates[0] - text_h, left + text_w, candidates[0]))
-    return left, max(text_h + 2, candidates[0])
+    left = int(min(max(0, centred), max(0, width - text_w)))
+    bottom = int(min(max(text_h + 2, y - 4), height - baseline))
+    placed.append((left, bottom - text_h - 2, left + text_w, bottom + baseline))
+    return left, bottom
 
 
 def annotate(rgb: np.ndarray, blobs: dict[str, Blob], labels: dict[str, str] | None = None) -> np.ndarray:
