@@ -230,7 +230,8 @@ class FaultMonitor:
         for fault in watched:
             if CHECKS[fault.check](self, pnp):
                 self.fired.add(fault.name)
-                issue = Issue(issue=fault.name, object=self.object_name, step=step, pauses=fault.pauses)
+                issue = Issue(issue=fault.name, object=self.object_name, step=step, pauses=fault.pauses,
+                              detail=self._evidence(fault.check))
                 self.issues.append((self.world.now, issue))
                 return issue
         return None
@@ -243,6 +244,20 @@ class FaultMonitor:
             if fresh:
                 self.start()
             self._activation = activation
+
+    def _evidence(self, check: str) -> str:
+        """One line on what the cameras showed, for logs and reports."""
+        last = self.observations[-1].check if self.observations else None
+        if check == "beyond_reach":
+            return f"seen {self._reach_distance:.2f} m from the shoulder; the arm reaches {self.reach_radius:.2f} m"
+        if check == "never_held" and last is not None:
+            return (f"not at the tool point in {self.not_held_streak} forearm frames since the gripper closed "
+                    f"(coverage {last.score:.2f}, inside {last.inside_share:.2f})")
+        if check == "lost_from_gripper" and last is not None:
+            return f"tool-window coverage fell from {self.grasp.level:.2f} to {last.score:.2f}"
+        if check == "needs_human":
+            return "on the list of parts a human aligns"
+        return ""
 
     # -- what the cameras say ---------------------------------------------
     def perceived_reach_distance(self) -> float | None:

@@ -88,6 +88,7 @@ def test_unreachable_before_step_1_agrees_with_the_reach_and_with_ik(run_of):
     run = run_of("purple_top")
     run.until_paused_or_done()
     assert [(i.issue, i.step, i.pauses) for _, i in run.issues] == [("unreachable", 0, True)]
+    assert "from the shoulder" in run.issues[0][1].detail
     truth = run.world.part_pose("purple_top")[0]
     assert not run.world.reachable(truth)
     assert arm_kinematics(run.world).solve(truth + (0, 0, 0.1)) is None
@@ -127,6 +128,7 @@ def test_missed_when_the_part_is_slid_away_just_before_the_grasp(run_of):
     run.until_paused_or_done()
     assert [(i.issue, i.pauses) for _, i in run.issues] == [("missed", True)]
     assert run.issues[0][1].step in (3, 4)
+    assert "forearm frames" in run.issues[0][1].detail
     assert run.world.gripper.held is None
     run.until(lambda: False, limit_cycles=60)  # paused: the arm backs off to neutral and waits
     assert np.linalg.norm(run.world.tool_position() - NEUTRAL_TOOL_POSITION) < 0.05
