@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from architecture.behavior import Status
-from perception.held import GraspWatch, HeldCheck
+from perception.held import GraspWatch, HeldCheck, held_in_gripper
 from sim.human import SimulatedHuman
 from sim.pick_and_place import PickAndPlace
 from sim.sensing import Sensing
@@ -33,8 +33,11 @@ def carrying(part: str, noise: float = 6.0):
 def test_held_while_carried_and_not_held_once_it_has_fallen(part):
     world, sensing, _ = carrying(part)
     try:
-        check = sensing.held(part)
+        frame = sensing.forearm_frame()
+        check = sensing.held(part, frame)
         assert check.held and check.score > 0.6
+        # with no kinematics at all, the default tool pixel (gripper pointing down) agrees
+        assert held_in_gripper(frame.rgb, part, sensing.model, robot_mask=frame.robot_mask).held
         world.gripper.release()
         world.gripper.open()
         world.step(120)  # half a second: the part is on the table
