@@ -66,7 +66,7 @@ class YesNoRecognizer:
         if grammar not in GRAMMARS:
             raise ValueError(f"grammar {grammar!r}: expected one of {', '.join(GRAMMARS)}")
         self.grammar = grammar
-        self.calibration = calibration or Calibration.load()
+        self.calibration = (calibration or Calibration.load()).check()
         rejecting = grammar == REJECTING
         self.worker = DecodeWorker(self.calibration, timeout_s, parts=ANSWER_PART if rejecting else ALL)
         self.helper = DecodeWorker(self.calibration, timeout_s, parts=COMPETITOR_PART) if rejecting else None

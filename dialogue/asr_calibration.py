@@ -20,12 +20,12 @@ import numpy as np
 
 from .answers import NO, YES
 from .asr import Calibration, REJECTING, loudest_frame_dbfs
+from .asr_params import FEATURE_NAMES
 from .asr_decoder import DecoderCore
 from .asr_eval import CALIBRATION, expected_word, labelled_clips, speaker_of
 from .audio_source import read_wav
 
-FEATURES = ["word_ascore", "word_frames", "utt_score", "first_phone_frames", "first_phone_score",
-            "worst_phone_score", "shortest_phone_frames", "aligned", "competitor_logit", "competitor_won", "level"]
+FEATURES = list(FEATURE_NAMES)
 FOLDS = 5
 GATE_MARGIN_DB = 12.0                 # below the quietest real answer heard in calibration
 

@@ -15,6 +15,10 @@ import yaml
 from .answers import NO, YES
 
 CALIBRATION_FILE = Path(__file__).with_name("asr_calibration.yaml")
+# What DecoderCore measures for each clip (plus the caller's "level").
+FEATURE_NAMES = ("word_ascore", "word_frames", "utt_score", "first_phone_frames", "first_phone_score",
+                 "worst_phone_score", "shortest_phone_frames", "aligned", "competitor_logit", "competitor_won",
+                 "level")
 
 
 @dataclass
@@ -44,6 +48,17 @@ class Calibration:
         header = "# Written by 'hrc asr calibrate'; the numbers YesNoRecognizer decides with.\n"
         tmp.write_text(header + yaml.safe_dump(self.__dict__, sort_keys=False, width=100))
         tmp.replace(path)
+
+    def check(self) -> "Calibration":
+        """Raise ValueError naming the first thing a decision could not use."""
+        unknown = [f for f in self.features if f not in FEATURE_NAMES]
+        if unknown:
+            raise ValueError(f"unknown feature {unknown[0]!r}; known: {', '.join(FEATURE_NAMES)}")
+        for word in (YES, NO):
+            model = self.models.get(word) if isinstance(self.models, dict) else None
+            if not model or len(model.get("weights", [])) != len(self.features) or "bias" not in model:
+                raise ValueError(f"models.{word} needs a bias and one weight per feature ({len(self.features)})")
+        return self
 
     def probability(self, word: str, features: dict) -> float:
         """How likely the clip really is ``word``, from the decoder's scores."""

@@ -99,3 +99,21 @@ def test_logistic_fit_separates_and_threshold_respects_the_target():
     rows = [{"folder": "yes" if t else "oov", "word": "yes"} for t in y]
     threshold = choose_threshold(rows, list(p), 0.02)
     assert rates(rows, list(p), threshold)[1] <= 0.02
+
+
+@pytest.mark.parametrize("text", ["features: [\n", "features: [word_ascore, level]\nmodels: {}\n"])
+def test_a_bad_calibration_file_is_one_line_and_exit_2(tmp_path, capsys, text):
+    bad = tmp_path / "cal.yaml"
+    bad.write_text(text)
+    assert main(["asr", "decode", str(FIXTURES / "yes_us_150.wav"), "--calibration", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "cal.yaml" in err
+
+
+def test_calibrate_writes_a_calibration_that_eval_can_use(clip_dir, tmp_path, capsys):
+    out = tmp_path / "mine.yaml"
+    assert main(["asr", "calibrate", str(clip_dir), "--out", str(out)]) == 0
+    assert json.loads(capsys.readouterr().out)["written"] == str(out)
+    assert main(["asr", "eval", str(clip_dir), "--json", "--calibration", str(out)]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["clips"] == 10

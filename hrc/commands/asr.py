@@ -18,6 +18,7 @@ def register(subparsers) -> None:
                           help="rejecting (default) or plain, the paper's 'yes | no' with no rejection")
     evaluate.add_argument("--part", choices=("all", "calibration", "report"), default="all",
                           help="only the clips of one half of the speakers (default all)")
+    evaluate.add_argument("--calibration", default=None, help="a calibration file from 'hrc asr calibrate --out'")
     evaluate.add_argument("--json", action="store_true", help="print the figures as JSON")
     evaluate.set_defaults(func=run_eval)
 
@@ -33,6 +34,7 @@ def register(subparsers) -> None:
     decode = commands.add_parser("decode", help="what the recogniser hears in WAV files")
     decode.add_argument("wavs", nargs="+", help="WAV files (any rate, mono)")
     decode.add_argument("--grammar", choices=("rejecting", "plain"), default="rejecting")
+    decode.add_argument("--calibration", default=None, help="a calibration file from 'hrc asr calibrate --out'")
     decode.set_defaults(func=run_decode)
 
 
@@ -41,7 +43,7 @@ def run_eval(args) -> int:
     from dialogue.asr_eval import evaluate, format_table, labelled_clips, stderr_progress
 
     clips = labelled_clips(args.dir, args.part)
-    with YesNoRecognizer(grammar=args.grammar) as recognizer:
+    with YesNoRecognizer(grammar=args.grammar, calibration=_calibration(args.calibration)) as recognizer:
         report = evaluate(clips, recognizer, stderr_progress(f"asr eval ({args.grammar})"))
     report = {"grammar": args.grammar, "part": args.part, **report}
     if args.json:
@@ -81,9 +83,26 @@ def run_decode(args) -> int:
     from dialogue.audio_source import read_wav
 
     pcms = [(path, read_wav(path)) for path in args.wavs]
-    with YesNoRecognizer(grammar=args.grammar) as recognizer:
+    with YesNoRecognizer(grammar=args.grammar, calibration=_calibration(args.calibration)) as recognizer:
         for path, pcm in pcms:
             answer = recognizer.decode(pcm)
             print(f"{path}: {answer.word} (confidence {answer.confidence:.2f}, heard {answer.heard!r}, "
                   f"{answer.timings.get('recognise_ms', 0):.0f} ms)")
     return 0
+
+
+def _calibration(path: str | None):
+    """The shipped calibration, or one the user wrote; a bad file is one line."""
+    from dialogue.asr import Calibration
+
+    if path is None:
+        return Calibration.load()
+    try:
+        calibration = Calibration.load(path).check()
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such calibration file; write one with 'hrc asr calibrate DIR --out {path}'") from None
+    except Exception as err:                   # YAML syntax, missing models, wrong shapes
+        reason = " ".join(str(err).split())
+        raise InputError(f"{path}: not a calibration file ({type(err).__name__}: {reason[:240]}); "
+                         "write one with 'hrc asr calibrate DIR --out FILE'") from None
+    return calibration
