@@ -78,3 +78,17 @@ def test_grasp_watch_reports_a_sudden_fall_in_coverage_as_lost():
     assert [watch.update(check(s)) for s in (0.9, 0.86, 0.92, 0.88)] == [GraspWatch.HELD] * 4
     assert watch.update(check(0.66)) == GraspWatch.LOST       # above the held threshold, but a 25 % fall
     assert watch.update(check(0.1)) == GraspWatch.LOST
+
+
+def test_the_tool_pixel_follows_the_wrist_flex_so_a_held_part_is_found_where_it_is():
+    world, sensing, _ = carrying("green_leg", noise=0.0)
+    try:
+        world.set_joint_targets({"r_wrist_flex_joint": -0.9})  # the gripper swings towards the image's right
+        world.step(120)
+        assert world.gripper.held == "green_leg"
+        frame = sensing.forearm_frame()
+        check = sensing.held("green_leg", frame)
+        assert check.held and check.grasp_pixel[0] > 0.55 * frame.intrinsics.width
+        assert not held_in_gripper(frame.rgb, "green_leg", sensing.model, robot_mask=frame.robot_mask).held
+    finally:
+        world.close()
