@@ -2,7 +2,7 @@
 
 :class:`ReplayListener` and :class:`MicrophoneListener` differ only in the
 source of frames; endpointing and decoding are the same code
-(:meth:`FrameListener.listen`), so a replayed WAV tests the path a spoken
+(:meth:`FrameListener.hear`), so a replayed WAV tests the path a spoken
 answer takes.
 """
 
@@ -40,7 +40,7 @@ class FrameListener:
         answer.latency_ms = 1000 * (time.perf_counter() - segment.end_wall)
         answer.audio_s = consumed
         answer.timings.update(speech_start_s=round(segment.start_s, 3), speech_end_s=round(segment.end_s, 3),
-                              ended_by=segment.ended_by, end_wall=segment.end_wall)
+                              ended_by=segment.ended_by)
         if self.record_dir is not None:
             answer.wav_path = str(self._record(segment.pcm))
         return answer
