@@ -20,13 +20,34 @@ DEV = Path(os.environ.get("HRC_SPEECH_DEV", ROOT.parent / "shared" / "speech_com
 TARGETS = {"accuracy": ">= 0.97", "false_accept": "<= 0.05", "ms_per_clip": "< 50"}
 
 
-def held_out(grammar: str) -> dict:
+def held_out() -> dict[str, dict]:
+    """Both recognisers on each clip in turn, so both see the same machine load."""
+    import time
+    from collections import Counter
+
     from dialogue.asr import YesNoRecognizer
-    from dialogue.asr_eval import REPORT, evaluate, labelled_clips, stderr_progress
+    from dialogue.asr_eval import REPORT, labelled_clips, stderr_progress, summarise
+    from dialogue.audio_source import read_wav
 
     clips = labelled_clips(DEV, REPORT)
-    with YesNoRecognizer(grammar=grammar) as recognizer:
-        return evaluate(clips, recognizer, stderr_progress(f"benchmark asr ({grammar})"))
+    total = sum(len(p) for p in clips.values())
+    progress = stderr_progress("benchmark asr")
+    grammars = ("rejecting", "plain")
+    confusion = {g: {f: Counter() for f in clips} for g in grammars}
+    seconds = dict.fromkeys(grammars, 0.0)
+    with YesNoRecognizer("rejecting") as rejecting, YesNoRecognizer("plain") as plain:
+        recognizers = {"rejecting": rejecting, "plain": plain}
+        done = 0
+        for folder, paths in clips.items():
+            for path in paths:
+                pcm = read_wav(path)
+                for grammar, recognizer in recognizers.items():
+                    t0 = time.perf_counter()
+                    confusion[grammar][folder][recognizer.decode(pcm).word] += 1
+                    seconds[grammar] += time.perf_counter() - t0
+                done += 1
+                progress(done, total)
+    return {g: summarise(confusion[g], seconds[g], total) for g in grammars}
 
 
 def fixtures_check() -> dict:
@@ -52,13 +73,14 @@ def main() -> None:
     if not (DEV / "yes").is_dir():
         print(f"asr: skipped: no real recordings at {DEV} (set HRC_SPEECH_DEV to a folder with yes/ no/ oov/ silence/)")
         return
-    rejecting, plain = held_out("rejecting"), held_out("plain")
+    figures = held_out()
+    rejecting, plain = figures["rejecting"], figures["plain"]
     print(f"held-out speakers of {DEV.name}: {rejecting['clips']} clips; targets {TARGETS}")
     print(f"{'grammar':<10} {'accuracy':>8} {'yes':>6} {'no':>6} {'false_acc':>8} {'oov':>8} {'silence':>8} {'ms/clip':>8}")
     print(_row("rejecting", rejecting))
     print(_row("plain", plain))
     ratio = rejecting["ms_per_clip"] / plain["ms_per_clip"]
-    print(f"rejecting costs {ratio:.2f}x the plain grammar's decode time in this run")
+    print(f"rejecting costs {ratio:.2f}x the plain grammar's decode time (clip by clip, same run)")
     fixtures = fixtures_check()
     print(f"espeak-ng fixtures through the replay path: {fixtures['clips'] - len(fixtures['wrong'])}/{fixtures['clips']} "
           f"as labelled{'; wrong: ' + ', '.join(fixtures['wrong']) if fixtures['wrong'] else ''}")
