@@ -49,7 +49,9 @@ class InProcessBus:
     def __init__(self, clock: SimClock | None = None, max_rounds: int = 1000) -> None:
         self.clock = clock or SimClock()
         self.messages: list[Message] = []
-        self._subscriptions: list[tuple[str, Handler]] = []
+        self._exact: dict[str, list[tuple[int, Handler]]] = {}
+        self._patterns: list[tuple[int, str, Handler]] = []
+        self._subscribed = 0
         self._pending: deque[Message] = deque()
         self._max_rounds = max_rounds
         self._wall0 = time.perf_counter()
@@ -60,7 +62,17 @@ class InProcessBus:
         self._pending.append(message)
 
     def subscribe(self, pattern: str, handler: Handler) -> None:
-        self._subscriptions.append((pattern, handler))
+        """Handlers run in the order they subscribed, whether by name or pattern."""
+        self._subscribed += 1
+        if any(c in pattern for c in "*?["):
+            self._patterns.append((self._subscribed, pattern, handler))
+        else:
+            self._exact.setdefault(pattern, []).append((self._subscribed, handler))
+
+    def _handlers(self, topic: str) -> list[Handler]:
+        found = list(self._exact.get(topic, ()))
+        found += [(order, handler) for order, pattern, handler in self._patterns if fnmatch.fnmatchcase(topic, pattern)]
+        return [handler for _, handler in sorted(found, key=lambda pair: pair[0])]
 
     def spin(self) -> int:
         """Deliver everything pending, including what handlers publish."""
@@ -69,9 +81,8 @@ class InProcessBus:
             if delivered >= self._max_rounds:
                 raise RuntimeError(f"bus: more than {self._max_rounds} messages in one spin; a handler loop?")
             message = self._pending.popleft()
-            for pattern, handler in list(self._subscriptions):
-                if fnmatch.fnmatchcase(message.topic, pattern):
-                    handler(message.topic, message.payload)
+            for handler in self._handlers(message.topic):
+                handler(message.topic, message.payload)
             delivered += 1
         return delivered
 

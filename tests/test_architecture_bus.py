@@ -1,0 +1,30 @@
+"""The bus: queued delivery in publication order, patterns, the record."""
+
+import pytest
+
+from architecture.bus import InProcessBus
+from architecture.clock import SimClock
+
+
+def test_delivery_is_queued_ordered_and_recorded():
+    clock = SimClock()
+    bus = InProcessBus(clock)
+    seen = []
+    bus.subscribe("a/issue", lambda t, p: seen.append(("exact", t, p["n"])))
+    bus.subscribe("*/issue", lambda t, p: seen.append(("pattern", t, p["n"])))
+    bus.subscribe("a/issue", lambda t, p: p["n"] == 1 and bus.publish("b/issue", {"n": 2}))
+    bus.publish("a/issue", {"n": 1})
+    assert seen == []  # nothing is delivered inside publish
+    clock.advance(1.5)
+    assert bus.spin() == 2
+    assert seen == [("exact", "a/issue", 1), ("pattern", "a/issue", 1), ("pattern", "b/issue", 2)]
+    assert [(m.topic, m.sim_t) for m in bus.messages] == [("a/issue", 0.0), ("b/issue", 1.5)]
+    assert [m.topic for m in bus.on("b/*")] == ["b/issue"]
+
+
+def test_a_handler_loop_is_reported_not_hung():
+    bus = InProcessBus(max_rounds=50)
+    bus.subscribe("ping", lambda t, p: bus.publish("ping", {}))
+    bus.publish("ping", {})
+    with pytest.raises(RuntimeError, match="handler loop"):
+        bus.spin()
