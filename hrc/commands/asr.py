@@ -29,6 +29,8 @@ def register(subparsers) -> None:
                            help="false-accept target on out-of-fold predictions (default 0.02)")
     calibrate.add_argument("--garbage-prob", type=float, default=1e-3,
                            help="grammar prior of each confusable garbage word (default 0.001)")
+    calibrate.add_argument("--trim-margin", type=float, default=0.2,
+                           help="seconds kept either side of the loud part of a clip (default 0.2)")
     calibrate.set_defaults(func=run_calibrate)
 
     decode = commands.add_parser("decode", help="what the recogniser hears in WAV files")
@@ -68,7 +70,10 @@ def run_calibrate(args) -> int:
         raise InputError(f"--max-false-accept {args.max_false_accept}: give a rate between 0 and 1, e.g. 0.02")
     if not 0 < args.garbage_prob < 0.005:
         raise InputError(f"--garbage-prob {args.garbage_prob}: give a prior between 0 and 0.005, e.g. 0.001")
-    base = replace(Calibration.load(), garbage_words=confusable_words(), garbage_word_prob=args.garbage_prob)
+    if not 0 <= args.trim_margin <= 1:
+        raise InputError(f"--trim-margin {args.trim_margin}: give seconds between 0 and 1, e.g. 0.2")
+    base = replace(Calibration.load(), garbage_words=confusable_words(), garbage_word_prob=args.garbage_prob,
+                   trim_margin_s=args.trim_margin)
     rows = clip_features(args.dir, base, stderr_progress("asr calibrate"))
     calibration, summary = calibrate(rows, base, args.max_false_accept,
                                      source=f"hrc asr calibrate on the calibration speakers of {Path(args.dir).name}")
