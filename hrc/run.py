@@ -164,7 +164,8 @@ class ScenarioRun:
             parts.progress.line(f"scenario {self.scenario.name}: tree {self.scenario.tree.name}, "
                                 f"{'microphone' if self.options.mic else 'replayed audio'} answers")
             completed = parts.loop()
-            summary = parts.summary(completed, time.perf_counter() - wall0, report)
+            summary = parts.summary(completed, time.perf_counter() - wall0)
+            parts.keep_answer_audio()
             report.write_events(parts.bus.messages)
             report.write_transcript(parts.manager.sessions)
             from .timeline import draw_timeline
@@ -205,12 +206,9 @@ class _Parts:
         self.bus = InProcessBus(self.clock)
         self.sensing = Sensing(self.world)
         self.progress = Progress(self.bus, self.clock, enabled=not options.quiet)
-        self.behaviours: dict[str, PickAndPlace] = {}
-
         def pick_and_place(obj: str) -> PickAndPlace:
             monitor = FaultMonitor(self.world, obj, cameras=self.sensing, needs_human=scenario.needs_human)
-            self.behaviours[obj] = PickAndPlace(self.world, obj, monitor=monitor, locate=self.sensing.locate)
-            return self.behaviours[obj]
+            return PickAndPlace(self.world, obj, monitor=monitor, locate=self.sensing.locate)
 
         self.tree = TaskTree(build_tree(self.spec, {"PickAndPlace": pick_and_place}), self.bus, self.clock, scenario.cycle_s)
         self.human = SimulatedHuman(self.world)
@@ -231,7 +229,8 @@ class _Parts:
         if options.mic:
             from dialogue.listener import MicrophoneListener
 
-            listener = MicrophoneListener(options.device, recognizer=self.recognizer).open()
+            listener = MicrophoneListener(options.device, recognizer=self.recognizer,
+                                          record_dir=self.report.file("audio/answers")).open()
             self.closers.append(listener.close)
             self.microphone = listener
             return options.human_at_mic(listener, self.scenario, self.bus) if options.human_at_mic else listener
@@ -276,7 +275,15 @@ class _Parts:
                 placed.append(name)
         return placed
 
-    def summary(self, completed: bool, wall_s: float, report: Report) -> dict:
+    def keep_answer_audio(self) -> None:
+        """Every answer's audio goes into the report; the transcript points at the copy."""
+        for session in self.manager.sessions:
+            for turn in session["turns"]:
+                wav = turn.get("answer_wav")
+                if wav and not Path(wav).resolve().is_relative_to(self.report.path.resolve()):
+                    turn["answer_wav"] = self.report.keep_audio(wav, "answers")
+
+    def summary(self, completed: bool, wall_s: float) -> dict:
         placed = self.placed_parts()
         violations = check_run(self.spec.root, events_from_messages(self.bus.messages), claimed_done=completed)
         violations += world_violations(self.spec.root, self.tree.done_order, placed)

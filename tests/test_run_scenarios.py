@@ -77,6 +77,11 @@ def test_paper_report_folder(paper):
     with wave.open(str(prompts[0])) as wav:
         samples = np.frombuffer(wav.readframes(wav.getnframes()), dtype=np.int16)
     assert wav.getnframes() > 0.5 * wav.getframerate() and np.abs(samples).max() > 1000
+    answers = sorted((report / "audio" / "answers").glob("*.wav"))
+    assert len(answers) == 5  # no, yes / yes / yeah / yes
+    sessions = json.loads((report / "transcript.json").read_text())
+    kept = [t["answer_wav"] for s in sessions for t in s["turns"] if t["heard"]]
+    assert all((report / path).is_file() for path in kept)
 
 
 @pytest.mark.parametrize("name", ["all_no", "unrecognised", "purple_taken"])
