@@ -34,9 +34,9 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
-import yaml
 
 from architecture.errors import InputError
+from architecture.yaml_lines import read_yaml
 from architecture.messages import Issue
 from perception.held import GraspWatch, HeldCheck
 
@@ -107,14 +107,7 @@ FOREARM_CHECKS = ("never_held", "lost_from_gripper")
 def load_faults(path: str | Path | None = None) -> FaultConfig:
     """Read and validate a faults YAML file (sim/faults.yaml by default)."""
     path = Path(path) if path else DEFAULT_FAULTS
-    try:
-        data = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise FaultsFileError(f"{path}: no such faults file") from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise FaultsFileError(f"{path}: cannot read the faults file ({err})") from None
-    except yaml.YAMLError as err:
-        raise FaultsFileError(f"{path}: not valid YAML ({str(err).splitlines()[0]})") from None
+    data = read_yaml(path, "faults file", FaultsFileError)
     return _read_config(path, data)
 
 

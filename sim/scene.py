@@ -15,9 +15,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-import yaml
 
 from architecture.errors import InputError
+from architecture.yaml_lines import read_yaml
 
 DEFAULT_SCENE = Path(__file__).with_name("scenes") / "eket.yaml"
 
@@ -98,14 +98,7 @@ class Scene:
 def load_scene(path: str | Path | None = None) -> Scene:
     """Read and validate a scene YAML file (the EKET scene by default)."""
     path = Path(path) if path else DEFAULT_SCENE
-    try:
-        data = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise SceneError(f"{path}: no such scene file") from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise SceneError(f"{path}: cannot read the scene file ({err})") from None
-    except yaml.YAMLError as err:
-        raise SceneError(f"{path}: not valid YAML ({str(err).splitlines()[0]})") from None
+    data = read_yaml(path, "scene file", SceneError)
     return _SceneReader(path, data).scene()
 
 
