@@ -28,7 +28,6 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import time
 
 import numpy as np
 
@@ -44,18 +43,9 @@ from sim.monitor import FaultMonitor
 from sim.pick_and_place import CONTROL_STEPS, PickAndPlace
 from sim.sensing import Sensing
 from sim.world import World
+from benchmarks._timing import median_ms
 
 GOALS = {"blob_ms_320": 2.0, "detect_latency_sim_ms": 100.0}
-
-
-def _median_ms(fn, repeats: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append((time.perf_counter() - t0) * 1000)
-    return statistics.median(times)
 
 
 def speed(world: World, model, repeats: int) -> dict:
@@ -63,12 +53,12 @@ def speed(world: World, model, repeats: int) -> dict:
     ours, bands = BlobDetector(model), BandDetector(HSV_BANDS)
     for width, height in ((320, 240), (640, 480)):
         camera = HEAD_CAMERA.at(width, height)
-        out[f"render_ms_{width}"] = round(_median_ms(lambda: camera.render(world), max(3, repeats // 10)), 2)
+        out[f"render_ms_{width}"] = round(median_ms(lambda: camera.render(world), max(3, repeats // 10)), 2)
         frame = camera.render(world)
         mask = frame.robot_mask
-        out[f"blob_ms_{width}"] = round(_median_ms(lambda: ours.detect(frame.rgb, mask), repeats), 3)
-        out[f"bands_blob_ms_{width}"] = round(_median_ms(lambda: bands.detect(frame.rgb, mask), repeats), 3)
-    out["render_ms_forearm"] = round(_median_ms(lambda: FOREARM_CAMERA.render(world), max(3, repeats // 10)), 2)
+        out[f"blob_ms_{width}"] = round(median_ms(lambda: ours.detect(frame.rgb, mask), repeats), 3)
+        out[f"bands_blob_ms_{width}"] = round(median_ms(lambda: bands.detect(frame.rgb, mask), repeats), 3)
+    out["render_ms_forearm"] = round(median_ms(lambda: FOREARM_CAMERA.render(world), max(3, repeats // 10)), 2)
     return out
 
 

@@ -10,14 +10,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
 import sys
-import time
 
 from architecture.bus import InProcessBus
 from architecture.dryrun import FakeBehavior
 from architecture.nodes import And, Leaf, Or, Then
 from architecture.tree import TaskTree
+from benchmarks._timing import median_ms
 
 OURS = {0: Then, 1: And, 2: Or}
 BRANCHING = 10
@@ -69,16 +68,6 @@ def py_trees_tree(nodes: int):
         return node
 
     return py_trees.trees.BehaviourTree(build_shape(nodes, goal, lambda name: py_trees.behaviours.Running(name)))
-
-
-def median_ms(fn, repeats: int) -> float:
-    fn()  # warm up
-    samples = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        samples.append((time.perf_counter() - start) * 1000)
-    return statistics.median(samples)
 
 
 def bench_tree(nodes: int, repeats: int | None = None) -> dict:
