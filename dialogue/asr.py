@@ -12,7 +12,7 @@ adds, all calibrated on real recordings (the numbers live in
   alignment of its result, whose scores show a forced fit;
 * a competitor search where the answer forms compete with the dictionary
   words one phone away from them ("go", "guess", "nose"), whose lattice
-  posterior says how sure PocketSphinx is of the answer;
+  posterior and N-best margin say how sure PocketSphinx is of the answer;
 * a small logistic model per answer word over those PocketSphinx scores;
   its output is the answer's confidence, and below the calibrated
   threshold the answer is ``not_understood``.
@@ -31,7 +31,8 @@ import time
 import numpy as np
 
 from .answers import NO_SPEECH, NOT_UNDERSTOOD, Answer
-from .asr_decoder import ALL, ANSWER_FORMS, ANSWER_PART, COMPETITOR_PART, PLAIN, REJECTING, competitor_features
+from .asr_decoder import (ALL, ANSWER_FORMS, ANSWER_PART, COMPETITOR_PART, PLAIN, REJECTING, competitor_features,
+                          nbest_features)
 from .asr_params import CALIBRATION_FILE, Calibration
 from .asr_worker import DecodeWorker
 
@@ -126,6 +127,8 @@ class YesNoRecognizer:
             competitor = replies[1]
             result["features"].update(competitor_features(result["word"], competitor["garbage_hyp"],
                                                           competitor["posterior"]))
+            result["features"].update(nbest_features(result["word"], competitor["nbest"],
+                                                     competitor["competitor_frames"]))
             result["garbage_hyp"] = competitor["garbage_hyp"]
             result["decode_ms"] = max(result["decode_ms"], competitor["decode_ms"])
         return result

@@ -159,7 +159,7 @@ def choose_threshold(rows: list[dict], scores: list, max_false_accept: float) ->
     return 0.95
 
 
-def calibrate(rows: list[dict], base: Calibration, max_false_accept: float = 0.03, l2: float = 1.0,
+def calibrate(rows: list[dict], base: Calibration, max_false_accept: float = 0.03, l2: float = 3.0,
               source: str = "") -> tuple[Calibration, dict]:
     scores = out_of_fold(rows, l2)
     threshold = choose_threshold(rows, scores, max_false_accept)

@@ -6,6 +6,7 @@ a microphone or a dialogue, only 16 kHz int16 bytes in and a dict out.
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 
@@ -18,6 +19,7 @@ ANSWER_FORMS = {"yes": YES, "yeah": YES, "no": NO, "nope": NO}
 PLAIN = "plain"
 REJECTING = "rejecting"
 ALL, ANSWER_PART, COMPETITOR_PART = "all", "answer", "competitor"
+NBEST_DEPTH = 20                       # competitor hypotheses looked at (costs ~0.1 ms)
 
 
 def competitor_features(word: str, competitor_hyp: str | None, posterior: float) -> dict:
@@ -26,6 +28,23 @@ def competitor_features(word: str, competitor_hyp: str | None, posterior: float)
     logit = math.log(posterior / (1 - posterior))
     same = ANSWER_FORMS.get(competitor_hyp or "") == word
     return {"competitor_logit": logit if same else -logit, "competitor_won": 0.0 if same else 1.0}
+
+
+def nbest_features(word: str, nbest: list, frames: int, depth_penalty: float = 100.0) -> dict:
+    """How far ``word`` is from the best other hypothesis in the competitor's N-best list.
+
+    The lattice posterior only speaks of the winner: when an odd dictionary
+    word ("knop", "mau") beats a real "no" by a hair, the answer is still
+    second and the margin says so, where a "go" leaves "no" far behind or
+    out of the list.  A class missing from the list counts as
+    ``depth_penalty`` below its last entry.  Per frame, clipped to +-5.
+    """
+    scores = [score for _, score in nbest]
+    floor = min(scores, default=0.0) - depth_penalty
+    same = [score for hyp, score in nbest if ANSWER_FORMS.get(hyp) == word]
+    other = [score for hyp, score in nbest if ANSWER_FORMS.get(hyp) != word]
+    margin = ((same[0] if same else floor) - (other[0] if other else floor)) / max(frames, 1)
+    return {"nbest_margin": float(min(5.0, max(-5.0, margin))), "nbest_has": 1.0 if same else 0.0}
 
 
 def trim_to_speech(pcm: np.ndarray, relative_db: float, margin_s: float) -> np.ndarray:
@@ -62,7 +81,7 @@ class DecoderCore:
     ``decoder`` (bestpath off, so it cannot hang in a lattice search) finds
     the best answer word and aligns its phones; ``competitor`` (bestpath on,
     no loops in its grammar) lets the answer words compete with common
-    English words and gives the answer's lattice posterior.  Scores are only
+    English words and gives the answer's lattice posterior and N-best list.  Scores are only
     compared within one search: PocketSphinx normalises them per frame by
     the best active senone, so two searches' scores are not on one scale.
 
@@ -141,6 +160,7 @@ class DecoderCore:
             result.update(self._answer(pcm))
         if part == ALL and result["word"] is not None:
             result["features"].update(competitor_features(result["word"], result["garbage_hyp"], result["posterior"]))
+            result["features"].update(nbest_features(result["word"], result["nbest"], result["competitor_frames"]))
         result["decode_ms"] = 1000 * (time.perf_counter() - t0)
         return result
 
@@ -153,8 +173,13 @@ class DecoderCore:
         return result
 
     def _competitor(self, pcm: bytes) -> dict:
-        hyp, _, _, _ = self._run("garbage", pcm, decoder=self.competitor)
-        return {"garbage_hyp": hyp, "posterior": self.competitor.hyp().prob if hyp else 0.5}
+        hyp, _, n, _ = self._run("garbage", pcm, decoder=self.competitor)
+        nbest = []
+        if hyp is not None:
+            top = itertools.islice(self.competitor.nbest(), NBEST_DEPTH)
+            nbest = [(h.hypstr, self._log(h.score)) for h in top if h is not None]
+        return {"garbage_hyp": hyp, "posterior": self.competitor.hyp().prob if hyp else 0.5,
+                "nbest": nbest, "competitor_frames": n}
 
     @staticmethod
     def _word_features(segs: list, score: float, n: int) -> dict:

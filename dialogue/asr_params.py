@@ -18,7 +18,7 @@ CALIBRATION_FILE = Path(__file__).with_name("asr_calibration.yaml")
 # What DecoderCore measures for each clip (plus the caller's "level").
 FEATURE_NAMES = ("word_ascore", "word_frames", "utt_score", "first_phone_frames", "first_phone_score",
                  "worst_phone_score", "shortest_phone_frames", "aligned", "competitor_logit", "competitor_won",
-                 "level")
+                 "level", "nbest_margin", "nbest_has")
 
 
 @dataclass
