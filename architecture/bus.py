@@ -2,7 +2,7 @@
 
 ``Bus`` is the interface; :class:`InProcessBus` is the one transport built
 so far.  A networked transport (Zenoh is the plan) can implement the same
-four methods later without any node noticing.
+three methods and the ``messages`` record later without any node noticing.
 
 Delivery is queued, not immediate: ``publish`` appends, ``spin`` delivers
 in publication order.  That keeps one run single-threaded and deterministic
@@ -46,14 +46,14 @@ class Bus(Protocol):
 class InProcessBus:
     """Queued, recorded, in-process delivery; topic patterns use fnmatch."""
 
-    def __init__(self, clock: SimClock | None = None, max_rounds: int = 1000) -> None:
+    def __init__(self, clock: SimClock | None = None, max_messages: int = 1000) -> None:
         self.clock = clock or SimClock()
         self.messages: list[Message] = []
         self._exact: dict[str, list[tuple[int, Handler]]] = {}
         self._patterns: list[tuple[int, str, Handler]] = []
         self._subscribed = 0
         self._pending: deque[Message] = deque()
-        self._max_rounds = max_rounds
+        self._max_messages = max_messages
         self._wall0 = time.perf_counter()
 
     def publish(self, topic: str, payload: dict) -> None:
@@ -78,8 +78,8 @@ class InProcessBus:
         """Deliver everything pending, including what handlers publish."""
         delivered = 0
         while self._pending:
-            if delivered >= self._max_rounds:
-                raise RuntimeError(f"bus: more than {self._max_rounds} messages in one spin; a handler loop?")
+            if delivered >= self._max_messages:
+                raise RuntimeError(f"bus: more than {self._max_messages} messages in one spin; a handler loop?")
             message = self._pending.popleft()
             for handler in self._handlers(message.topic):
                 handler(message.topic, message.payload)

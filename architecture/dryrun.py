@@ -131,8 +131,10 @@ def parse_faults(text: str | None, leaves: set[str]) -> list[FaultPlan]:
     for item in filter(None, (text or "").split(",")):
         parts = item.split(":")
         if len(parts) != 3 or parts[0] not in leaves:
-            raise InputError(f"--faults: {item!r} is not LEAF:ISSUE:RESOLUTION with a leaf of the tree")
+            raise InputError(f"--faults: {item!r} is not LEAF:ISSUE:RESOLUTION with a leaf of the tree ({', '.join(sorted(leaves))})")
         leaf, issue, resolution = parts
+        if any(plan.leaf == leaf for plan in plans):
+            raise InputError(f"--faults: {leaf} is given twice; each leaf's fault fires once")
         if issue not in FAULT_STEPS:
             raise InputError(f"--faults: unknown issue {issue!r} in {item!r}; use one of {', '.join(FAULT_STEPS)}")
         if resolution not in RESOLUTIONS:
@@ -144,10 +146,12 @@ def parse_faults(text: str | None, leaves: set[str]) -> list[FaultPlan]:
 def dry_run(spec: TreeSpec, potentials: dict[str, float] | None = None, faults: list[FaultPlan] | None = None, max_cycles: int = 100_000) -> DryRunResult:
     potentials = potentials or {}
     by_leaf = {plan.leaf: plan for plan in faults or []}
-    leaf_names = {leaf.object: leaf.name for leaf in spec.root.leaves()}
+    # build_tree asks for behaviours leaf by leaf in this same order; going
+    # by leaf, not object, keeps two leaves on one object apart
+    leaves_in_order = iter(spec.root.leaves())
 
     def fake(object_name: str) -> FakeBehavior:
-        name = leaf_names[object_name]
+        name = next(leaves_in_order).name
         plan = by_leaf.get(name)
         return FakeBehavior(object_name, potentials.get(name, 1.0), plan.issue if plan else None)
 

@@ -93,8 +93,10 @@ class _SpecParser:
         line = line_of(data)
         values = fields(data)
         name = values.get("name")
-        if not isinstance(name, str) or not name:
+        if name is None or name == "":
             raise self.fail(line, where, "missing 'name'; give every node a unique name")
+        if not isinstance(name, str):
+            raise self.fail(line, where, f"'name' must be a string, not {name!r}")
         unknown = set(values) - NODE_FIELDS
         if unknown:
             raise self.fail(line, name, f"unknown field {sorted(unknown)[0]!r}; allowed: {', '.join(sorted(NODE_FIELDS))}")
@@ -102,6 +104,8 @@ class _SpecParser:
             raise self.fail(line, name, f"duplicate name (first used on line {self.seen[name]}); names must be unique")
         self.seen[name] = line
         kind = values.get("type")
+        if not isinstance(kind, str):
+            raise self.fail(line, name, f"'type' must be one of THEN, AND, OR, leaf, not {kind!r}")
         if kind in GOAL_TYPES:
             return self.goal(values, name, line)
         if kind == LEAF_TYPE:
@@ -123,7 +127,7 @@ class _SpecParser:
         if values.get("children"):
             raise self.fail(line, name, "a leaf has no children; make it a THEN, AND or OR node instead")
         behavior = values.get("behavior")
-        if behavior not in self.behaviors:
+        if not isinstance(behavior, str) or behavior not in self.behaviors:
             raise self.fail(line, name, f"unknown behaviour {behavior!r}; known: {', '.join(sorted(self.behaviors))}")
         obj = values.get("object")
         if not isinstance(obj, str) or not obj:

@@ -12,6 +12,9 @@ from dataclasses import asdict, dataclass
 
 DIALOGUE_TOPIC = "dialogue"
 
+#: the issue a leaf raises when its behaviour reports FAILURE (a motion it could not finish)
+FAILURE_ISSUE = "failure"
+
 HUMAN_FINISH = "human_finish"
 ROBOT_FINISH = "robot_finish"
 COLLAB_FINISH = "collab_finish"

@@ -64,8 +64,9 @@ class Node:
 
     def cycle(self, incoming: float) -> None:
         """One spreading pass: take the level from above, pass shares down,
-        gather potentials back up.  Done subtrees are skipped: ``done`` is
-        kept up to date by :meth:`refresh_done` whenever a leaf finishes."""
+        gather potentials back up.  THEN and AND skip done subtrees (an OR
+        that is done is skipped by its parent): ``done`` is kept up to date
+        by :meth:`refresh_done` whenever a leaf finishes."""
         raise NotImplementedError
 
     def take_level(self, incoming: float) -> float:
@@ -200,6 +201,7 @@ class Leaf(Node):
         self.state_at_activation: NodeState | None = None
         self.attempts = 0
         self.given_up = False
+        self.open_issues: dict = {}  # issue name -> Issue, raised in this attempt and not yet answered
 
     def cycle(self, incoming: float) -> None:
         self.take_level(incoming)

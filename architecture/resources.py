@@ -12,9 +12,6 @@ class ResourceLocks:
     def holder(self, resource: str) -> str | None:
         return self._holders.get(resource)
 
-    def is_free(self, resource: str) -> bool:
-        return resource not in self._holders
-
     def acquire(self, resource: str, owner: str) -> bool:
         current = self._holders.get(resource)
         if current is not None and current != owner:

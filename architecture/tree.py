@@ -18,6 +18,7 @@ from .clock import SimClock
 from .messages import (
     COLLAB_FINISH,
     DIALOGUE_TOPIC,
+    FAILURE_ISSUE,
     HUMAN_FINISH,
     ROBOT_FINISH,
     ROBOT_RETRY,
@@ -28,8 +29,6 @@ from .messages import (
 )
 from .nodes import ACTIVATION_THRESHOLD, Leaf, Node, NodeState
 from .resources import ResourceLocks
-
-FAILURE_ISSUE = "failure"
 
 
 class TaskTree:
@@ -104,8 +103,6 @@ class TaskTree:
             elif status is Status.FAILURE:
                 self._report(leaf, Issue(FAILURE_ISSUE, leaf.object_name, getattr(leaf.behavior, "step_index", 0),
                                          detail=str(getattr(leaf.behavior, "failure", ""))))
-            if self.paused:
-                return
 
     # -- the fault interface ----------------------------------------------
 
@@ -118,6 +115,7 @@ class TaskTree:
         issue = Issue.from_payload(payload)
         if not leaf.active:
             return
+        leaf.open_issues[issue.issue] = issue
         if issue.pauses:
             leaf.paused = True
             self._publish_state(leaf, "paused", issue=issue.issue)
@@ -126,8 +124,13 @@ class TaskTree:
     def _on_resolution(self, topic: str, payload: dict) -> None:
         leaf = self.leaves[topic.rsplit("/", 1)[0]]
         resolution = payload.get("resolution")
-        if not leaf.active:
-            return
+        issue = self._answered_issue(leaf, payload.get("issue"))
+        if issue is None:
+            return  # stale: answers an issue of an earlier attempt, or none at all
+        if not issue.pauses and leaf.paused:
+            return  # a minor issue's answer while another fault holds the leaf: that fault decides
+        if issue.issue == FAILURE_ISSUE and resolution in (ROBOT_FINISH, COLLAB_FINISH):
+            resolution = ROBOT_RETRY  # a failed motion cannot resume: the robot starts the leaf afresh
         leaf.paused = False
         if resolution == HUMAN_FINISH:
             leaf.behavior.stop()
@@ -141,7 +144,18 @@ class TaskTree:
         else:
             raise ValueError(f"{topic}: unknown resolution {resolution!r}")
 
+    @staticmethod
+    def _answered_issue(leaf: Leaf, name: str | None) -> Issue | None:
+        """The open issue a resolution answers (by name; without one, the pausing one)."""
+        if not leaf.active or not leaf.open_issues:
+            return None
+        if name is None:
+            pausing = [n for n, issue in leaf.open_issues.items() if issue.pauses]
+            name = pausing[0] if pausing else next(iter(leaf.open_issues))
+        return leaf.open_issues.pop(name, None)
+
     def _finish(self, leaf: Leaf, event: str, **extra) -> None:
+        leaf.open_issues.clear()
         leaf.active = False
         leaf.done = True
         leaf.activation_level = 0.0
@@ -154,6 +168,7 @@ class TaskTree:
     def _deactivate(self, leaf: Leaf) -> None:
         """robot_retry: back exactly to the state before activation."""
         saved: NodeState = leaf.state_at_activation
+        leaf.open_issues.clear()
         leaf.activation_level = saved.activation_level
         leaf.activation_potential = saved.activation_potential
         leaf.active = saved.active

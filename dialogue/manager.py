@@ -13,14 +13,12 @@ import logging
 
 from architecture.bus import Bus
 from architecture.clock import SimClock
-from architecture.messages import DIALOGUE_TOPIC, ROBOT_RETRY, Issue, resolution_payload, resolution_topic
+from architecture.messages import DIALOGUE_TOPIC, FAILURE_ISSUE, ROBOT_RETRY, Issue, resolution_payload, resolution_topic
 from dialogue.answers import Listener, Speaker
 from dialogue.config import DialogueLibrary
 from dialogue.machine import DialogueResult, Turn, run_dialogue
 
 TURN_TOPIC = "dialogue/turn"
-#: the dialogue whose fallback answers an issue type nobody wrote a dialogue for
-FAILURE_ISSUE = "failure"
 
 log = logging.getLogger(__name__)
 

@@ -23,7 +23,7 @@ def test_delivery_is_queued_ordered_and_recorded():
 
 
 def test_a_handler_loop_is_reported_not_hung():
-    bus = InProcessBus(max_rounds=50)
+    bus = InProcessBus(max_messages=50)
     bus.subscribe("ping", lambda t, p: bus.publish("ping", {}))
     bus.publish("ping", {})
     with pytest.raises(RuntimeError, match="handler loop"):

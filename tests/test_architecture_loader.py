@@ -93,3 +93,35 @@ def test_the_other_top_wins_when_it_is_better(capsys):
 def test_bad_run_options(args, expected, capsys):
     assert main(["tree", "run", str(EKET), *args]) == 2
     assert expected in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("root: {type: [THEN], name: a}\n", "'type' must be one of"),
+    ("root: {type: leaf, name: a, behavior: [1], object: o}\n", "unknown behaviour"),
+    ("root: {type: THEN, name: 5, children: [{type: leaf, name: b, behavior: PickAndPlace, object: b}]}\n", "'name' must be a string"),
+    ("- just\n- a list\n", "'root'"),
+])
+def test_wrong_types_get_one_line_not_a_traceback(tmp_path, capsys, text, expected):
+    path = tmp_path / "t.yaml"
+    path.write_text(text)
+    assert main(["tree", "check", str(path)]) == 2
+    assert expected in capsys.readouterr().err
+
+
+def test_two_leaves_on_one_object_keep_their_own_faults(tmp_path, capsys):
+    path = tmp_path / "t.yaml"
+    path.write_text("root:\n  type: THEN\n  name: r\n  children:\n"
+                    "    - {type: leaf, name: x, behavior: PickAndPlace, object: o}\n"
+                    "    - {type: leaf, name: y, behavior: PickAndPlace, object: o}\n")
+    assert main(["tree", "run", str(path), "--faults", "x:unreachable:robot_retry,y:dropped:human_finish", "--json"]) == 0
+    faults = json.loads(capsys.readouterr().out)["faults"]
+    assert faults == [{"leaf": "x", "issue": "unreachable", "resolution": "robot_retry"},
+                      {"leaf": "y", "issue": "dropped", "resolution": "human_finish"}]
+
+
+def test_a_leaf_given_twice_in_faults_and_a_bad_cycle_limit(capsys):
+    assert main(["tree", "run", str(EKET), "--faults", "pink_bar:dropped:human_finish,pink_bar:missed:robot_retry"]) == 2
+    assert "given twice" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_info:
+        main(["tree", "run", str(EKET), "--max-cycles", "-5"])
+    assert exit_info.value.code == 2

@@ -7,7 +7,7 @@ from architecture.bus import InProcessBus
 from architecture.checker import check_run, events_from_messages
 from architecture.dryrun import FakeBehavior, FakeDialogue
 from architecture.loader import NodeSpec
-from architecture.messages import issue_topic, resolution_topic
+from architecture.messages import Issue, issue_topic, resolution_topic
 from architecture.nodes import And, Leaf, Or, Then, sanitize_potential
 from architecture.tree import TaskTree
 
@@ -173,3 +173,51 @@ def test_a_then_whose_leaf_gives_up_is_stuck_not_hung():
     tree, bus, done, violations = run(root, {"a": "robot_retry"})
     assert not done and tree.stuck and violations == []
     assert tree.cycles < 2000 and not tree.leaves["b"].active
+
+
+class MinorThenPausing(FakeBehavior):
+    """Raises a minor positioning issue, then a pausing dropped one, in one attempt."""
+
+    def step(self):
+        if self.step_index == 1 and not self.fault_fired:
+            self.fault_fired = True
+            self._report(Issue("positioning", self.object_name, 1, pauses=False))
+            self._report(Issue("dropped", self.object_name, 1))
+            self.waiting = True
+            return Status.RUNNING
+        return super().step()
+
+
+def test_a_minor_issues_answer_does_not_release_a_pausing_fault():
+
+    a = Leaf("a", MinorThenPausing("a"), "PickAndPlace", "a")
+    bus = InProcessBus()
+    tree = TaskTree(Then("t", [a]), bus)
+    for _ in range(5):
+        tree.tick()
+    assert a.paused
+    bus.publish(resolution_topic("a"), {"node": "a", "resolution": "collab_finish", "issue": "positioning"})
+    tree.tick()
+    assert a.paused, "the positioning answer must not un-pause the dropped fault"
+    bus.publish(resolution_topic("a"), {"node": "a", "resolution": "collab_finish", "issue": "positioning"})
+    bus.publish(resolution_topic("a"), {"node": "a", "resolution": "robot_retry", "issue": "missed"})
+    tree.tick()
+    assert a.paused, "answers to issues that are not open are stale and ignored"
+    bus.publish(resolution_topic("a"), {"node": "a", "resolution": "robot_retry", "issue": "dropped"})
+    tree.tick()
+    assert not a.paused and a.attempts == 2  # reset, then chosen again in the same cycle
+    assert [m.payload["event"] for m in bus.on("a/state")] == ["started", "paused", "reset", "started"]
+
+
+def test_finishing_a_failed_motion_restarts_the_leaf_instead_of_looping():
+    class FailsOnce(FakeBehavior):
+        def step(self):
+            if not self.fault_fired:
+                self.fault_fired = True
+                return Status.FAILURE
+            return super().step()
+
+    a = Leaf("a", FailsOnce("a"), "PickAndPlace", "a")
+    tree, bus, done, violations = run(Then("t", [a]), {"a": "robot_finish"})
+    assert done and violations == []
+    assert [m.payload["event"] for m in bus.on("a/state")] == ["started", "paused", "reset", "started", "done"]

@@ -35,9 +35,21 @@ def register(commands) -> None:
     run.add_argument("--potentials", metavar="LEAF=VALUE,...", help="the potential each leaf reports (default 1.0)")
     run.add_argument("--faults", metavar="LEAF:ISSUE:RESOLUTION,...",
                      help="issues: unreachable, missed, dropped, positioning; resolutions: human_finish, robot_finish, collab_finish, robot_retry")
-    run.add_argument("--max-cycles", type=int, default=100_000, help="give up after this many cycles (default 100000)")
+    run.add_argument("--max-cycles", type=positive_int, default=100_000, help="give up after this many cycles (default 100000)")
     run.add_argument("--json", action="store_true", help="print only the result as JSON")
     run.set_defaults(func=run_command)
+
+
+def positive_int(text: str) -> int:
+    import argparse
+
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number of cycles above 0")
+    return value
 
 
 def check_command(args) -> int:
