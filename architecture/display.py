@@ -63,8 +63,10 @@ def draw_tree(spec: NodeSpec, out: str | Path, title: str = "") -> Path:
     ax.axis("off")
     ax.set_title(title or spec.name)
     fig.tight_layout()
-    _save_atomically(fig, out)
-    plt.close(fig)
+    try:
+        save_figure(fig, out)
+    finally:
+        plt.close(fig)
     return out
 
 
@@ -87,8 +89,14 @@ def _layout(spec: NodeSpec) -> dict[str, tuple[float, int]]:
     return positions
 
 
-def _save_atomically(fig, out: Path) -> None:
-    out.parent.mkdir(parents=True, exist_ok=True)
+def save_figure(fig, out: Path, dpi: int = 120) -> None:
+    """Write a matplotlib figure under a temporary name, then rename it:
+    never a half-written picture, and one clear line if it cannot be written."""
     partial = out.with_name(f".{out.name}.partial{out.suffix}")
-    fig.savefig(partial, dpi=120)
-    os.replace(partial, out)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(partial, dpi=dpi)
+        os.replace(partial, out)
+    except OSError as err:
+        partial.unlink(missing_ok=True)
+        raise InputError(f"{out}: cannot write the picture ({err.strerror or err}); choose another --out") from None

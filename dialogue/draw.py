@@ -119,9 +119,12 @@ def draw_dialogue(config: DialogueConfig, out_path: str | Path) -> Path:
     try:
         with plt.rc_context({"svg.fonttype": "none"}):  # SVG text stays text: searchable, selectable
             fig.savefig(partial, dpi=110, bbox_inches="tight", format=out_path.suffix[1:].lower())
+        os.replace(partial, out_path)
+    except OSError as err:
+        partial.unlink(missing_ok=True)
+        raise InputError(f"{out_path}: cannot write the picture ({err.strerror or err}); choose another --out") from None
     finally:
         plt.close(fig)
-    os.replace(partial, out_path)
     return out_path
 
 

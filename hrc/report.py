@@ -13,22 +13,42 @@ import shutil
 import time
 from pathlib import Path
 
+from architecture.errors import InputError
+
 
 class Report:
     def __init__(self, out: str | Path | None = None, runs_dir: str | Path = "runs") -> None:
         if out:
-            self.final = Path(out)
+            self.final = Path(out).resolve()
+            if self.final.exists() and (not self.final.is_dir() or any(self.final.iterdir())):
+                raise InputError(f"--out {out}: already exists and is not an empty folder; choose a new folder for the report")
+            self.path = self._claim(self.final)
         else:
-            self.final = Path(runs_dir) / time.strftime("%Y%m%d-%H%M%S")
-            suffix = 1
-            while self.final.exists():
-                suffix += 1
-                self.final = Path(runs_dir) / f"{time.strftime('%Y%m%d-%H%M%S')}-{suffix}"
-        self.path = self.final.with_name(f".{self.final.name}.partial")
-        if self.path.exists():
-            shutil.rmtree(self.path)
+            self.path = self._claim_next(Path(runs_dir), time.strftime("%Y%m%d-%H%M%S"))
         for sub in ("snapshots", "audio/prompts", "audio/answers"):
             (self.path / sub).mkdir(parents=True, exist_ok=True)
+
+    def _claim(self, final: Path) -> Path:
+        """Make this run's own partial folder; never take over another run's."""
+        partial = final.with_name(f".{final.name}.partial")
+        final.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            partial.mkdir()
+        except FileExistsError:
+            raise InputError(f"{partial}: another run is writing this report (or one was interrupted); "
+                             f"remove it or choose another --out") from None
+        return partial
+
+    def _claim_next(self, runs_dir: Path, stamp: str) -> Path:
+        for suffix in range(1, 1000):
+            self.final = runs_dir.resolve() / (stamp if suffix == 1 else f"{stamp}-{suffix}")
+            if self.final.exists():
+                continue
+            try:
+                return self._claim(self.final)
+            except InputError:
+                continue
+        raise InputError(f"{runs_dir}: cannot find a free report name for {stamp}; clean up the folder")
 
     def file(self, name: str) -> Path:
         return self.path / name
@@ -72,9 +92,16 @@ class Report:
     def discard(self) -> None:
         shutil.rmtree(self.path, ignore_errors=True)
 
+    def relative(self, path: str | None) -> str | None:
+        """A path inside the report as it will be once the report is finished."""
+        if not path:
+            return path
+        resolved = Path(path).resolve()
+        return str(resolved.relative_to(self.path.resolve())) if resolved.is_relative_to(self.path.resolve()) else path
+
     def finish(self) -> Path:
         """The run is complete: make the report visible under its final name."""
         if self.final.exists():
-            shutil.rmtree(self.final)
+            self.final.rmdir()  # only ever the empty folder --out named
         os.replace(self.path, self.final)
         return self.final

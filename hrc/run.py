@@ -175,6 +175,9 @@ class ScenarioRun:
             summary["report"] = str(report.final)
             summary["expected"] = compare_with_expectations(summary, self.scenario.expect)
             report.write_json("summary.json", summary)
+        except BaseException:
+            print(f"hrc: the run did not finish; what it wrote so far is in {report.path}", file=sys.stderr)
+            raise
         finally:
             parts.close()
         final = report.finish()
@@ -185,6 +188,17 @@ class _Parts:
     """The live objects of one run (kept apart from the run's control flow)."""
 
     def __init__(self, scenario: Scenario, options: RunOptions, report: Report) -> None:
+        self.scenario = scenario
+        self.report = report
+        self.closers = []
+        self.microphone = None
+        try:
+            self._build(scenario, options, report)
+        except BaseException:
+            self.close()  # a half-built run must not leave the simulator or the decoder running
+            raise
+
+    def _build(self, scenario: Scenario, options: RunOptions, report: Report) -> None:
         from dialogue.asr import YesNoRecognizer
         from dialogue.config import DialogueLibrary
         from dialogue.manager import DialogueManager
@@ -195,13 +209,12 @@ class _Parts:
         from sim.sensing import Sensing
         from sim.world import World
 
-        self.scenario = scenario
-        self.report = report
-        self.closers = []
-        self.microphone = None
         self.world = World.load(scenario.scene, gui=options.gui)
         self.closers.append(self.world.close)
         self.spec = load_tree_spec(scenario.tree, objects=self.world.parts)
+        unknown = sorted(set(scenario.needs_human or ()) - set(self.world.parts))
+        if unknown:
+            raise InputError(f"{scenario.path}: needs_human: {unknown[0]!r} is not a part of the scene ({', '.join(self.world.parts)})")
         self.clock = WorldClock(self.world)
         self.bus = InProcessBus(self.clock)
         self.sensing = Sensing(self.world)
@@ -276,12 +289,15 @@ class _Parts:
         return placed
 
     def keep_answer_audio(self) -> None:
-        """Every answer's audio goes into the report; the transcript points at the copy."""
+        """Every answer's audio goes into the report; the transcript names
+        prompts and answers by their paths inside the finished report."""
         for session in self.manager.sessions:
             for turn in session["turns"]:
                 wav = turn.get("answer_wav")
                 if wav and not Path(wav).resolve().is_relative_to(self.report.path.resolve()):
-                    turn["answer_wav"] = self.report.keep_audio(wav, "answers")
+                    wav = self.report.keep_audio(wav, "answers")
+                turn["answer_wav"] = self.report.relative(wav)
+                turn["robot_wavs"] = [self.report.relative(w) for w in turn.get("robot_wavs", [])]
 
     def summary(self, completed: bool, wall_s: float) -> dict:
         placed = self.placed_parts()

@@ -18,6 +18,7 @@ and what the human answers.  Validated with errors naming file and field.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -32,6 +33,7 @@ DEFAULT_SCENARIO = SCENARIOS / "paper.yaml"
 TOP_FIELDS = {"name", "description", "tree", "scene", "robot_voice", "robot_rate", "cycle_s", "max_sim_s",
               "human", "answers", "expect", "dialogues", "needs_human"}
 ANSWER_FIELDS = {"object", "issue", "say", "wav", "voice", "rate", "times"}
+EXPECT_FIELDS = {"faults", "placed", "given_up", "not_understood"}
 
 
 class ScenarioError(InputError):
@@ -117,13 +119,24 @@ class _Parser:
             cycle_s=self.number(values, "cycle_s", float, 0.05),
             max_sim_s=self.number(values, "max_sim_s", float, 900.0),
             human=self.human(values.get("human", [])),
-            answers=[fault for i, item in enumerate(values.get("answers") or []) for fault in self.fault_answers(item, i)],
+            answers=[fault for i, item in enumerate(self.listed(values, "answers")) for fault in self.fault_answers(item, i)],
             dialogues=self.file(values["dialogues"], "dialogues", folder=True) if values.get("dialogues") else None,
-            needs_human=values.get("needs_human"),
-            expect=fields(values.get("expect") or {}),
+            needs_human=self.names(values, "needs_human") if "needs_human" in values else None,
+            expect=self.expect(values.get("expect")),
         )
-        self.check_expect(scenario.expect)
         return scenario
+
+    def listed(self, values: dict, key: str) -> list:
+        items = values.get(key) or []
+        if not isinstance(items, list):
+            raise self.fail(key, f"must be a list, not a {type(items).__name__}")
+        return items
+
+    def names(self, values: dict, key: str) -> list[str]:
+        items = self.listed(values, key)
+        if not all(isinstance(item, str) for item in items):
+            raise self.fail(key, "must be a list of part names")
+        return items
 
     def file(self, value, where: str, folder: bool = False) -> Path:
         if not isinstance(value, str):
@@ -133,18 +146,22 @@ class _Parser:
             raise self.fail(where, f"{value} does not exist (paths are relative to the scenario file)")
         return path
 
-    def number(self, values: dict, key: str, kind, default):
+    def number(self, values: dict, key: str, kind, default, where: str | None = None, line=None):
         if key not in values:
             return default
+        value = values[key]
         try:
-            number = kind(values[key])
+            if isinstance(value, bool):
+                raise TypeError
+            number = kind(value)
         except (TypeError, ValueError):
-            raise self.fail(key, f"{values[key]!r} is not a number") from None
-        if number <= 0:
-            raise self.fail(key, "must be positive")
+            raise self.fail(where or key, f"{value!r} is not a number", line) from None
+        if not 0 < number < math.inf:
+            raise self.fail(where or key, f"{value!r} must be a positive, finite number", line)
         return number
 
     def human(self, rules) -> list[dict]:
+        rules = rules or []
         if not isinstance(rules, list) or not all(isinstance(rule, dict) for rule in rules):
             raise self.fail("human", "must be a list of rules like {when: {object: ..., step: ...}, do: ...}")
         return [_plain(rule) for rule in rules]
@@ -162,7 +179,9 @@ class _Parser:
             if not isinstance(values.get(key), str):
                 raise self.fail(f"{where}.{key}", "missing; name the fault these answers are for", line)
         voice = str(values.get("voice", "en-us"))
-        rate = int(values.get("rate", 150))
+        rate = self.number(values, "rate", int, 150, f"{where}.rate", line)
+        if not 80 <= rate <= 450:
+            raise self.fail(f"{where}.rate", f"{rate} words per minute; give 80-450", line)
         answers: list[SpokenAnswer] = []
         for wav in self.strings(values.get("wav", []), f"{where}.wav", line):
             path = (self.base / wav).resolve()
@@ -189,7 +208,21 @@ class _Parser:
         # YAML reads a bare yes/no as a boolean: take it back as the word.
         return [("yes" if item else "no") if isinstance(item, bool) else item for item in items]
 
-    def check_expect(self, expect: dict) -> None:
-        for item in expect.get("faults", []):
+    def expect(self, raw) -> dict:
+        if raw is None:
+            return {}
+        if not isinstance(raw, dict):
+            raise self.fail("expect", "must be a mapping (faults, placed, given_up, not_understood)")
+        expect = _plain(raw)
+        unknown = set(expect) - EXPECT_FIELDS
+        if unknown:
+            raise self.fail(f"expect.{sorted(unknown)[0]}", f"unknown field; allowed: {', '.join(sorted(EXPECT_FIELDS))}")
+        for item in self.listed(expect, "faults") if "faults" in expect else []:
             if not (isinstance(item, list) and len(item) == 3 and item[2] in RESOLUTIONS):
                 raise self.fail("expect.faults", f"{item!r} is not [object, issue, resolution]")
+        for key in ("placed", "given_up"):
+            if key in expect:
+                self.names(expect, key)
+        if "not_understood" in expect and (not isinstance(expect["not_understood"], int) or isinstance(expect["not_understood"], bool)):
+            raise self.fail("expect.not_understood", "must be a whole number")
+        return expect

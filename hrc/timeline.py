@@ -3,9 +3,10 @@ the dialogue it started and the resolution it ended in."""
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from pathlib import Path
+
+from architecture.display import save_figure
 
 RESOLUTION_COLOURS = {"human_finish": "#e15759", "robot_finish": "#4e79a7", "collab_finish": "#59a14f", "robot_retry": "#f28e2b"}
 
@@ -91,8 +92,8 @@ def draw_timeline(messages, leaves: list[str], out: str | Path, title: str = "",
     legend += [Patch(fc=c, label=f"dialogue → {r}") for r, c in RESOLUTION_COLOURS.items()]
     ax.legend(handles=legend, loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=3, fontsize=8, frameon=False)
     fig.tight_layout()
-    partial = out.with_name(f".{out.stem}.partial{out.suffix}")
-    fig.savefig(partial, dpi=110)
-    plt.close(fig)
-    os.replace(partial, out)
+    try:
+        save_figure(fig, out, dpi=110)
+    finally:
+        plt.close(fig)
     return out

@@ -110,3 +110,44 @@ def test_shipped_scenarios_load():
     assert {"paper", "all_no", "unrecognised", "purple_taken"} <= set(names)
     for name in names:
         assert load_scenario(DEFAULT_SCENARIO.parent / f"{name}.yaml").tree.is_file()
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("TREE\nanswers: [{object: pink_bar, issue: dropped, say: [yes], rate: fast}]\n", "answers[0].rate: 'fast' is not a number"),
+    ("TREE\nexpect: [1]\n", "expect: must be a mapping"),
+    ("TREE\nexpect: {faults: 3}\n", "must be a list"),
+    ("TREE\nexpect: {placd: [green_leg]}\n", "expect.placd: unknown field"),
+    ("TREE\nneeds_human: pink_bar\n", "needs_human: must be a list"),
+    ("TREE\ncycle_s: .nan\n", "positive, finite"),
+    ("TREE\ncycle_s: true\n", "is not a number"),
+    ("TREE\nanswers: {object: pink_bar}\n", "answers: must be a list"),
+])
+def test_more_bad_scenario_fields(tmp_path, capsys, text, expected):
+    path = write(tmp_path, text.replace("TREE\n", tree_line()))
+    assert main(["run", str(path)]) == 2
+    assert expected in one_error_line(capsys)
+
+
+def test_needs_human_names_scene_parts(tmp_path, capsys):
+    path = write(tmp_path, tree_line() + "needs_human: [pink_barr]\n")
+    assert main(["run", str(path), "--out", str(tmp_path / "r")]) == 2
+    assert "needs_human: 'pink_barr' is not a part" in one_error_line(capsys)
+
+
+def test_out_must_not_overwrite_an_existing_folder(tmp_path, capsys):
+    keep = tmp_path / "mine"
+    keep.mkdir()
+    (keep / "keep.txt").write_text("precious")
+    assert main(["run", "--out", str(keep)]) == 2
+    assert "already exists" in one_error_line(capsys)
+    assert (keep / "keep.txt").read_text() == "precious"
+
+
+def test_a_half_built_run_closes_the_simulator(tmp_path):
+    import pybullet as pb
+
+    path = write(tmp_path, tree_line() + "human: [{when: 3, do: hold}]\n")
+    before = [i for i in range(16) if pb.isConnected(physicsClientId=i)]
+    for _ in range(2):
+        assert main(["run", str(path), "--out", str(tmp_path / "r")]) == 2
+    assert [i for i in range(16) if pb.isConnected(physicsClientId=i)] == before

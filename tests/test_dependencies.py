@@ -1,0 +1,41 @@
+"""Dependencies point one way; this test fails the day one does not."""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: package -> top-level modules it must never import
+FORBIDDEN = {
+    "architecture": {"dialogue", "perception", "sim", "hrc", "pybullet", "cv2", "pocketsphinx", "pyttsx3", "sounddevice"},
+    "dialogue": {"perception", "sim", "hrc", "pybullet", "cv2"},
+    "perception": {"dialogue", "sim", "hrc", "pybullet", "pocketsphinx", "pyttsx3", "sounddevice"},
+    "sim": {"dialogue", "hrc", "pocketsphinx", "pyttsx3", "sounddevice"},
+}
+#: what dialogue/ may use of the architecture: its message interface and basic types
+DIALOGUE_MAY_USE = {"architecture.messages", "architecture.bus", "architecture.clock", "architecture.errors",
+                    "architecture.yaml_lines"}
+
+
+def imports(path: Path) -> set[str]:
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module)
+    return names
+
+
+@pytest.mark.parametrize("package", sorted(FORBIDDEN))
+def test_no_forbidden_imports(package):
+    offenders = []
+    for path in sorted((ROOT / package).rglob("*.py")):
+        for name in imports(path):
+            if name.split(".")[0] in FORBIDDEN[package]:
+                offenders.append(f"{path.relative_to(ROOT)} imports {name}")
+            if package == "dialogue" and name.startswith("architecture") and name not in DIALOGUE_MAY_USE:
+                offenders.append(f"{path.relative_to(ROOT)} imports {name}")
+    assert offenders == []
