@@ -13,6 +13,7 @@ import logging
 
 from architecture.bus import Bus
 from architecture.clock import SimClock
+from architecture.errors import InputError
 from architecture.messages import DIALOGUE_TOPIC, FAILURE_ISSUE, ROBOT_RETRY, Issue, resolution_payload, resolution_topic
 from dialogue.answers import Listener, Speaker
 from dialogue.config import DialogueLibrary
@@ -44,7 +45,9 @@ class DialogueManager:
         else:
             try:
                 result = run_dialogue(config, issue.object, self.speaker, self.listener, self.clock, self._turn_publisher(issue))
-            except Exception as err:  # a broken device must not leave the node holding its arm
+            except InputError:
+                raise  # the user's to fix (a voice, a device): one clear line, not a silent fallback
+            except Exception as err:  # a device failing mid-talk must not leave the node holding its arm
                 result = DialogueResult(issue.issue, issue.object, config.fallback_resolution, [], "",
                                         [f"dialogue {issue.issue!r} for {issue.object} failed ({err}); used its fallback"])
         for warning in result.warnings:

@@ -338,20 +338,31 @@ class _Parts:
                 pass
 
 
-def faults_from(messages) -> list[dict]:
-    """Each fault as the bus saw it: the issue on ``dialogue`` and the resolution that answered it."""
+def faults_from(messages, end_t: float | None = None) -> list[dict]:
+    """Each fault as the bus saw it: the issue on ``dialogue`` and the
+    resolution that answered it (matched by node and issue).  With
+    ``end_t``, faults still unanswered then are listed as ``unanswered``."""
     faults, pending = [], {}
     for m in messages:
         node = m.payload.get("node")
         if m.topic == "dialogue":
-            pending[node] = m
-        elif m.topic.endswith("/resolution") and node in pending:
-            issue = pending.pop(node)
-            faults.append({"object": issue.payload["object"], "issue": issue.payload["issue"],
-                           "resolution": m.payload["resolution"], "step": issue.payload["step"],
-                           "sim_t": round(issue.sim_t, 2), "resolved_sim_t": round(m.sim_t, 2),
-                           "turns": m.payload.get("turns")})
+            pending[(node, m.payload["issue"])] = m
+        elif m.topic.endswith("/resolution"):
+            key = (node, m.payload.get("issue"))
+            if key not in pending:
+                key = next((k for k in pending if k[0] == node), None)
+            if key is None:
+                continue
+            faults.append(_fault(pending.pop(key), m.payload["resolution"], m.sim_t, m.payload.get("turns")))
+    if end_t is not None:
+        faults += [_fault(issue, "unanswered", end_t, None) for issue in pending.values()]
     return faults
+
+
+def _fault(issue, resolution: str, resolved_t: float, turns) -> dict:
+    return {"node": issue.payload["node"], "object": issue.payload["object"], "issue": issue.payload["issue"],
+            "resolution": resolution, "step": issue.payload["step"], "sim_t": round(issue.sim_t, 2),
+            "resolved_sim_t": round(resolved_t, 2), "turns": turns}
 
 
 def compare_with_expectations(summary: dict, expect: dict) -> dict:

@@ -19,36 +19,18 @@ class Span:
     outcome: str  # done | reset | running
 
 
-@dataclass
-class FaultMark:
-    leaf: str
-    issue: str
-    start: float
-    end: float
-    resolution: str
-
-
-def spans_from(messages, end_t: float) -> tuple[list[Span], list[FaultMark]]:
+def spans_from(messages, end_t: float) -> list[Span]:
+    """Each attempt of each leaf, from its start to its done or reset."""
     spans: list[Span] = []
-    faults: list[FaultMark] = []
     open_spans: dict[str, float] = {}
-    open_faults: dict[str, tuple[str, float]] = {}
     for m in messages:
-        p = m.payload
         if m.topic.endswith("/state"):
-            leaf, event = p["node"], p["event"]
+            leaf, event = m.payload["node"], m.payload["event"]
             if event == "started":
                 open_spans[leaf] = m.sim_t
             elif event in ("done", "reset") and leaf in open_spans:
                 spans.append(Span(leaf, open_spans.pop(leaf), m.sim_t, event))
-        elif m.topic == "dialogue":
-            open_faults[p["node"]] = (p["issue"], m.sim_t)
-        elif m.topic.endswith("/resolution") and p.get("node") in open_faults:
-            issue, start = open_faults.pop(p["node"])
-            faults.append(FaultMark(p["node"], issue, start, m.sim_t, p["resolution"]))
-    spans += [Span(leaf, start, end_t, "running") for leaf, start in open_spans.items()]
-    faults += [FaultMark(leaf, issue, start, end_t, "unanswered") for leaf, (issue, start) in open_faults.items()]
-    return spans, faults
+    return spans + [Span(leaf, start, end_t, "running") for leaf, start in open_spans.items()]
 
 
 def draw_timeline(messages, leaves: list[str], out: str | Path, title: str = "", end_t: float | None = None) -> Path:
@@ -60,7 +42,9 @@ def draw_timeline(messages, leaves: list[str], out: str | Path, title: str = "",
 
     out = Path(out)
     end_t = end_t if end_t is not None else (messages[-1].sim_t if messages else 0.0)
-    spans, faults = spans_from(messages, end_t)
+    from .run import faults_from
+
+    spans = spans_from(messages, end_t)
     rows = {leaf: i for i, leaf in enumerate(leaves)}
     fig, ax = plt.subplots(figsize=(12, 0.75 * len(leaves) + 2.2))
     for span in spans:
@@ -72,14 +56,15 @@ def draw_timeline(messages, leaves: list[str], out: str | Path, title: str = "",
                 hatch="//" if span.outcome == "reset" else None)
         if span.outcome == "done":
             ax.plot(span.end, y, marker="D", color="#333333", ms=5)
-    for fault in faults:
-        y = rows.get(fault.leaf)
+    for fault in faults_from(messages, end_t):
+        y = rows.get(fault["node"])
         if y is None:
             continue
-        colour = RESOLUTION_COLOURS.get(fault.resolution, "#000000")
-        ax.barh(y + 0.33, max(fault.end - fault.start, 0.15), left=fault.start, height=0.16, color=colour)
-        ax.plot(fault.start, y, marker="v", color=colour, ms=9, markeredgecolor="black")
-        ax.annotate(f"{fault.issue} → {fault.resolution}", (fault.start, y + 0.42), fontsize=8,
+        start, end = fault["sim_t"], fault["resolved_sim_t"]
+        colour = RESOLUTION_COLOURS.get(fault["resolution"], "#000000")
+        ax.barh(y + 0.33, max(end - start, 0.15), left=start, height=0.16, color=colour)
+        ax.plot(start, y, marker="v", color=colour, ms=9, markeredgecolor="black")
+        ax.annotate(f"{fault['issue']} → {fault['resolution']}", (start, y + 0.42), fontsize=8,
                     xytext=(0, -9), textcoords="offset points", color="#222222", va="top")
     ax.set_yticks(range(len(leaves)), leaves)
     ax.invert_yaxis()

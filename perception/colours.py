@@ -29,10 +29,3 @@ HSV_BANDS: dict[str, tuple[int, int, int, int]] = {
     "purple_top": (130, 149, 120, 40),
     "pink_bar": (155, 172, 90, 60),
 }
-
-
-def colour_of(part_name: str) -> str:
-    """Parts are named after their colour (``pink_bar``); one part per colour."""
-    if part_name not in PART_COLOURS:
-        raise KeyError(f"no colour known for part {part_name!r}; known: {', '.join(PART_COLOURS)}")
-    return part_name

@@ -340,7 +340,7 @@ class HumanScript:
 
 
 def _about(payload: dict, part: str) -> bool:
-    return payload.get("object") == part or part in str(payload.get("node", "")).split("/")[-1]
+    return payload.get("object") == part
 
 
 def _parse_rule(item, index: int, source: str, world: World) -> Rule:

@@ -208,7 +208,6 @@ class FaultMonitor:
         self._reach_distance: float | None = None
         self._activation = None
 
-    reset = start
 
     def check(self, pnp) -> Issue | None:
         """The first fault seen this cycle that has not fired in this activation, or None."""

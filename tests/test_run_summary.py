@@ -26,8 +26,15 @@ def test_faults_pair_each_issue_with_its_resolution():
         Message(2.0, 0.0, "a/resolution", {"node": "a", "resolution": "robot_retry", "turns": 2}),
         Message(3.0, 0.0, "b/resolution", {"node": "b", "resolution": "human_finish"}),
     ]
-    assert faults_from(messages) == [{"object": "a", "issue": "dropped", "resolution": "robot_retry", "step": 4,
+    assert faults_from(messages) == [{"node": "a", "object": "a", "issue": "dropped", "resolution": "robot_retry", "step": 4,
                                       "sim_t": 1.0, "resolved_sim_t": 2.0, "turns": 2}]
+    overlapping = [
+        Message(1.0, 0.0, "dialogue", {"node": "a", "object": "a", "issue": "positioning", "step": 5}),
+        Message(1.5, 0.0, "dialogue", {"node": "a", "object": "a", "issue": "dropped", "step": 5}),
+        Message(2.0, 0.0, "a/resolution", {"node": "a", "resolution": "robot_retry", "issue": "dropped"}),
+    ]
+    paired = faults_from(overlapping, end_t=3.0)
+    assert [(f["issue"], f["resolution"]) for f in paired] == [("dropped", "robot_retry"), ("positioning", "unanswered")]
 
 
 def test_expectations_report_each_difference():
