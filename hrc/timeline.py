@@ -67,7 +67,7 @@ def draw_timeline(messages, leaves: list[str], out: str | Path, title: str = "",
         ax.annotate(f"{fault['issue']} → {fault['resolution']}", (start, y + 0.42), fontsize=8,
                     xytext=(0, -9), textcoords="offset points", color="#222222", va="top")
     ax.set_yticks(range(len(leaves)), leaves)
-    ax.invert_yaxis()
+    ax.set_ylim(len(leaves) - 0.2, -0.6)  # first leaf on top, room for the last one's labels
     ax.set_xlabel("simulated time (s)")
     ax.set_xlim(0, max(end_t, 1.0) * 1.02)
     ax.set_title(title or "run timeline")
