@@ -31,7 +31,7 @@ import numpy as np
 import pybullet as pb
 
 from architecture.errors import InputError
-from architecture.messages import DIALOGUE_TOPIC
+from architecture.messages import DIALOGUE_TOPIC, RESOLUTIONS
 
 from .world import DT, TOOL_LINK, World
 
@@ -380,12 +380,14 @@ def _parse_rule(item, index: int, source: str, world: World) -> Rule:
         rule.step = step
     elif event == "resolution":
         rule.resolution = when.get("resolution")
-        if not isinstance(rule.resolution, str):
-            raise ScriptError(f"{where}.when.resolution: missing (human_finish, robot_finish, collab_finish, robot_retry)")
+        if rule.resolution not in RESOLUTIONS:
+            raise ScriptError(f"{where}.when.resolution: {rule.resolution!r}; expected one of {', '.join(RESOLUTIONS)}")
     else:
         rule.issue = when.get("issue")
         if not isinstance(rule.issue, str):
             raise ScriptError(f"{where}.when.issue: missing (unreachable, missed, dropped, positioning)")
-    if "xyz" in rule.args and not (isinstance(rule.args["xyz"], (list, tuple)) and len(rule.args["xyz"]) in (2, 3)):
-        raise ScriptError(f"{where}.xyz: expected [x, y] or [x, y, z]")
+    xyz = rule.args.get("xyz")
+    if "xyz" in rule.args and not (isinstance(xyz, (list, tuple)) and len(xyz) in (2, 3)
+                                   and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in xyz)):
+        raise ScriptError(f"{where}.xyz: expected [x, y] or [x, y, z] in metres")
     return rule

@@ -401,7 +401,7 @@ class PickAndPlace(Behavior):
                 return None
             self._pick_xyz = np.array([seen[0], seen[1], self.world.scene.part_z(name)])
             self._pick_yaw = self._choose_grasp_yaw(self.world.scene.parts[name].start.yaw)
-            self._grasp_yaw_offset = 0.0
+            self._grasp_yaw_offset = 0.0  # the parts are symmetric boxes: either grasp places them the same
             self.world.gripper.open(min(MAX_OPENING, self.world.scene.parts[name].size[1] + OPEN_MARGIN))
             return CartesianMotion(self.world, self._above(self._pick_xyz), self._pick_yaw, SPEED, reason)
         if step == 2:
@@ -424,9 +424,7 @@ class PickAndPlace(Behavior):
         """Of the two grasps across the part (yaw and yaw + pi), the one nearer the wrist's current roll."""
         current = self.world.tool_yaw()
         options = (part_yaw, part_yaw + math.pi)
-        yaw = min(options, key=lambda y: abs(math.remainder(y - current, 2 * math.pi)))
-        self._grasp_yaw_offset = yaw - part_yaw
-        return yaw
+        return min(options, key=lambda y: abs(math.remainder(y - current, 2 * math.pi)))
 
     def _above(self, xyz) -> np.ndarray:
         return np.asarray(xyz, dtype=float) + (0, 0, APPROACH_HEIGHT)

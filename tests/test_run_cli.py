@@ -151,3 +151,13 @@ def test_a_half_built_run_closes_the_simulator(tmp_path):
     for _ in range(2):
         assert main(["run", str(path), "--out", str(tmp_path / "r")]) == 2
     assert [i for i in range(16) if pb.isConnected(physicsClientId=i)] == before
+
+
+@pytest.mark.parametrize("rule, expected", [
+    ("{when: {object: pink_bar, event: resolution, resolution: human_finsh}, do: place}", "when.resolution: 'human_finsh'"),
+    ("{when: {object: blue_leg, event: step, step: 2}, do: move_part, xyz: [a, b]}", "xyz: expected [x, y]"),
+])
+def test_bad_human_rules(tmp_path, capsys, rule, expected):
+    path = write(tmp_path, tree_line() + f"human: [{rule}]\n")
+    assert main(["run", str(path), "--out", str(tmp_path / "r")]) == 2
+    assert expected in one_error_line(capsys)
