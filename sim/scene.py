@@ -18,20 +18,14 @@ from typing import Callable
 
 from architecture.errors import InputError
 from architecture.yaml_lines import read_yaml
+from perception.colours import HSV_BANDS
 
 DEFAULT_SCENE = Path(__file__).with_name("scenes") / "eket.yaml"
 
-#: OpenCV-scale hue bands (0-180) and minimum saturation that the perception
-#: notes measured as separable; a part's colour must fall inside its own band.
-COLOR_BANDS: dict[str, tuple[int, int, int]] = {
-    "orange": (8, 19, 150),
-    "yellow": (21, 33, 150),
-    "green": (50, 75, 120),
-    "blue": (105, 126, 150),
-    "purple": (130, 149, 120),
-    "pink": (155, 172, 90),
-}
-KNOWN_PARTS = ("green_leg", "blue_leg", "pink_bar", "yellow_bar", "purple_top", "orange_top")
+#: hue band (OpenCV scale, 0-180) and minimum saturation of each part's colour,
+#: from perception's measured bands: a part's colour must fall inside its own band
+COLOR_BANDS: dict[str, tuple[int, int, int]] = {part.split("_", 1)[0]: band[:3] for part, band in HSV_BANDS.items()}
+KNOWN_PARTS = tuple(HSV_BANDS)
 MAX_GRASP_WIDTH = 0.08  # the PR2 gripper opens to 0.09 m
 PLACE_CLEARANCE = 0.01  # free space required between two place targets
 
