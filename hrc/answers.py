@@ -67,8 +67,3 @@ class ScriptedAnswers:
         if self.current is None:
             return Answer(word=NO_SPEECH, confidence=1.0, timings={"rejected_by": "no_answer_scripted"})
         return self.current.listen()
-
-    def muted(self):
-        from contextlib import nullcontext
-
-        return nullcontext()

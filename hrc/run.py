@@ -2,14 +2,14 @@
 
 The task tree, the PR2 world with a fault monitor per leaf, the simulated
 human and the dialogue manager all talk through one message bus on one
-simulated clock.  The dialogue's speaking and listening advance that clock,
-and the world's physics follows it, so the human acts and the arm moves
+simulated clock, and the world's physics follows that clock.  A dialogue
+talks on a clock of its own and its words are released on the run's clock
+when they are said (DialogueTimeline), so the human acts and the arm moves
 while the robot and the human talk.
 """
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 from dataclasses import dataclass, field
@@ -21,7 +21,7 @@ from architecture.bus import InProcessBus
 from architecture.checker import check_run, events_from_messages
 from architecture.clock import SimClock
 from architecture.errors import InputError
-from architecture.loader import LEAF_TYPE, NodeSpec, build_tree, load_tree_spec
+from architecture.loader import NodeSpec, build_tree, load_tree_spec
 from architecture.tree import TaskTree
 
 from .report import Report

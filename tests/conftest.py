@@ -1,6 +1,35 @@
+import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+
+
+def pulse_running() -> bool:
+    return subprocess.run(["pactl", "info"], capture_output=True).returncode == 0
+
+
+@pytest.fixture(scope="module")
+def null_sink():
+    """The sink scripts/test.sh starts; started here when the test runs alone."""
+    started = False
+    if not pulse_running():
+        subprocess.run([str(ROOT / "scripts/null_sink.sh"), "start"], check=True, capture_output=True)
+        started = True
+        rescan_audio_devices()
+    assert pulse_running(), "PulseAudio null sink did not start (see scripts/null_sink.sh)"
+    yield "pulse"
+    if started:
+        subprocess.run([str(ROOT / "scripts/null_sink.sh"), "stop"], capture_output=True)
+
+
+def rescan_audio_devices() -> None:
+    """PortAudio lists devices once, when sounddevice is imported: list them again now that pulse is up."""
+    import sounddevice
+
+    sounddevice._terminate()
+    sounddevice._initialize()

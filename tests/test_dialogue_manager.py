@@ -7,12 +7,13 @@ import pytest
 from architecture.bus import InProcessBus
 from architecture.clock import SimClock
 from architecture.messages import DIALOGUE_TOPIC, Issue
-from dialogue.answers import NO_SPEECH, Answer, Utterance
+from dialogue.answers import NO_SPEECH, Answer
 from dialogue.asr import YesNoRecognizer
 from dialogue.config import DialogueLibrary
 from dialogue.listener import ReplayListener
 from dialogue.manager import TURN_TOPIC, DialogueManager
 from dialogue.tts import TtsSpeaker
+from tests.test_dialogue_machine import FakeSpeaker
 
 FIXTURES = Path(__file__).resolve().parent.parent / "audio_fixtures"
 
@@ -25,15 +26,6 @@ SCENARIO = [
     ("pick_blue_leg", "positioning", "blue_leg", 5, [], "collab_finish"),
     ("pick_purple_top", "unreachable", "purple_top", 0, ["yes_f3_130.wav"], "robot_finish"),
 ]
-
-
-class FakeSpeaker:
-    def __init__(self):
-        self.said = []
-
-    def say(self, text):
-        self.said.append(text)
-        return Utterance(text, None, 1.0)
 
 
 class FakeSilence:

@@ -15,7 +15,6 @@ import pytest
 
 from hrc.commands.run import resolve_scenario
 from hrc.run import RunOptions, run_scenario
-from tests.test_dialogue_live import null_sink  # noqa: F401  (the fixture)
 
 pytestmark = [pytest.mark.live_audio, pytest.mark.slow]
 
@@ -28,9 +27,6 @@ class HumanSpeakingIntoTheRoom:
         self.answers = {(f.object, f.issue): [a.wav for a in f.answers] for f in reversed(scenario.answers)}
         self.bus = bus
         self.played = []
-
-    def muted(self):
-        return self.microphone.muted()
 
     def listen(self):
         issue = next(m.payload for m in reversed(self.bus.messages) if m.topic == "dialogue")

@@ -4,7 +4,6 @@ audio and real TTS.  Each scenario runs once per module (~30-60 s each)."""
 
 import json
 import wave
-from pathlib import Path
 
 import numpy as np
 import pytest
