@@ -8,6 +8,8 @@ adds, all calibrated on real recordings (the numbers live in
 
 * an energy gate: a clip whose loudest 30 ms frame is too quiet is
   ``no_speech`` without decoding;
+* the acoustic model moved toward real recordings by an MLLR transform
+  (asr_adapt.py), which the paper's plain baseline does without;
 * the answer search (``yes | yeah | no | nope``) and a phone-level
   alignment of its result, whose scores show a forced fit;
 * a competitor search where the answer forms compete with the dictionary
@@ -27,6 +29,7 @@ crashed decode answers ``not_understood`` and the worker is replaced.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -69,6 +72,8 @@ class YesNoRecognizer:
         self.grammar = grammar
         self.calibration = (calibration or Calibration.load()).check()
         rejecting = grammar == REJECTING
+        if not rejecting:                      # the paper's baseline: its grammar on the model as shipped
+            self.calibration = replace(self.calibration, mllr_matrix=None)
         self.worker = DecodeWorker(self.calibration, timeout_s, parts=ANSWER_PART if rejecting else ALL)
         self.helper = DecodeWorker(self.calibration, timeout_s, parts=COMPETITOR_PART) if rejecting else None
         self._workers = [w for w in (self.worker, self.helper) if w is not None]

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import tempfile
 from dataclasses import replace
 from pathlib import Path
 from typing import Callable
@@ -21,7 +22,8 @@ import numpy as np
 from .answers import NO, YES
 from .asr import Calibration, REJECTING, loudest_frame_dbfs
 from .asr_params import FEATURE_NAMES
-from .asr_decoder import DecoderCore
+from .asr_adapt import Adapter
+from .asr_decoder import DecoderCore, trim_to_speech
 from .asr_eval import CALIBRATION, expected_word, labelled_clips, speaker_of
 from .audio_source import read_wav
 
@@ -40,9 +42,7 @@ def confusable_words(dictionary: str | Path | None = None) -> list[str]:
     These compete with the answers exactly where PocketSphinx confuses
     them; one word per distinct pronunciation keeps the grammar small.
     """
-    import pocketsphinx
-
-    path = Path(dictionary or Path(pocketsphinx.get_model_path()) / "en-us" / "cmudict-en-us.dict")
+    path = Path(dictionary or _dictionary())
     pronunciations: dict[str, tuple] = {}
     for line in path.read_text().splitlines():
         word, *phones = line.split()
@@ -68,23 +68,69 @@ def _edit_distance(a: tuple, b: tuple) -> int:
     return row[-1]
 
 
-def clip_features(root: str | Path, base: Calibration, progress: Callable[[int, int], None] | None = None) -> list[dict]:
-    """Decode every calibration clip once; one row of scores per clip."""
-    clips = labelled_clips(root, CALIBRATION)
-    core = DecoderCore(base)
-    rows, total = [], sum(len(p) for p in clips.values())
-    for folder, paths in clips.items():
-        for path in paths:
-            pcm = read_wav(path)
-            level = loudest_frame_dbfs(pcm)
-            row = {"folder": folder, "speaker": speaker_of(path), "level": level, "word": None}
-            result = core.analyse(pcm.tobytes(), REJECTING)   # no gate yet: it is learned here too
-            row["word"] = result["word"]
-            row.update(result.get("features", {}))
-            rows.append(row)
-            if progress:
-                progress(len(rows), total)
-    return rows
+def clip_features(root: str | Path, base: Calibration, progress: Callable[[int, int], None] | None = None,
+                  adapt: bool = True) -> tuple[list[dict], Calibration, dict]:
+    """Decode every calibration clip once; one row of scores per clip.
+
+    With ``adapt``, the acoustic model is first fitted to the recordings
+    (an MLLR transform, asr_adapt.py), and each clip is decoded by a model
+    adapted on the other folds' speakers only: the logistic models then
+    learn from scores like those of people the transform never heard,
+    which is what the robot will meet.  Returns the rows, the calibration
+    with the transform learned on all clips, and what adaptation did.
+    """
+    clips = [(folder, path, read_wav(path)) for folder, paths in labelled_clips(root, CALIBRATION).items()
+             for path in paths]
+    rows: list[dict] = []
+    if not adapt:
+        _decode(DecoderCore(base), clips, range(len(clips)), rows, progress)
+        return rows, base, {"adapted": False}
+    with tempfile.TemporaryDirectory(prefix="hrc-adapt-") as work:
+        adapter = Adapter(Path(work), _dictionary())
+        ids = {}
+        for i, (folder, path, pcm) in enumerate(clips):
+            word = spoken_word(folder, path)
+            if word and adapter.add(f"clip{i:05d}", trim_to_speech(pcm, base.trim_relative_db, base.trim_margin_s), word):
+                ids[i] = f"clip{i:05d}"
+        adapter.extract()
+        folds = [_fold(speaker_of(path)) for _, path, _ in clips]
+        for k in range(FOLDS):
+            held = [i for i, fold in enumerate(folds) if fold == k]
+            if not held:
+                continue
+            others = [ids[i] for i in ids if folds[i] != k]
+            core = DecoderCore(replace(base, mllr_matrix=adapter.transform(f"fold{k}", others)))
+            _decode(core, clips, held, rows, progress)
+        adapted = replace(base, mllr_matrix=adapter.transform("all", list(ids.values())))
+    return rows, adapted, {"adapted": True, "adaptation_words": len(ids)}
+
+
+def spoken_word(folder: str, path: Path) -> str | None:
+    """What a clip says: its folder's answer word, or for a clip to reject the
+    word a Speech Commands file name starts with ("down_0a2b_nohash_0.wav")."""
+    if expected_word(folder):
+        return folder
+    word = path.name.split("_")[0].lower()
+    return word if word.isalpha() and "_nohash_" in path.name else None
+
+
+def _decode(core: DecoderCore, clips: list, indices, rows: list[dict], progress) -> None:
+    """Append one row of scores per chosen clip, reporting progress over all clips."""
+    for i in indices:
+        folder, path, pcm = clips[i]
+        row = {"folder": folder, "speaker": speaker_of(path), "level": loudest_frame_dbfs(pcm)}
+        result = core.analyse(pcm.tobytes(), REJECTING)        # no gate yet: it is learned here too
+        row["word"] = result["word"]
+        row.update(result.get("features", {}))
+        rows.append(row)
+        if progress:
+            progress(len(rows), len(clips))
+
+
+def _dictionary() -> Path:
+    import pocketsphinx
+
+    return Path(pocketsphinx.get_model_path()) / "en-us" / "cmudict-en-us.dict"
 
 
 def fit_logistic(x: np.ndarray, y: np.ndarray, l2: float = 1.0) -> tuple[np.ndarray, float]:
@@ -152,14 +198,33 @@ def rates(rows: list[dict], scores: list, threshold: float) -> tuple[float, floa
 
 
 def choose_threshold(rows: list[dict], scores: list, max_false_accept: float) -> float:
-    """The lowest threshold (most accuracy) whose false accepts stay under the target."""
-    for threshold in np.round(np.arange(0.05, 0.96, 0.01), 2):
-        if rates(rows, scores, threshold)[1] <= max_false_accept:
-            return float(threshold)
-    return 0.95
+    """The threshold with the most accuracy less false accepts, among those under the cap.
+
+    A missed answer and a false accept weigh alike, and where a run of
+    thresholds scores the same the middle one is taken: out-of-fold rates
+    move in steps of single clips, so the run's ends are where one more
+    clip would flip, and its middle is furthest from both.
+    """
+    grid = np.round(np.arange(0.05, 0.96, 0.01), 2)
+    gains = []
+    for threshold in grid:
+        accuracy, false_accept = rates(rows, scores, threshold)
+        gains.append(accuracy - false_accept if false_accept <= max_false_accept else -np.inf)
+    best = int(np.argmax(gains))
+    if gains[best] == -np.inf:
+        return float(grid[-1])
+    end = best
+    while end + 1 < len(grid) and abs(gains[end + 1] - gains[best]) < 1e-12:
+        end += 1
+    return float(grid[(best + end) // 2])
 
 
-def calibrate(rows: list[dict], base: Calibration, max_false_accept: float = 0.03, l2: float = 3.0,
+# Out-of-fold false accepts ran 2-3 points under those of unseen speakers,
+# so the default cap sits that far under the 0.05 goal.
+DEFAULT_MAX_FALSE_ACCEPT = 0.03
+
+
+def calibrate(rows: list[dict], base: Calibration, max_false_accept: float = DEFAULT_MAX_FALSE_ACCEPT, l2: float = 3.0,
               source: str = "") -> tuple[Calibration, dict]:
     scores = out_of_fold(rows, l2)
     threshold = choose_threshold(rows, scores, max_false_accept)

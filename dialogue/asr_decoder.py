@@ -8,7 +8,10 @@ from __future__ import annotations
 
 import itertools
 import math
+import tempfile
 import time
+from contextlib import contextmanager
+from pathlib import Path
 
 import numpy as np
 
@@ -74,6 +77,19 @@ def _new_decoder(bestpath: bool, options: dict):
                                 lm=None, logfn="/dev/null", bestpath=bestpath, **options)
 
 
+@contextmanager
+def decoder_options(calibration: Calibration):
+    """The calibration's decoder options, its MLLR transform given as the file PocketSphinx reads once."""
+    options = dict(calibration.decoder_options)
+    if calibration.mllr_matrix is None:
+        yield options
+        return
+    with tempfile.TemporaryDirectory(prefix="hrc-mllr-") as folder:
+        path = Path(folder) / "mllr"
+        path.write_text(calibration.mllr_matrix)
+        yield {**options, "mllr": str(path)}
+
+
 class DecoderCore:
     """The PocketSphinx decoders and their searches; lives in the worker process.
 
@@ -93,13 +109,18 @@ class DecoderCore:
     def __init__(self, calibration: Calibration, parts: str = ALL) -> None:
         self.calibration = calibration
         self.parts = parts
+        with decoder_options(calibration) as options:
+            self._build(calibration, options)
+
+    def _build(self, calibration: Calibration, options: dict) -> None:
+        parts = self.parts
         if parts in (ALL, ANSWER_PART):
-            self.decoder = _new_decoder(False, calibration.decoder_options)
+            self.decoder = _new_decoder(False, options)
             self.logmath = self.decoder.get_logmath()
             self._add_search(self.decoder, PLAIN, [(0, 1, 0.5, "yes"), (0, 1, 0.5, "no")])
             self._add_search(self.decoder, "answers", self._answer_transitions(1.0))
         if parts in (ALL, COMPETITOR_PART):
-            self.competitor = _new_decoder(True, calibration.decoder_options)
+            self.competitor = _new_decoder(True, options)
             self.logmath = self.competitor.get_logmath()
             self.garbage_words = [w for w in calibration.garbage_words
                                   if w not in ANSWER_FORMS and self.competitor.lookup_word(w)]

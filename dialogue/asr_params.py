@@ -21,6 +21,24 @@ FEATURE_NAMES = ("word_ascore", "word_frames", "utt_score", "first_phone_frames"
                  "level", "nbest_margin", "nbest_has")
 
 
+class _BlockDumper(yaml.SafeDumper):
+    """Writes a multi-line string (the MLLR transform) as a readable block."""
+
+
+_BlockDumper.add_representer(str, lambda dumper, text: dumper.represent_scalar(
+    "tag:yaml.org,2002:str", text, style="|" if "\n" in text else None))
+
+
+def mllr_numbers(text: str) -> list[float]:
+    """The numbers of an MLLR file; ValueError unless it is one class of 3 streams of 13."""
+    numbers = [float(token) for token in str(text).split()]
+    expected = 2 + 3 * (1 + 13 * 13 + 13 + 13)
+    if len(numbers) != expected or numbers[:3] != [1, 3, 13]:
+        raise ValueError(f"mllr_matrix: expected one class of 3 streams of 13 ({expected} numbers), "
+                         f"got {len(numbers)}; recalibrate with 'hrc asr calibrate DIR'")
+    return numbers
+
+
 @dataclass
 class Calibration:
     """What was learned on the calibration speakers; see asr_calibration.yaml."""
@@ -34,6 +52,7 @@ class Calibration:
     features: list[str] = field(default_factory=lambda: ["word_ascore"])
     models: dict = field(default_factory=lambda: {w: {"weights": [0.3], "bias": 7.5} for w in (YES, NO)})
     threshold: float = 0.5
+    mllr_matrix: str | None = None      # an MLLR transform of the acoustic model (see asr_adapt.py)
     source: str = "defaults"
 
     @classmethod
@@ -46,7 +65,7 @@ class Calibration:
         path = Path(path)
         tmp = path.with_name(path.name + ".part")
         header = "# Written by 'hrc asr calibrate'; the numbers YesNoRecognizer decides with.\n"
-        tmp.write_text(header + yaml.safe_dump(self.__dict__, sort_keys=False, width=100))
+        tmp.write_text(header + yaml.dump(self.__dict__, Dumper=_BlockDumper, sort_keys=False, width=100))
         tmp.replace(path)
 
     def check(self) -> "Calibration":
@@ -58,6 +77,8 @@ class Calibration:
             model = self.models.get(word) if isinstance(self.models, dict) else None
             if not model or len(model.get("weights", [])) != len(self.features) or "bias" not in model:
                 raise ValueError(f"models.{word} needs a bias and one weight per feature ({len(self.features)})")
+        if self.mllr_matrix is not None:
+            mllr_numbers(self.mllr_matrix)
         return self
 
     def probability(self, word: str, features: dict) -> float:

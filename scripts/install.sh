@@ -5,7 +5,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-DEBIAN_PACKAGES=(espeak-ng libespeak-ng1 libportaudio2 alsa-utils pulseaudio pulseaudio-utils libasound2-plugins)
+# sphinxtrain, sphinxbase-utils and pocketsphinx: only 'hrc asr calibrate' uses them (model adaptation).
+DEBIAN_PACKAGES=(espeak-ng libespeak-ng1 libportaudio2 alsa-utils pulseaudio pulseaudio-utils libasound2-plugins
+                 sphinxtrain sphinxbase-utils pocketsphinx)
 
 missing=()
 for pkg in "${DEBIAN_PACKAGES[@]}"; do

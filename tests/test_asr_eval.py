@@ -112,8 +112,16 @@ def test_a_bad_calibration_file_is_one_line_and_exit_2(tmp_path, capsys, text):
 
 def test_calibrate_writes_a_calibration_that_eval_can_use(clip_dir, tmp_path, capsys):
     out = tmp_path / "mine.yaml"
-    assert main(["asr", "calibrate", str(clip_dir), "--out", str(out)]) == 0
+    assert main(["asr", "calibrate", str(clip_dir), "--out", str(out), "--no-adapt"]) == 0
     assert json.loads(capsys.readouterr().out)["written"] == str(out)
     assert main(["asr", "eval", str(clip_dir), "--json", "--calibration", str(out)]) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["clips"] == 10
+
+
+def test_calibrate_refuses_to_adapt_on_too_few_words(clip_dir, tmp_path, capsys):
+    out = tmp_path / "mine.yaml"
+    assert main(["asr", "calibrate", str(clip_dir), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "labelled words" in err and "--no-adapt" in err
+    assert not out.exists()

@@ -25,12 +25,17 @@ def register(subparsers) -> None:
     calibrate = commands.add_parser("calibrate", help="learn the decision numbers from the calibration speakers")
     calibrate.add_argument("dir", help="folder with yes/ and no/ subfolders and folders of clips to reject")
     calibrate.add_argument("--out", default=None, help="where to write the calibration (default: the shipped file)")
-    calibrate.add_argument("--max-false-accept", type=float, default=0.02,
-                           help="false-accept target on out-of-fold predictions (default 0.02)")
+    calibrate.add_argument("--max-false-accept", type=float, default=0.03,
+                           help="cap on out-of-fold false accepts; under it the threshold with the most "
+                                "accuracy less false accepts wins (default 0.03, under the 0.05 goal because "
+                                "unseen speakers ran 2-3 points higher)")
     calibrate.add_argument("--garbage-prob", type=float, default=1e-3,
                            help="grammar prior of each confusable garbage word (default 0.001)")
     calibrate.add_argument("--trim-margin", type=float, default=0.2,
                            help="seconds kept either side of the loud part of a clip (default 0.2)")
+    calibrate.add_argument("--no-adapt", action="store_true",
+                           help="keep the acoustic model as shipped (default: fit an MLLR transform to the clips, "
+                                "which needs SphinxTrain: ./scripts/install.sh installs it)")
     calibrate.set_defaults(func=run_calibrate)
 
     decode = commands.add_parser("decode", help="what the recogniser hears in WAV files")
@@ -67,19 +72,19 @@ def run_calibrate(args) -> int:
     from dialogue.asr_eval import stderr_progress
 
     if not 0 < args.max_false_accept < 1:
-        raise InputError(f"--max-false-accept {args.max_false_accept}: give a rate between 0 and 1, e.g. 0.02")
+        raise InputError(f"--max-false-accept {args.max_false_accept}: give a rate between 0 and 1, e.g. 0.03")
     if not 0 < args.garbage_prob < 0.005:
         raise InputError(f"--garbage-prob {args.garbage_prob}: give a prior between 0 and 0.005, e.g. 0.001")
     if not 0 <= args.trim_margin <= 1:
         raise InputError(f"--trim-margin {args.trim_margin}: give seconds between 0 and 1, e.g. 0.2")
     base = replace(Calibration.load(), garbage_words=confusable_words(), garbage_word_prob=args.garbage_prob,
-                   trim_margin_s=args.trim_margin)
-    rows = clip_features(args.dir, base, stderr_progress("asr calibrate"))
+                   trim_margin_s=args.trim_margin, mllr_matrix=None)
+    rows, base, adaptation = clip_features(args.dir, base, stderr_progress("asr calibrate"), adapt=not args.no_adapt)
     calibration, summary = calibrate(rows, base, args.max_false_accept,
                                      source=f"hrc asr calibrate on the calibration speakers of {Path(args.dir).name}")
     out = Path(args.out) if args.out else CALIBRATION_FILE
     calibration.save(out)
-    print(json.dumps({"written": str(out), **summary}, indent=2))
+    print(json.dumps({"written": str(out), **summary, **adaptation}, indent=2))
     return 0
 
 
