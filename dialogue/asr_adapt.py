@@ -4,9 +4,10 @@ The en-us model was trained on other microphones, rooms and people than a
 robot hears.  A global MLLR transform (a linear map of every Gaussian mean,
 3 streams x 13 x 14 numbers) moves the model toward the recordings from a
 few hundred labelled words, without learning the words themselves: on
-held-out speakers it raised accuracy by about two points at the same false
-accepts, where MAP adaptation (which re-estimates every Gaussian) only
-memorised the calibration clips.
+held-out speakers it raised accuracy by 2.6 points at about the same false
+accepts.  MAP adaptation with its default prior (it re-estimates every
+Gaussian) fitted the calibration clips far better and the held-out ones
+worse; with a strong prior it did no better than MLLR.
 
 SphinxTrain's ``bw`` gathers the statistics and ``mllr_solve`` solves for
 the transform; both are Debian programs (sphinxtrain, sphinxbase-utils and
@@ -43,7 +44,7 @@ def find_tools() -> dict[str, str]:
     for program, package in TOOLS.items():
         path = shutil.which(program) or (SPHINXTRAIN_DIR / program if (SPHINXTRAIN_DIR / program).exists() else None)
         if path is None:
-            raise InputError(f"calibrate: SphinxTrain program {program} not found (Debian package {package}); "
+            raise InputError(f"calibrate: program {program} not found (Debian package {package}); "
                              "run ./scripts/install.sh, or pass --no-adapt to calibrate without adapting the model")
         found[program] = str(path)
     return found

@@ -68,7 +68,7 @@ def test_mixture_weights_come_out_of_the_sendump(tmp_path):
 def test_a_missing_sphinxtrain_program_is_named_with_its_package(monkeypatch, tmp_path):
     monkeypatch.setattr(asr_adapt.shutil, "which", lambda program: None)
     monkeypatch.setattr(asr_adapt, "SPHINXTRAIN_DIR", tmp_path)
-    with pytest.raises(InputError, match=r"sphinx_fe not found \(Debian package sphinxbase-utils\).*--no-adapt"):
+    with pytest.raises(InputError, match=r"program sphinx_fe not found \(Debian package sphinxbase-utils\).*--no-adapt"):
         asr_adapt.find_tools()
 
 
