@@ -46,7 +46,8 @@ def _ensure_sink() -> bool:
     return True
 
 
-def measure(rounds: int = ROUNDS) -> dict:
+def listen_rounds(rounds: int = ROUNDS) -> dict:
+    """Play every yes/no fixture into the private sink and time each answer (main() sets the sink up)."""
     from dialogue.listener import MicrophoneListener
 
     clips = [c for c in yaml.safe_load((FIXTURES / "manifest.yaml").read_text())["clips"] if c["says"] in ("yes", "no")]
@@ -94,7 +95,7 @@ def main() -> None:
     sounddevice._terminate()                   # see the pulse device if the sink just started
     sounddevice._initialize()
     try:
-        figures = measure()
+        figures = listen_rounds()
     finally:
         os.environ.pop("PULSE_SOURCE", None)
         subprocess.run(["pactl", "unload-module", module], capture_output=True, timeout=10)
