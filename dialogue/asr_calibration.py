@@ -42,7 +42,7 @@ def confusable_words(dictionary: str | Path | None = None) -> list[str]:
     These compete with the answers exactly where PocketSphinx confuses
     them; one word per distinct pronunciation keeps the grammar small.
     """
-    path = Path(dictionary or _dictionary())
+    path = Path(dictionary or dictionary_path())
     pronunciations: dict[str, tuple] = {}
     for line in path.read_text().splitlines():
         word, *phones = line.split()
@@ -86,7 +86,7 @@ def clip_features(root: str | Path, base: Calibration, progress: Callable[[int, 
         _decode(DecoderCore(base), clips, range(len(clips)), rows, progress)
         return rows, base, {"adapted": False}
     with tempfile.TemporaryDirectory(prefix="hrc-adapt-") as work:
-        adapter = Adapter(Path(work), _dictionary())
+        adapter = Adapter(Path(work), dictionary_path())
         ids = {}
         for i, (folder, path, pcm) in enumerate(clips):
             word = spoken_word(folder, path)
@@ -127,7 +127,7 @@ def _decode(core: DecoderCore, clips: list, indices, rows: list[dict], progress)
             progress(len(rows), len(clips))
 
 
-def _dictionary() -> Path:
+def dictionary_path() -> Path:
     import pocketsphinx
 
     return Path(pocketsphinx.get_model_path()) / "en-us" / "cmudict-en-us.dict"

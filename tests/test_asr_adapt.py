@@ -12,7 +12,7 @@ from architecture.errors import InputError
 from dialogue import asr_adapt
 from dialogue.asr import PLAIN, REJECTING, Calibration, YesNoRecognizer
 from dialogue.asr_adapt import Adapter, mixture_weights_from_sendump
-from dialogue.asr_calibration import _dictionary
+from dialogue.asr_calibration import dictionary_path
 from dialogue.asr_decoder import ANSWER_FORMS, DecoderCore
 from dialogue.asr_params import mllr_numbers
 from dialogue.audio_source import read_wav
@@ -28,7 +28,7 @@ def spoken_fixtures():
 @pytest.fixture(scope="module")
 def transform(tmp_path_factory):
     """One transform learned on every single-word fixture (espeak-ng voices)."""
-    adapter = Adapter(tmp_path_factory.mktemp("adapt"), _dictionary())
+    adapter = Adapter(tmp_path_factory.mktemp("adapt"), dictionary_path())
     kept = [f"clip{i}" for i, (name, word) in enumerate(spoken_fixtures())
             if adapter.add(f"clip{i}", read_wav(FIXTURES / name), word)]
     adapter.extract()
