@@ -128,6 +128,7 @@ def _decode(core: DecoderCore, clips: list, indices, rows: list[dict], progress)
 
 
 def dictionary_path() -> Path:
+    """The pronouncing dictionary that ships with PocketSphinx."""
     import pocketsphinx
 
     return Path(pocketsphinx.get_model_path()) / "en-us" / "cmudict-en-us.dict"
