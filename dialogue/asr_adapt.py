@@ -21,7 +21,6 @@ from __future__ import annotations
 import shutil
 import struct
 import subprocess
-import wave
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +28,7 @@ import numpy as np
 from architecture.errors import InputError
 
 from .asr_params import mllr_numbers
+from .audio_source import write_wav
 
 SPHINXTRAIN_DIR = Path("/usr/lib/sphinxtrain")
 # program -> the Debian package that has it
@@ -42,7 +42,8 @@ def find_tools() -> dict[str, str]:
     """Program name -> path; one line naming what is missing and how to get it."""
     found = {}
     for program, package in TOOLS.items():
-        path = shutil.which(program) or (SPHINXTRAIN_DIR / program if (SPHINXTRAIN_DIR / program).exists() else None)
+        libexec = SPHINXTRAIN_DIR / program        # bw and mllr_solve are not on PATH in Debian
+        path = shutil.which(program) or (libexec if libexec.exists() else None)
         if path is None:
             raise InputError(f"calibrate: program {program} not found (Debian package {package}); "
                              "run ./scripts/install.sh, or pass --no-adapt to calibrate without adapting the model")
@@ -113,11 +114,7 @@ class Adapter:
         if word not in self.words:
             return False
         (self.work / "wav").mkdir(exist_ok=True)
-        with wave.open(str(self.work / "wav" / f"{clip_id}.wav"), "wb") as out:
-            out.setnchannels(1)
-            out.setsampwidth(2)
-            out.setframerate(16000)
-            out.writeframes(np.asarray(pcm, dtype=np.int16).tobytes())
+        write_wav(self.work / "wav" / f"{clip_id}.wav", pcm)
         self.transcripts[clip_id] = word
         return True
 

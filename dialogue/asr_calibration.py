@@ -87,22 +87,22 @@ def clip_features(root: str | Path, base: Calibration, progress: Callable[[int, 
         return rows, base, {"adapted": False}
     with tempfile.TemporaryDirectory(prefix="hrc-adapt-") as work:
         adapter = Adapter(Path(work), dictionary_path())
-        ids = {}
-        for i, (folder, path, pcm) in enumerate(clips):
+        ids = [f"clip{i:05d}" for i in range(len(clips))]
+        for clip_id, (folder, path, pcm) in zip(ids, clips):
             word = spoken_word(folder, path)
-            if word and adapter.add(f"clip{i:05d}", trim_to_speech(pcm, base.trim_relative_db, base.trim_margin_s), word):
-                ids[i] = f"clip{i:05d}"
+            if word:
+                adapter.add(clip_id, trim_to_speech(pcm, base.trim_relative_db, base.trim_margin_s), word)
         adapter.extract()
         folds = [_fold(speaker_of(path)) for _, path, _ in clips]
         for k in range(FOLDS):
             held = [i for i, fold in enumerate(folds) if fold == k]
             if not held:
                 continue
-            others = [ids[i] for i in ids if folds[i] != k]
+            others = [clip_id for clip_id, fold in zip(ids, folds) if fold != k]
             core = DecoderCore(replace(base, mllr_matrix=adapter.transform(f"fold{k}", others)))
             _decode(core, clips, held, rows, progress)
-        adapted = replace(base, mllr_matrix=adapter.transform("all", list(ids.values())))
-    return rows, adapted, {"adapted": True, "adaptation_words": len(ids)}
+        adapted = replace(base, mllr_matrix=adapter.transform("all", ids))
+    return rows, adapted, {"adapted": True, "adaptation_words": len(adapter.transcripts)}
 
 
 def spoken_word(folder: str, path: Path) -> str | None:

@@ -110,10 +110,10 @@ class DecoderCore:
         self.calibration = calibration
         self.parts = parts
         with decoder_options(calibration) as options:
-            self._build(calibration, options)
+            self._build(options)
 
-    def _build(self, calibration: Calibration, options: dict) -> None:
-        parts = self.parts
+    def _build(self, options: dict) -> None:
+        calibration, parts = self.calibration, self.parts
         if parts in (ALL, ANSWER_PART):
             self.decoder = _new_decoder(False, options)
             self.logmath = self.decoder.get_logmath()
