@@ -96,8 +96,7 @@ def _carry(part: str, noise: float, seed: int):
     monitor = FaultMonitor(world, part, cameras=sensing, needs_human=[])
     pnp = PickAndPlace(world, part, monitor=monitor, locate=sensing.locate)
     pnp.start(lambda issue: None)
-    while pnp.step_index < 5 and pnp.step() is Status.RUNNING:
-        pass
+    pnp.run_to_step(5)
     for _ in range(4):
         pnp.step()
     return world, monitor, pnp

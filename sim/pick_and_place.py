@@ -301,6 +301,16 @@ class PickAndPlace(Behavior):
         self.world.step(CONTROL_STEPS)
         return self.status
 
+    def run_to_step(self, index: int) -> Status:
+        """Step until the plan reaches step ``index`` or the behaviour stops running.
+
+        For tools and tests that need the robot part-way through a pick
+        (holding a part, carrying it) without a task tree around it.
+        """
+        while self.step_index < index and self.step() is Status.RUNNING:
+            pass
+        return self.status
+
     def resolve(self, resolution: str) -> None:
         if resolution not in (ROBOT_FINISH, COLLAB_FINISH):
             raise ValueError(f"resolve() takes robot_finish or collab_finish, not {resolution!r}")

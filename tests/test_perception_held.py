@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from architecture.behavior import Status
 from perception.held import GraspWatch, HeldCheck, held_in_gripper
 from sim.human import SimulatedHuman
 from sim.pick_and_place import PickAndPlace
@@ -21,8 +20,7 @@ def carrying(part: str, noise: float = 6.0):
     sensing = Sensing(world, noise_sigma=noise, seed=1)
     pnp = PickAndPlace(world, part, locate=sensing.locate)
     pnp.start(lambda issue: None)
-    while pnp.step_index < 5 and pnp.step() is Status.RUNNING:
-        pass
+    pnp.run_to_step(5)
     for _ in range(3):
         pnp.step()
     assert world.gripper.held == part
@@ -57,11 +55,9 @@ def test_a_part_slid_into_the_line_of_sight_is_not_taken_for_held():
         human = SimulatedHuman(world)
         pnp = PickAndPlace(world, "blue_leg", locate=sensing.locate)
         pnp.start(lambda issue: None)
-        while pnp.step_index < 2 and pnp.step() is Status.RUNNING:
-            pass
+        pnp.run_to_step(2)
         human.move_part("blue_leg", (0.45, 0.0))
-        while pnp.step_index < 3 and pnp.step() is Status.RUNNING:
-            pass
+        pnp.run_to_step(3)
         assert world.gripper.held is None
         check = sensing.held("blue_leg")
         assert check.score > 0.35  # the window alone would say "held"

@@ -60,8 +60,7 @@ def _carry(world, sensing, part: str) -> None:
         raise InputError(f"--hold {part}: no such part; expected one of {', '.join(world.parts)}")
     pnp = PickAndPlace(world, part, locate=sensing.locate)
     pnp.start(lambda issue: None)
-    while pnp.step_index < 5 and pnp.step() is Status.RUNNING:
-        pass
+    pnp.run_to_step(5)
     for _ in range(6):
         pnp.step()
     if pnp.status is not Status.RUNNING:
