@@ -28,7 +28,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
-from dialogue.audio_source import SAMPLE_RATE, read_wav, write_wav  # noqa: E402
+from speech.audio_source import SAMPLE_RATE, read_wav, write_wav  # noqa: E402
 
 ROOM_NOISE_DBFS = -60.0
 LEAD_S, TAIL_S = 0.4, 0.8

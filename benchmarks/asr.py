@@ -25,9 +25,9 @@ def held_out() -> dict[str, dict]:
     import time
     from collections import Counter
 
-    from dialogue.asr import YesNoRecognizer
-    from dialogue.asr_eval import REPORT, labelled_clips, stderr_progress, summarise
-    from dialogue.audio_source import read_wav
+    from speech.asr import YesNoRecognizer
+    from speech.asr_eval import REPORT, labelled_clips, stderr_progress, summarise
+    from speech.audio_source import read_wav
 
     clips = labelled_clips(DEV, REPORT)
     total = sum(len(p) for p in clips.values())
@@ -51,8 +51,8 @@ def held_out() -> dict[str, dict]:
 
 
 def fixtures_check() -> dict:
-    from dialogue.asr import YesNoRecognizer
-    from dialogue.listener import ReplayListener
+    from speech.asr import YesNoRecognizer
+    from speech.listener import ReplayListener
 
     clips = yaml.safe_load((ROOT / "audio_fixtures" / "manifest.yaml").read_text())["clips"]
     expected = {"yes": {"yes"}, "no": {"no"}, "other": {"not_understood", "no_speech"}, "silence": {"no_speech"}}

@@ -48,7 +48,7 @@ def _ensure_sink() -> bool:
 
 def listen_rounds(rounds: int = ROUNDS) -> dict:
     """Play every yes/no fixture into the private sink and time each answer (main() sets the sink up)."""
-    from dialogue.listener import MicrophoneListener
+    from speech.listener import MicrophoneListener
 
     clips = [c for c in yaml.safe_load((FIXTURES / "manifest.yaml").read_text())["clips"] if c["says"] in ("yes", "no")]
     decision, after_speech, right = [], [], 0

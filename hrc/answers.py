@@ -14,7 +14,7 @@ from pathlib import Path
 from architecture.errors import InputError
 from architecture.messages import DIALOGUE_TOPIC
 from dialogue.answers import NO_SPEECH, Answer
-from dialogue.listener import ReplayListener
+from speech.listener import ReplayListener
 
 from .scenario import FaultAnswers, SpokenAnswer
 

@@ -199,10 +199,10 @@ class _Parts:
             raise
 
     def _build(self, scenario: Scenario, options: RunOptions, report: Report) -> None:
-        from dialogue.asr import YesNoRecognizer
+        from speech.asr import YesNoRecognizer
         from dialogue.config import DialogueLibrary
         from dialogue.manager import DialogueManager
-        from dialogue.tts import TtsSpeaker
+        from speech.tts import TtsSpeaker
         from sim.human import HumanScript, SimulatedHuman
         from sim.monitor import FaultMonitor
         from sim.pick_and_place import PickAndPlace
@@ -240,7 +240,7 @@ class _Parts:
 
     def _listener(self, options: RunOptions):
         if options.mic:
-            from dialogue.listener import MicrophoneListener
+            from speech.listener import MicrophoneListener
 
             listener = MicrophoneListener(options.device, recognizer=self.recognizer,
                                           record_dir=self.report.file("audio/answers")).open()

@@ -25,7 +25,7 @@ from pathlib import Path
 from architecture.errors import InputError
 from architecture.messages import RESOLUTIONS
 from architecture.yaml_lines import fields, line_of, load_yaml_with_lines
-from dialogue.audio_source import read_wav
+from speech.audio_source import read_wav
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = REPO / "data" / "scenarios"

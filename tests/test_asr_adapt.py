@@ -9,13 +9,13 @@ import pytest
 import yaml
 
 from architecture.errors import InputError
-from dialogue import asr_adapt
-from dialogue.asr import PLAIN, REJECTING, Calibration, YesNoRecognizer
-from dialogue.asr_adapt import Adapter, mixture_weights_from_sendump
-from dialogue.asr_calibration import dictionary_path
-from dialogue.asr_decoder import ANSWER_FORMS, DecoderCore
-from dialogue.asr_params import mllr_numbers
-from dialogue.audio_source import read_wav
+from speech import asr_adapt
+from speech.asr import PLAIN, REJECTING, Calibration, YesNoRecognizer
+from speech.asr_adapt import Adapter, mixture_weights_from_sendump
+from speech.asr_calibration import dictionary_path
+from speech.asr_decoder import ANSWER_FORMS, DecoderCore
+from speech.asr_params import mllr_numbers
+from speech.audio_source import read_wav
 
 FIXTURES = Path(__file__).resolve().parent.parent / "audio_fixtures"
 

@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dialogue.asr_calibration import choose_threshold, fit_logistic, rates
-from dialogue.asr_eval import CALIBRATION, REPORT, labelled_clips, part_of, speaker_of, summarise
+from speech.asr_calibration import choose_threshold, fit_logistic, rates
+from speech.asr_eval import CALIBRATION, REPORT, labelled_clips, part_of, speaker_of, summarise
 from hrc.cli import main
 
 FIXTURES = Path(__file__).resolve().parent.parent / "audio_fixtures"

@@ -6,8 +6,8 @@ import pytest
 import yaml
 
 from dialogue.answers import NO, NO_SPEECH, NOT_UNDERSTOOD, YES
-from dialogue.asr import YesNoRecognizer
-from dialogue.listener import ReplayListener
+from speech.asr import YesNoRecognizer
+from speech.listener import ReplayListener
 
 FIXTURES = Path(__file__).resolve().parent.parent / "audio_fixtures"
 MANIFEST = yaml.safe_load((FIXTURES / "manifest.yaml").read_text())["clips"]

@@ -4,10 +4,10 @@ from pathlib import Path
 
 import numpy as np
 
-from dialogue.asr import YesNoRecognizer
-from dialogue.asr_decoder import COMPETITOR_PART, REJECTING, DecoderCore, nbest_features
-from dialogue.asr_params import Calibration
-from dialogue.audio_source import read_wav
+from speech.asr import YesNoRecognizer
+from speech.asr_decoder import COMPETITOR_PART, REJECTING, DecoderCore, nbest_features
+from speech.asr_params import Calibration
+from speech.audio_source import read_wav
 
 FIXTURES = Path(__file__).resolve().parent.parent / "audio_fixtures"
 

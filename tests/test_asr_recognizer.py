@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from dialogue.answers import NO, NO_SPEECH, NOT_UNDERSTOOD, YES
-from dialogue.asr import Calibration, YesNoRecognizer, loudest_frame_dbfs
-from dialogue.audio_source import read_wav
+from speech.asr import Calibration, YesNoRecognizer, loudest_frame_dbfs
+from speech.audio_source import read_wav
 
 FIXTURES = Path(__file__).resolve().parent.parent / "audio_fixtures"
 
@@ -82,7 +82,7 @@ def test_calibration_round_trips_through_its_file(tmp_path):
 
 def test_two_worker_decode_gives_the_features_calibration_saw(recognizer):
     """Calibration decodes in-process with both searches; answers use two workers."""
-    from dialogue.asr_decoder import DecoderCore
+    from speech.asr_decoder import DecoderCore
 
     core = DecoderCore(recognizer.calibration)
     for name in ("nope_f2_140.wav", "table_us_160.wav", "yes_gb_175.wav"):

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from dialogue.answers import NO_SPEECH, YES
-from dialogue.asr import YesNoRecognizer
-from dialogue.audio_source import frames_of, read_wav
-from dialogue.endpoint import ENDED_BY_LIMIT, ENDED_BY_SILENCE, Endpointing
-from dialogue.listener import ReplayListener
+from speech.asr import YesNoRecognizer
+from speech.audio_source import frames_of, read_wav
+from speech.endpoint import ENDED_BY_LIMIT, ENDED_BY_SILENCE, Endpointing
+from speech.listener import ReplayListener
 
 FIXTURES = Path(__file__).resolve().parent.parent / "audio_fixtures"
 

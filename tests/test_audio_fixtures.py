@@ -5,7 +5,7 @@ from pathlib import Path
 
 import yaml
 
-from dialogue.audio_source import read_wav
+from speech.audio_source import read_wav
 
 FIXTURES = Path(__file__).resolve().parent.parent / "audio_fixtures"
 MANIFEST = yaml.safe_load((FIXTURES / "manifest.yaml").read_text())["clips"]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from architecture.errors import InputError
-from dialogue.audio_source import (FRAME_BYTES, MicrophoneSource, frames_of, read_wav, resample, write_wav)
+from speech.audio_source import (FRAME_BYTES, MicrophoneSource, frames_of, read_wav, resample, write_wav)
 
 
 def _write(path, pcm, rate, channels=1, width=2):
@@ -98,10 +98,10 @@ def test_no_sound_card_is_one_line_naming_the_device(monkeypatch):
 
 
 def test_hrc_talk_without_any_input_device_exits_2_with_one_line(monkeypatch, capsys):
-    import dialogue.audio_source
+    import speech.audio_source
     from hrc.cli import main
 
-    monkeypatch.setattr(dialogue.audio_source, "input_devices", lambda: [])
+    monkeypatch.setattr(speech.audio_source, "input_devices", lambda: [])
     assert main(["talk"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--device" in err and "--list-devices" in err

@@ -9,14 +9,20 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: package -> top-level modules it must never import
 FORBIDDEN = {
-    "architecture": {"dialogue", "perception", "sim", "hrc", "pybullet", "cv2", "pocketsphinx", "pyttsx3", "sounddevice"},
-    "dialogue": {"perception", "sim", "hrc", "pybullet", "cv2"},
-    "perception": {"dialogue", "sim", "hrc", "pybullet", "pocketsphinx", "pyttsx3", "sounddevice"},
-    "sim": {"dialogue", "hrc", "pocketsphinx", "pyttsx3", "sounddevice"},
+    "architecture": {"dialogue", "speech", "perception", "sim", "hrc", "pybullet", "cv2", "pocketsphinx", "pyttsx3",
+                     "sounddevice", "onnxruntime"},
+    "dialogue": {"speech", "perception", "sim", "hrc", "pybullet", "cv2", "pocketsphinx", "pyttsx3", "sounddevice",
+                 "onnxruntime"},
+    "speech": {"perception", "sim", "hrc", "pybullet", "cv2"},
+    "perception": {"dialogue", "speech", "sim", "hrc", "pybullet", "pocketsphinx", "pyttsx3", "sounddevice",
+                   "onnxruntime"},
+    "sim": {"dialogue", "speech", "hrc", "pocketsphinx", "pyttsx3", "sounddevice", "onnxruntime"},
 }
 #: what dialogue/ may use of the architecture: its message interface and basic types
 DIALOGUE_MAY_USE = {"architecture.messages", "architecture.bus", "architecture.clock", "architecture.errors",
                     "architecture.yaml_lines"}
+#: what speech/ may use of the rest: the Speaker / Listener ports and the shared error type
+SPEECH_MAY_USE = {"dialogue.answers", "architecture.errors"}
 
 
 def imports(path: Path) -> set[str]:
@@ -37,5 +43,7 @@ def test_no_forbidden_imports(package):
             if name.split(".")[0] in FORBIDDEN[package]:
                 offenders.append(f"{path.relative_to(ROOT)} imports {name}")
             if package == "dialogue" and name.startswith("architecture") and name not in DIALOGUE_MAY_USE:
+                offenders.append(f"{path.relative_to(ROOT)} imports {name}")
+            if package == "speech" and name.split(".")[0] in {"architecture", "dialogue"} and name not in SPEECH_MAY_USE:
                 offenders.append(f"{path.relative_to(ROOT)} imports {name}")
     assert offenders == []

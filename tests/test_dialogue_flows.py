@@ -11,11 +11,11 @@ import pytest
 
 from architecture.clock import SimClock
 from dialogue.answers import NOT_UNDERSTOOD
-from dialogue.asr import YesNoRecognizer
+from speech.asr import YesNoRecognizer
 from dialogue.config import DialogueLibrary
-from dialogue.listener import ReplayListener
+from speech.listener import ReplayListener
 from dialogue.machine import run_dialogue
-from dialogue.tts import TtsSpeaker, wav_duration
+from speech.tts import TtsSpeaker, wav_duration
 
 FIXTURES = Path(__file__).resolve().parent.parent / "audio_fixtures"
 LIBRARY = DialogueLibrary()

@@ -11,9 +11,9 @@ from pathlib import Path
 import pytest
 
 from dialogue.config import DialogueLibrary
-from dialogue.listener import MicrophoneListener
+from speech.listener import MicrophoneListener
 from dialogue.machine import run_dialogue
-from dialogue.tts import TtsSpeaker
+from speech.tts import TtsSpeaker
 
 ROOT = Path(__file__).resolve().parent.parent
 FIXTURES = ROOT / "audio_fixtures"

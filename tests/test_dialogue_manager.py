@@ -8,11 +8,11 @@ from architecture.bus import InProcessBus
 from architecture.clock import SimClock
 from architecture.messages import DIALOGUE_TOPIC, Issue
 from dialogue.answers import NO_SPEECH, Answer
-from dialogue.asr import YesNoRecognizer
+from speech.asr import YesNoRecognizer
 from dialogue.config import DialogueLibrary
-from dialogue.listener import ReplayListener
+from speech.listener import ReplayListener
 from dialogue.manager import TURN_TOPIC, DialogueManager
-from dialogue.tts import TtsSpeaker
+from speech.tts import TtsSpeaker
 from tests.test_dialogue_machine import FakeSpeaker
 
 FIXTURES = Path(__file__).resolve().parent.parent / "audio_fixtures"

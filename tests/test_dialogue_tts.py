@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from architecture.errors import InputError
-from dialogue.asr import YesNoRecognizer
-from dialogue.listener import ReplayListener
-from dialogue.tts import TtsError, TtsSpeaker, estimate_duration, find_voice, list_voices, wav_duration
+from speech.asr import YesNoRecognizer
+from speech.listener import ReplayListener
+from speech.tts import TtsError, TtsSpeaker, estimate_duration, find_voice, list_voices, wav_duration
 
 
 def rms(path):

@@ -17,8 +17,8 @@ from pathlib import Path
 import pytest
 
 from dialogue.answers import NO, NO_SPEECH, YES
-from dialogue.endpoint import Endpointing
-from dialogue.listener import MicrophoneListener
+from speech.endpoint import Endpointing
+from speech.listener import MicrophoneListener
 
 ROOT = Path(__file__).resolve().parent.parent
 FIXTURES = ROOT / "audio_fixtures"
@@ -116,7 +116,7 @@ def test_hrc_talk_asks_and_prints_what_it_heard(null_sink, monkeypatch, capsys):
     """The human answers "no" once the question has been asked."""
     import json
 
-    from dialogue import tts
+    from speech import tts
     from hrc.cli import main
 
     players = []
@@ -151,7 +151,7 @@ def test_hrc_talk_lists_the_pulse_device(null_sink, capsys):
 
 
 def test_heard_answers_are_kept_as_wavs_when_asked(null_sink, microphone, tmp_path):
-    from dialogue.audio_source import read_wav
+    from speech.audio_source import read_wav
 
     keeping = MicrophoneListener(source=microphone.source, recognizer=microphone.recognizer, record_dir=tmp_path)
     player = play(null_sink, FIXTURES / "nope_us_150.wav")

@@ -46,8 +46,8 @@ def register(subparsers) -> None:
 
 
 def run_eval(args) -> int:
-    from dialogue.asr import YesNoRecognizer
-    from dialogue.asr_eval import evaluate, format_table, labelled_clips, stderr_progress
+    from speech.asr import YesNoRecognizer
+    from speech.asr_eval import evaluate, format_table, labelled_clips, stderr_progress
 
     clips = labelled_clips(args.dir, args.part)
     with YesNoRecognizer(grammar=args.grammar, calibration=_calibration(args.calibration)) as recognizer:
@@ -67,9 +67,9 @@ def run_eval(args) -> int:
 def run_calibrate(args) -> int:
     from dataclasses import replace
 
-    from dialogue.asr import CALIBRATION_FILE, Calibration
-    from dialogue.asr_calibration import calibrate, clip_features, confusable_words
-    from dialogue.asr_eval import stderr_progress
+    from speech.asr import CALIBRATION_FILE, Calibration
+    from speech.asr_calibration import calibrate, clip_features, confusable_words
+    from speech.asr_eval import stderr_progress
 
     if not 0 < args.max_false_accept < 1:
         raise InputError(f"--max-false-accept {args.max_false_accept}: give a rate between 0 and 1, e.g. 0.03")
@@ -89,8 +89,8 @@ def run_calibrate(args) -> int:
 
 
 def run_decode(args) -> int:
-    from dialogue.asr import YesNoRecognizer
-    from dialogue.audio_source import read_wav
+    from speech.asr import YesNoRecognizer
+    from speech.audio_source import read_wav
 
     pcms = [(path, read_wav(path)) for path in args.wavs]
     with YesNoRecognizer(grammar=args.grammar, calibration=_calibration(args.calibration)) as recognizer:
@@ -103,7 +103,7 @@ def run_decode(args) -> int:
 
 def _calibration(path: str | None):
     """The shipped calibration, or one the user wrote; a bad file is one line."""
-    from dialogue.asr import Calibration
+    from speech.asr import Calibration
 
     if path is None:
         return Calibration.load()

@@ -91,7 +91,7 @@ def draw_command(args) -> int:
 
 
 def voices_command(args) -> int:
-    from dialogue.tts import list_voices
+    from speech.tts import list_voices
 
     for voice in list_voices():
         if voice.language.startswith(args.lang):
@@ -108,7 +108,7 @@ def _answer_paths(answers: str) -> list[str]:
 
 
 def _listener(args):
-    from dialogue.listener import MicrophoneListener, ReplayListener
+    from speech.listener import MicrophoneListener, ReplayListener
 
     if args.mic:
         if args.answers:
@@ -120,7 +120,7 @@ def _listener(args):
 def run_command(args) -> int:
     from architecture.clock import SimClock
     from dialogue.machine import run_dialogue
-    from dialogue.tts import TtsSpeaker
+    from speech.tts import TtsSpeaker
 
     config = _config(args.issue, args.dialogues)
     prompts_out = sys.stderr if args.json else sys.stdout

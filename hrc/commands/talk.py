@@ -22,7 +22,7 @@ def register(subparsers) -> None:
 
 
 def run_talk(args) -> int:
-    from dialogue.audio_source import input_devices
+    from speech.audio_source import input_devices
 
     devices = input_devices()
     if args.list_devices:
@@ -45,9 +45,9 @@ def _list(devices: list[dict]) -> int:
 
 
 def _ask(args) -> int:
-    from dialogue.endpoint import Endpointing
-    from dialogue.listener import MicrophoneListener
-    from dialogue.tts import TtsSpeaker
+    from speech.endpoint import Endpointing
+    from speech.listener import MicrophoneListener
+    from speech.tts import TtsSpeaker
 
     device = int(args.device) if args.device is not None and str(args.device).isdigit() else args.device
     with MicrophoneListener(device=device, endpointing=Endpointing(max_wait_s=args.wait)) as listener:

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import yaml
 
-from .answers import NO, YES
+from dialogue.answers import NO, YES
 
 CALIBRATION_FILE = Path(__file__).with_name("asr_calibration.yaml")
 # What DecoderCore measures for each clip (plus the caller's "level").

@@ -33,7 +33,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .answers import NO_SPEECH, NOT_UNDERSTOOD, Answer
+from dialogue.answers import NO_SPEECH, NOT_UNDERSTOOD, Answer
 from .asr_decoder import (ALL, ANSWER_FORMS, ANSWER_PART, COMPETITOR_PART, PLAIN, REJECTING, competitor_features,
                           nbest_features)
 from .asr_params import CALIBRATION_FILE, Calibration

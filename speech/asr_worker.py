@@ -60,7 +60,7 @@ def _read_message(stream):
     return pickle.loads(data)
 
 
-WORKER_COMMAND = "import sys; from dialogue.asr_worker import serve; serve(sys.stdin.buffer, sys.stdout.buffer)"
+WORKER_COMMAND = "import sys; from speech.asr_worker import serve; serve(sys.stdin.buffer, sys.stdout.buffer)"
 
 
 class DecodeWorker:

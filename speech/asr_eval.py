@@ -20,7 +20,7 @@ from typing import Callable
 
 from architecture.errors import InputError
 
-from .answers import ANSWER_WORDS, NO, YES
+from dialogue.answers import ANSWER_WORDS, NO, YES
 from .audio_source import read_wav
 
 ANSWER_FOLDERS = (YES, NO)

@@ -13,7 +13,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterable, Iterator
 
-from .answers import NO_SPEECH, Answer
+from dialogue.answers import NO_SPEECH, Answer
 from .asr import YesNoRecognizer
 from .audio_source import MicrophoneSource, WavSource, read_wav, write_wav
 from .endpoint import Endpointing

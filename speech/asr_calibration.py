@@ -19,7 +19,7 @@ from typing import Callable
 
 import numpy as np
 
-from .answers import NO, YES
+from dialogue.answers import NO, YES
 from .asr import Calibration, REJECTING, loudest_frame_dbfs
 from .asr_params import FEATURE_NAMES
 from .asr_adapt import Adapter

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .answers import NO, YES
+from dialogue.answers import NO, YES
 from .asr_params import Calibration
 
 ANSWER_FORMS = {"yes": YES, "yeah": YES, "no": NO, "nope": NO}
