@@ -38,6 +38,16 @@ class Utterance:
     duration_s: float = 0.0
 
 
+class SpeechFailed(RuntimeError):
+    """The speaker or the listener broke in the middle of a dialogue (a prompt
+    that could not be rendered or played, a microphone that vanished).
+
+    Not the user's input: the dialogue manager still frees the node with the
+    dialogue's fallback, but reports the dialogue as failed, never as talked
+    through.
+    """
+
+
 class Speaker(Protocol):
     def say(self, text: str) -> Utterance: ...
 

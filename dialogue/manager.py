@@ -2,9 +2,11 @@
 
 The architecture only publishes an Issue and waits for ``<node>/resolution``
 while the leaf holds its arm, so the manager must answer every issue, even
-one it has no dialogue for or one whose conversation breaks (a device
-gone): it then publishes a safe resolution and records a warning rather
-than leave the node holding the arm forever.
+one it has no dialogue for or one whose conversation breaks (a prompt that
+could not be rendered, a device gone): it then publishes a safe resolution
+rather than leave the node holding the arm forever.  A dialogue with no
+config is a warning; a dialogue that broke is a failure (``failures``, and
+the run's summary says so): never a fallback passed off as a conversation.
 """
 
 from __future__ import annotations
@@ -35,11 +37,13 @@ class DialogueManager:
         self.clock = clock
         self.sessions: list[dict] = []
         self.warnings: list[str] = []
+        self.failures: list[str] = []
         bus.subscribe(DIALOGUE_TOPIC, self._on_issue)
 
     def _on_issue(self, topic: str, payload: dict) -> None:
         issue = Issue.from_payload(payload)
         config = self.library.get(issue.issue)
+        failed = None
         if config is None:
             result = self._without_dialogue(issue)
         else:
@@ -47,12 +51,14 @@ class DialogueManager:
                 result = run_dialogue(config, issue.object, self.speaker, self.listener, self.clock, self._turn_publisher(issue))
             except InputError:
                 raise  # the user's to fix (a voice, a device): one clear line, not a silent fallback
-            except Exception as err:  # a device failing mid-talk must not leave the node holding its arm
-                result = DialogueResult(issue.issue, issue.object, config.fallback_resolution, [], "",
-                                        [f"dialogue {issue.issue!r} for {issue.object} failed ({err}); used its fallback"])
+            except Exception as err:  # a prompt or device failing mid-talk must not leave the node holding its arm
+                failed = f"dialogue {issue.issue!r} for {issue.object} failed ({err}); resolved {config.fallback_resolution}"
+                result = DialogueResult(issue.issue, issue.object, config.fallback_resolution, [], "", [])
+                self.failures.append(f"{issue.node or '?'}: {failed}")
+                log.error(self.failures[-1])
         for warning in result.warnings:
             self._warn(f"{issue.node or '?'}: {warning}")
-        self.sessions.append({"node": issue.node, "step": issue.step, **result.to_json()})
+        self.sessions.append({"node": issue.node, "step": issue.step, **result.to_json(), "failed": failed})
         self.bus.publish(
             resolution_topic(issue.node),
             resolution_payload(issue.node, result.resolution, issue=issue.issue, object=issue.object, turns=len(result.turns)),

@@ -74,6 +74,8 @@ class Report:
                 if turn["heard"] is not None:
                     lines.append(f"             heard as:   {turn['heard']} (confidence {turn['confidence']:.2f}, "
                                  f"{turn['latency_ms']:.0f} ms after end of speech)")
+            if session.get("failed"):
+                lines.append(f"  FAILED: {session['failed']}")
             lines.append("")
         path = self.file("transcript.txt")
         path.write_text("\n".join(lines))

@@ -320,10 +320,13 @@ class _Parts:
             "not_understood": sum(t["heard"] == "not_understood" for session in self.manager.sessions for t in session["turns"]),
             "snapshots": self.snapshots,
             "warnings": list(self.manager.warnings),
+            "failures": list(self.manager.failures),
             "report": "",
         }
 
     def outcome(self, completed: bool, given_up: list[str]) -> str:
+        if self.manager.failures:
+            return f"failed: {len(self.manager.failures)} dialogue(s) broke; first {self.manager.failures[0]}"
         if completed:
             return "completed"
         if self.tree.stuck:

@@ -12,7 +12,7 @@ from speech.asr import YesNoRecognizer
 from dialogue.config import DialogueLibrary
 from speech.listener import ReplayListener
 from dialogue.manager import TURN_TOPIC, DialogueManager
-from speech.tts import TtsSpeaker
+from speech.tts import PromptFailed, TtsSpeaker
 from tests.test_dialogue_machine import FakeSpeaker
 
 FIXTURES = Path(__file__).resolve().parent.parent / "audio_fixtures"
@@ -80,12 +80,29 @@ def test_an_issue_with_no_dialogue_speaks_nothing_resolves_and_warns():
     assert "no dialogue for issue 'overheated'" in manager.warnings[0]
 
 
-def test_a_broken_listener_still_frees_the_node_with_the_fallback():
+def test_a_broken_listener_frees_the_node_with_the_fallback_and_is_a_failure():
     bus = InProcessBus()
     manager = DialogueManager(bus, DialogueLibrary(), FakeSpeaker(), FakeBrokenMicrophone())
     publish_issue(bus, "pick_x", "unreachable", "orange_top")
     assert bus.on("pick_x/resolution")[0].payload["resolution"] == "robot_retry"
-    assert "input device vanished" in manager.warnings[0]
+    assert manager.warnings == [] and "input device vanished" in manager.failures[0]
+
+
+class FakeFailingSpeaker:
+    """A speaker whose prompt cannot be rendered (what a killed espeak-ng raises)."""
+
+    def say(self, text):
+        raise PromptFailed("espeak-ng did not render 'I missed' within 10 s; killed it")
+
+
+def test_a_failed_prompt_is_a_failed_dialogue_not_a_silent_fallback():
+    bus = InProcessBus()
+    manager = DialogueManager(bus, DialogueLibrary(), FakeFailingSpeaker(), FakeSilence())
+    publish_issue(bus, "pick_x", "missed", "blue_leg")
+    assert bus.on("pick_x/resolution")[0].payload["resolution"] == "robot_retry"  # the arm is freed all the same
+    assert manager.failures == ["pick_x: dialogue 'missed' for blue_leg failed (espeak-ng did not render 'I missed' "
+                                "within 10 s; killed it); resolved robot_retry"]
+    assert manager.sessions[0]["failed"].startswith("dialogue 'missed' for blue_leg failed")
 
 
 def test_a_new_fault_type_from_an_extra_folder_runs_on_the_bus(tmp_path):

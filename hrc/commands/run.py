@@ -45,7 +45,7 @@ def run_command(args) -> int:
         print(json.dumps(summary))
     else:
         print_summary(summary)
-    return 0 if summary["completed"] and summary["constraint_violations"] == 0 else 1
+    return 0 if summary["completed"] and summary["constraint_violations"] == 0 and not summary["failures"] else 1
 
 
 def print_summary(summary: dict) -> None:
@@ -55,6 +55,8 @@ def print_summary(summary: dict) -> None:
         print(f"  {fault['object']:<11} {fault['issue']:<12} step {fault['step']}  at {fault['sim_t']:7.2f} s  -> {fault['resolution']}")
     print(f"placed:     {', '.join(summary['placed']) or 'nothing'}")
     print(f"outcome:    {summary['outcome']}   constraint violations: {summary['constraint_violations']}")
+    for failure in summary["failures"]:
+        print(f"FAILED:     {failure}")
     print(f"time:       {summary['sim_s']:.1f} s simulated, {summary['wall_s']:.1f} s wall")
     expected = summary.get("expected", {})
     if expected.get("checked"):
