@@ -36,6 +36,8 @@ TOOLS = {"sphinx_fe": "sphinxbase-utils", "pocketsphinx_mdef_convert": "pocketsp
          "bw": "sphinxtrain", "mllr_solve": "sphinxtrain"}
 MODEL_FILES = ("means", "variances", "transition_matrices", "noisedict", "feat.params")
 MIN_WORDS = 40                      # fewer labelled words than this and the transform is mostly noise
+#: seconds one SphinxTrain program may run (bw over ~600 clips takes well under a minute here); then it is killed
+TOOL_TIMEOUT_S = 900.0
 
 
 def find_tools() -> dict[str, str]:
@@ -154,7 +156,11 @@ class Adapter:
 
     def _run(self, program: str, *args) -> None:
         command = [self.tools[program], *map(str, args)]
-        done = subprocess.run(command, capture_output=True, text=True)
+        try:
+            done = subprocess.run(command, capture_output=True, text=True, timeout=TOOL_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            raise InputError(f"calibrate: {program} did not finish within {TOOL_TIMEOUT_S:.0f} s and was killed; "
+                             "calibrate on fewer clips, or pass --no-adapt") from None
         if done.returncode != 0:
             last = (done.stderr.strip().splitlines() or ["no message"])[-1]
             raise InputError(f"calibrate: {program} failed (exit {done.returncode}): {last[:200]}")

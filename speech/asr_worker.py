@@ -4,6 +4,26 @@ The PocketSphinx calls hold the GIL, so a decode that hangs inside the C
 library would stop every Python thread, a watchdog thread included.  A
 child process can be killed: :class:`DecodeWorker` waits for each reply
 with a timeout and replaces the process when it does not come.
+
+Every wait on the caller's side is bounded and has a defined outcome
+(tests/test_asr_worker.py holds each one):
+
+=====================================  ==========================  ===================================
+wait                                   bound                       outcome when it runs out
+=====================================  ==========================  ===================================
+the worker's "ready" after launch      ``start_timeout_s``         killed; RuntimeError "did not start"
+writing a request (any size)           ``timeout_s`` from submit   killed and replaced; submit -> False
+its reply, header and body, however    the same deadline: both     killed and replaced; collect -> None
+  it trickles in                         workers of a decode wait
+                                         one ``timeout_s``, not two
+``stop``: the stop message and exit    ``STOP_WAIT_S`` each        killed
+the exit after a kill                  ``KILL_WAIT_S``             left to reap later (``unreaped``);
+                                                                    a new worker starts all the same
+=====================================  ==========================  ===================================
+
+Requests and replies are read and written on the raw pipe descriptors,
+non-blocking behind ``select``, so a reply cut short or a worker that
+stopped reading can never block the caller past the deadline.
 """
 
 from __future__ import annotations
@@ -19,6 +39,11 @@ import time
 from pathlib import Path
 
 from .asr_params import Calibration
+
+#: seconds for the stop message to be taken, and again for the worker to exit, before it is killed
+STOP_WAIT_S = 1.0
+#: seconds for a killed worker to be reaped before it is left for later
+KILL_WAIT_S = 5.0
 
 
 def serve(reader, writer) -> None:
@@ -36,9 +61,13 @@ def serve(reader, writer) -> None:
         kind = request[0]
         if kind == "decode":
             _write_message(writer, core.analyse(*request[1:]))
-        elif kind == "stall":                  # only the watchdog test asks for this
+        elif kind == "stall":                  # only the watchdog tests ask for this: no reading, no reply
             time.sleep(request[1])
             _write_message(writer, {"stalled": True})
+        elif kind == "partial":                # and this: a reply cut short, the rest never sent
+            writer.write(struct.pack("<I", 1000) + b"x" * 10)
+            writer.flush()
+            time.sleep(request[1])
         elif kind == "stop":
             return
 
@@ -60,6 +89,55 @@ def _read_message(stream):
     return pickle.loads(data)
 
 
+def _send(fd: int, obj, deadline: float) -> bool:
+    """Write one message to the non-blocking ``fd`` by ``deadline``; False if the reader stopped taking it."""
+    data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+    view = memoryview(struct.pack("<I", len(data)) + data)
+    while view:
+        remaining = deadline - time.monotonic()
+        if remaining <= 0 or not select.select([], [fd], [], remaining)[1]:
+            return False
+        try:
+            view = view[os.write(fd, view):]
+        except BlockingIOError:
+            continue
+        except OSError:                        # the worker is gone (broken pipe)
+            return False
+    return True
+
+
+def _receive(fd: int, deadline: float):
+    """One message from ``fd`` by ``deadline``; None if it did not all come, or the worker died."""
+    header = _read_exact(fd, 4, deadline)
+    if header is None:
+        return None
+    body = _read_exact(fd, struct.unpack("<I", header)[0], deadline)
+    if body is None:
+        return None
+    try:
+        return pickle.loads(body)
+    except (pickle.UnpicklingError, EOFError, ValueError):
+        return None
+
+
+def _read_exact(fd: int, size: int, deadline: float) -> bytes | None:
+    data = bytearray()
+    while len(data) < size:
+        remaining = deadline - time.monotonic()
+        if remaining <= 0 or not select.select([fd], [], [], remaining)[0]:
+            return None
+        try:
+            chunk = os.read(fd, size - len(data))
+        except BlockingIOError:
+            continue
+        except OSError:
+            return None
+        if not chunk:                          # end of file: the worker died
+            return None
+        data += chunk
+    return bytes(data)
+
+
 WORKER_COMMAND = "import sys; from speech.asr_worker import serve; serve(sys.stdin.buffer, sys.stdout.buffer)"
 
 
@@ -77,8 +155,11 @@ class DecodeWorker:
         self.timeout_s = timeout_s
         self.start_timeout_s = start_timeout_s
         self.restarts = 0
+        #: killed workers that had not exited within KILL_WAIT_S; reaped when they do
+        self.unreaped: list[subprocess.Popen] = []
         self._process: subprocess.Popen | None = None
         self._ready = False
+        self._deadline = 0.0                   # when the reply to the last submit must be in
         self._lock = threading.Lock()
 
     def start(self) -> None:
@@ -94,47 +175,46 @@ class DecodeWorker:
         root = str(Path(__file__).resolve().parent.parent)
         env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
         self._process = subprocess.Popen([sys.executable, "-c", WORKER_COMMAND], stdin=subprocess.PIPE,
-                                         stdout=subprocess.PIPE, env=env, cwd=root)
-        _write_message(self._process.stdin, {"calibration": dict(self.calibration.__dict__), "parts": self.parts})
+                                         stdout=subprocess.PIPE, env=env, cwd=root, bufsize=0)
+        os.set_blocking(self._process.stdin.fileno(), False)
+        self._deadline = time.monotonic() + self.start_timeout_s
         self._ready = False
+        setup = {"calibration": dict(self.calibration.__dict__), "parts": self.parts}
+        if not _send(self._process.stdin.fileno(), setup, self._deadline):
+            self._kill()
+            raise RuntimeError("the PocketSphinx worker process did not take its set-up")
 
     def wait_ready(self) -> None:
         if self._ready:
             return
-        if self._reply(self.start_timeout_s) != "ready":
+        if self._process is None or _receive(self._process.stdout.fileno(), self._deadline) != "ready":
             self._kill()
             raise RuntimeError("the PocketSphinx worker process did not start")
         self._ready = True
-
-    def _reply(self, timeout_s: float):
-        ready, _, _ = select.select([self._process.stdout], [], [], timeout_s)
-        if not ready:
-            return None
-        try:
-            return _read_message(self._process.stdout)
-        except (EOFError, pickle.UnpicklingError):
-            return None
 
     def request(self, message: tuple) -> dict | None:
         """The worker's reply, or None when it hung or died (then it is replaced)."""
         return self.collect() if self.submit(message) else None
 
     def submit(self, message: tuple) -> bool:
-        """Send without waiting, so that two workers can decode at once."""
+        """Send without waiting for the reply, so that two workers can decode at once.
+
+        The watchdog's ``timeout_s`` starts now and covers both the write
+        and the reply that collect() waits for.
+        """
         with self._lock:
             self.launch()
             self.wait_ready()
-            try:
-                _write_message(self._process.stdin, message)
+            self._deadline = time.monotonic() + self.timeout_s
+            if _send(self._process.stdin.fileno(), message, self._deadline):
                 return True
-            except (BrokenPipeError, OSError):
-                self._replace()
-                return False
+            self._replace()
+            return False
 
     def collect(self) -> dict | None:
-        """The reply to the last submit, within the watchdog's timeout, or None."""
+        """The reply to the last submit by its deadline, or None (the worker is then replaced)."""
         with self._lock:
-            reply = self._reply(self.timeout_s) if self._process is not None else None
+            reply = _receive(self._process.stdout.fileno(), self._deadline) if self._process is not None else None
             if reply is None:
                 self._replace()
             return reply
@@ -144,22 +224,27 @@ class DecodeWorker:
         self.restarts += 1
 
     def _kill(self) -> None:
-        if self._process is not None:
-            self._process.kill()
-            self._process.wait(5)
-            for stream in (self._process.stdin, self._process.stdout):
-                stream.close()
-        self._process = None
-        self._ready = False
+        self.unreaped = [p for p in self.unreaped if p.poll() is None]
+        process, self._process, self._ready = self._process, None, False
+        if process is None:
+            return
+        process.kill()
+        try:
+            process.wait(KILL_WAIT_S)
+        except subprocess.TimeoutExpired:      # not even SIGKILL ended it yet (stuck in the kernel)
+            self.unreaped.append(process)
+        for stream in (process.stdin, process.stdout):
+            stream.close()
 
     def stop(self) -> None:
         with self._lock:
-            if self._process is not None and self._process.poll() is None:
-                try:
-                    _write_message(self._process.stdin, ("stop",))
-                    self._process.wait(1)
-                except (BrokenPipeError, OSError, subprocess.TimeoutExpired):
-                    pass
+            process = self._process
+            if process is not None and process.poll() is None:
+                if _send(process.stdin.fileno(), ("stop",), time.monotonic() + STOP_WAIT_S):
+                    try:
+                        process.wait(STOP_WAIT_S)
+                    except subprocess.TimeoutExpired:
+                        pass                   # killed below
             self._kill()
 
     def __del__(self) -> None:

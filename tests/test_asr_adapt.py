@@ -1,6 +1,7 @@
 """MLLR adaptation with SphinxTrain: the transform is well formed, fits the clips it learned from, and ships."""
 
 import struct
+import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -83,3 +84,16 @@ def test_the_shipped_calibration_adapts_the_rejecting_recogniser_only():
 def test_a_bad_transform_in_a_calibration_is_refused():
     with pytest.raises(ValueError, match="mllr_matrix"):
         replace(Calibration.load(), mllr_matrix="1\n3\n13\n1.0\n").check()
+
+
+def test_a_sphinxtrain_program_that_hangs_is_killed_with_one_line(tmp_path, monkeypatch):
+    adapter = Adapter(tmp_path / "adapt", dictionary_path())
+    hung = tmp_path / "bw"
+    hung.write_text("#!/bin/sh\nexec sleep 60\n")   # stands in for a bw that never returns
+    hung.chmod(0o755)
+    adapter.tools["bw"] = str(hung)
+    monkeypatch.setattr(asr_adapt, "TOOL_TIMEOUT_S", 1.0)
+    started = time.monotonic()
+    with pytest.raises(InputError, match="calibrate: bw did not finish within 1 s and was killed"):
+        adapter._run("bw", "-help")
+    assert time.monotonic() - started < 5
