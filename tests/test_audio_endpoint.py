@@ -1,6 +1,7 @@
 """The endpointer's bounds and the replay listener, on real audio."""
 
 import subprocess
+import wave
 from pathlib import Path
 
 import numpy as np
@@ -8,7 +9,7 @@ import pytest
 
 from dialogue.answers import NO_SPEECH, YES
 from speech.asr import YesNoRecognizer
-from speech.audio_source import frames_of, read_wav
+from speech.audio_source import frames_of, read_wav, write_wav
 from speech.endpoint import ENDED_BY_LIMIT, ENDED_BY_SILENCE, Endpointing
 from speech.listener import ReplayListener
 
@@ -61,8 +62,11 @@ def test_replay_consumes_one_wav_per_answer_then_reports_no_speech(recognizer):
 def test_replay_of_a_22050_hz_espeak_wav_is_resampled_and_heard(tmp_path, recognizer):
     wav = tmp_path / "yes_22k.wav"
     subprocess.run(["espeak-ng", "-v", "en-us", "-s", "150", "-w", str(wav), "yes"], check=True)
-    padded = tmp_path / "yes_22k_padded.wav"
-    subprocess.run(["sox", str(wav), str(padded), "pad", "0.4", "0.8"], check=True)
+    with wave.open(str(wav), "rb") as raw:
+        rate, pcm = raw.getframerate(), np.frombuffer(raw.readframes(raw.getnframes()), dtype="<i2")
+    assert rate == 22050
+    padded = tmp_path / "yes_22k_padded.wav"   # 0.4 s of silence before, 0.8 s after, still at 22,050 Hz
+    write_wav(padded, np.concatenate([np.zeros(int(0.4 * rate)), pcm, np.zeros(int(0.8 * rate))]), rate)
     answer = ReplayListener([padded], recognizer=recognizer).listen()
     assert answer.word == YES, (answer.heard, answer.timings)
 
