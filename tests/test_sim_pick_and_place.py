@@ -15,36 +15,38 @@ from test_sim_support import FakeGroundTruthMonitor, place_error, run, step_dura
 pytestmark = pytest.mark.slow
 
 
-@pytest.fixture(scope="module")
-def shared_world():
-    with World.load(seed=0) as w:
-        yield w
-
-
 @pytest.fixture
 def world():
     with World.load(seed=1) as w:
         yield w
 
 
-@pytest.mark.parametrize("name", ["green_leg", "pink_bar", "yellow_bar", "blue_leg", "orange_top"])
-def test_each_reachable_part_is_placed_within_a_centimetre(shared_world, name):
-    behavior = PickAndPlace(shared_world, name)
+def place(world, name):
+    behavior = PickAndPlace(world, name)
     assert isinstance(behavior, Behavior) and behavior.step_index == 0
     issues = []
     behavior.start(issues.append)
     status, trace = run(behavior)
     assert status is Status.SUCCESS, behavior.failure
-    steps = [step for step, _ in trace]
-    assert steps in ([1, 2, 3, 4, 5, 6, 7, 8], [0, 1, 2, 3, 4, 5, 6, 7, 8])  # 0: back to neutral to look first
-    assert steps[0] == (0 if name != "green_leg" else 1)  # the first part starts from neutral
     assert not issues and not behavior.holding
-    shared_world.advance_to(shared_world.now + 1.0)  # it stays put once let go
-    assert place_error(shared_world, name) < 0.01
+    world.advance_to(world.now + 1.0)  # it stays put once let go
+    assert place_error(world, name) < 0.01
+    return [step for step, _ in trace]
 
 
-def test_purple_top_is_placed_after_the_human_hands_it_over(shared_world):
-    world, human = shared_world, SimulatedHuman(shared_world)
+@pytest.mark.parametrize("name", ["green_leg", "pink_bar", "yellow_bar", "blue_leg", "orange_top"])
+def test_each_reachable_part_is_placed_within_a_centimetre(world, name):
+    """Each part in a world of its own, so each case passes alone and in any order."""
+    assert place(world, name) == [1, 2, 3, 4, 5, 6, 7, 8]  # from the starting posture: straight above the part
+
+
+def test_after_a_placement_the_arm_goes_back_to_neutral_to_look_first(world):
+    assert place(world, "green_leg")[0] == 1
+    assert place(world, "pink_bar") == [0, 1, 2, 3, 4, 5, 6, 7, 8]
+
+
+def test_purple_top_is_placed_after_the_human_hands_it_over(world):
+    human = SimulatedHuman(world)
     behavior = PickAndPlace(world, "purple_top", monitor=FakeGroundTruthMonitor(world, "purple_top"))
     issues = []
     behavior.start(issues.append)
