@@ -31,33 +31,46 @@ class FaultPlan:
 
 
 class FakeBehavior(Behavior):
-    """Completes in ``steps`` cycles; may raise one fault on its first activation."""
+    """Completes in ``steps`` cycles; may raise its fault on its first ``fault_times`` activations.
+
+    ``drift`` adds that much to the potential at every call, as a world in
+    which parts move would: a tree that keeps spreading while it should be
+    frozen then shows it in the potentials.
+    """
 
     def __init__(self, object_name: str, potential: float = 1.0, fault: str | None = None,
-                 steps: int = PICK_AND_PLACE_STEPS, fault_step: int | None = None) -> None:
+                 steps: int = PICK_AND_PLACE_STEPS, fault_step: int | None = None, fault_times: int = 1,
+                 drift: float = 0.0) -> None:
         super().__init__(object_name)
         self._potential = potential
+        self.drift = drift
         self.fault = fault
         self.fault_step = fault_step if fault_step is not None else FAULT_STEPS.get(fault, 1)
+        self.fault_times = fault_times
         self.steps = steps
         self.step_index = 0
         self.waiting = False
-        self.fault_fired = False
+        self.faults_fired = 0
+        self.fault_fired = False   # in this activation
         self._report: ReportIssue | None = None
 
     def potential(self) -> float:
+        self._potential += self.drift
         return self._potential
 
     def start(self, report_issue: ReportIssue) -> None:
         self._report = report_issue
         self.step_index = 0
         self.waiting = False
+        if self.faults_fired < self.fault_times:
+            self.fault_fired = False
 
     def step(self) -> Status:
         if self.waiting:
             return Status.RUNNING
         if self.fault and not self.fault_fired and self.step_index >= self.fault_step:
             self.fault_fired = True
+            self.faults_fired += 1
             pauses = self.fault not in MINOR_ISSUES
             self.waiting = pauses
             self._report(Issue(self.fault, self.object_name, self.step_index, pauses))

@@ -85,27 +85,41 @@ def test_collab_finish_on_a_minor_issue_does_not_pause():
 
 
 def test_robot_retry_restores_the_state_at_activation_and_runs_again():
-    root = Then("t", [leaf("a", fault="missed"), leaf("b")])
+    """Checked against what the test itself saw at activation, not against the copy the restore uses:
+    a drifting potential shows a restore that forgets ``activation_potential``, and the behaviour's own
+    state shows a retry that never called ``behavior.reset()``."""
+    a = Leaf("a", FakeBehavior("a", 1.0, "missed", drift=0.01), "PickAndPlace", "a")
+    root = Then("t", [a, leaf("b")])
     bus = InProcessBus()
     tree = TaskTree(root, bus)
     FakeDialogue(bus, {"a": "robot_retry"})
-    restored = []
-    bus.subscribe("a/state", lambda t, p: p["event"] == "reset" and restored.append(
-        (tree.leaves["a"].state(), tree.leaves["a"].state_at_activation, tree.locks.holder("right_arm"))))
+    fresh = vars(FakeBehavior("a", 1.0, "missed"))
+    at_start, at_reset = [], []
+    others = lambda: {n.name: (n.active, n.done) for n in root.walk() if n is not a}  # noqa: E731
+    bus.subscribe("a/state", lambda t, p: p["event"] == "started" and at_start.append(
+        ((a.activation_level, a.activation_potential, False, False), others())))
+    bus.subscribe("a/state", lambda t, p: p["event"] == "reset" and at_reset.append(
+        (tuple(vars(a.state()).values()), others(), a.paused, dict(a.open_issues), tree.locks.holder("right_arm"),
+         {k: vars(a.behavior)[k] for k in ("step_index", "waiting")})))
     assert tree.run(2000)
-    (after, saved, holder), = restored
-    assert after == saved and not after.active and not after.done
-    assert holder is None
-    assert tree.done_order == ["a", "b"]
+    (after, others_after, paused, open_issues, holder, behaviour), = at_reset
+    before, others_before = at_start[0]
+    assert after == before and others_after == others_before
+    assert not paused and open_issues == {} and holder is None
+    assert behaviour == {k: fresh[k] for k in ("step_index", "waiting")}, "the behaviour was not reset"
+    assert tree.done_order == ["a", "b"] and a.attempts == 2
 
 
 def test_pause_holds_the_arm_and_freezes_the_tree():
-    root = And("x", [leaf("a", 2.0, fault="dropped"), leaf("b", 1.0)])
+    # the potentials drift as parts moved by a human would: a tree that kept spreading would show it
+    root = And("x", [leaf("a", 2.0, fault="dropped"), Leaf("b", FakeBehavior("b", 1.0, drift=0.001), "PickAndPlace", "b")])
+    root.children[0].behavior.drift = 0.002
     bus = InProcessBus()
     tree = TaskTree(root, bus)  # no dialogue: the fault is never answered
     for _ in range(50):
         tree.tick()
     a, b = tree.leaves["a"], tree.leaves["b"]
+    assert a.paused
     frozen = {n.name: n.state() for n in root.walk()}
     for _ in range(5000):  # long pause: 250 simulated seconds
         tree.tick()
@@ -151,16 +165,8 @@ def test_checker_catches_then_order_or_and_arm_violations():
     assert check_run(spec, [E("a", "started"), E("a", "done")], True)  # claims done but is not
 
 
-class AlwaysFaulty(FakeBehavior):
-    """Raises its fault on every activation, not only the first."""
-
-    def start(self, report_issue):
-        super().start(report_issue)
-        self.fault_fired = False
-
-
 def test_retries_are_bounded_and_an_or_takes_its_other_branch():
-    stubborn = Leaf("a", AlwaysFaulty("a", 5.0, "unreachable"), "PickAndPlace", "a")
+    stubborn = Leaf("a", FakeBehavior("a", 5.0, "unreachable", fault_times=99), "PickAndPlace", "a")
     root = Or("o", [stubborn, leaf("b", 1.0)])
     tree, bus, done, violations = run(root, {"a": "robot_retry"})
     assert done and violations == [] and tree.done_order == ["b"]
@@ -169,7 +175,7 @@ def test_retries_are_bounded_and_an_or_takes_its_other_branch():
 
 
 def test_a_then_whose_leaf_gives_up_is_stuck_not_hung():
-    root = Then("t", [Leaf("a", AlwaysFaulty("a", 1.0, "missed"), "PickAndPlace", "a"), leaf("b")])
+    root = Then("t", [Leaf("a", FakeBehavior("a", 1.0, "missed", fault_times=99), "PickAndPlace", "a"), leaf("b")])
     tree, bus, done, violations = run(root, {"a": "robot_retry"})
     assert not done and tree.stuck and violations == []
     assert tree.cycles < 2000 and not tree.leaves["b"].active
@@ -212,8 +218,8 @@ def test_a_minor_issues_answer_does_not_release_a_pausing_fault():
 def test_finishing_a_failed_motion_restarts_the_leaf_instead_of_looping():
     class FailsOnce(FakeBehavior):
         def step(self):
-            if not self.fault_fired:
-                self.fault_fired = True
+            if not getattr(self, "failed", False):
+                self.failed = True
                 return Status.FAILURE
             return super().step()
 

@@ -1,9 +1,17 @@
-"""Property tests: random trees, potentials, faults and resolutions.
+"""Property tests: random trees, drifting potentials, faults that repeat, and resolutions.
 
-Always: the task completes, the independent checker finds no violation, a
-retry restores exactly the pre-activation state, and while a fault is
-being discussed nothing in the tree changes.
+Always: the task completes, or it is stuck because a leaf it needs gave up
+after its bounded retries; the independent checker finds no violation; a
+retry restores exactly the pre-activation state of the leaf and a fresh
+behaviour; and while a fault is being discussed nothing in the tree
+changes, although the potentials keep drifting underneath.
+
+CI runs a fixed set of examples (derandomized); ``python -m benchmarks
+tree_faults`` runs many more, with a random seed, through the same test.
 """
+
+import os
+from collections import Counter
 
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -16,6 +24,9 @@ from architecture.messages import COLLAB_FINISH, DIALOGUE_TOPIC, RESOLUTIONS, Is
 from architecture.tree import TaskTree
 
 MAX_LEAVES = 50
+EXAMPLES = int(os.environ.get("HRC_PROPERTY_EXAMPLES", "60"))
+#: how the examples ended, for the benchmark: completed / stuck, and how many leaves gave up
+OUTCOMES: Counter = Counter()
 
 
 @st.composite
@@ -51,20 +62,24 @@ class DelayedFakeDialogue:
                 self.waiting.remove(entry)
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=EXAMPLES, deadline=None, derandomize="HRC_PROPERTY_EXAMPLES" not in os.environ,
+          suppress_health_check=[HealthCheck.too_slow], database=None)
 @given(data=st.data())
 def test_random_trees_with_random_faults_always_complete_cleanly(data):
     root_spec = data.draw(tree_specs())
     leaves = root_spec.leaves()
     potentials = {l.name: data.draw(st.floats(0.0, 10.0)) for l in leaves}
+    drifts = {l.name: data.draw(st.sampled_from([0.0, 0.0, 0.001, -0.002, 0.01])) for l in leaves}
     faulty = data.draw(st.lists(st.sampled_from([l.name for l in leaves]), unique=True, max_size=len(leaves)))
     faults = {name: data.draw(st.sampled_from(sorted(FAULT_STEPS))) for name in faulty}
     fault_steps = {name: data.draw(st.integers(0, 7)) for name in faulty}
+    fault_times = {name: data.draw(st.integers(1, 6)) for name in faulty}   # more than max_attempts: gives up
     resolutions = {name: data.draw(st.sampled_from(RESOLUTIONS)) for name in faulty}
     delay = data.draw(st.integers(1, 30))
 
     def fake(obj):
-        return FakeBehavior(obj, potentials[obj], faults.get(obj), fault_step=fault_steps.get(obj))
+        return FakeBehavior(obj, potentials[obj], faults.get(obj), fault_step=fault_steps.get(obj),
+                            fault_times=fault_times.get(obj, 1), drift=drifts[obj])
 
     bus = InProcessBus()
     tree = TaskTree(build_tree(TreeSpec("random", root_spec), {"PickAndPlace": fake}), bus)
@@ -72,12 +87,20 @@ def test_random_trees_with_random_faults_always_complete_cleanly(data):
     nodes = list(tree.root.walk())
     resolutions_sent = []
     bus.subscribe("*/resolution", lambda t, p: resolutions_sent.append(p))
-    retry_checks = []
-    bus.subscribe("*/state", lambda t, p: p["event"] == "reset" and retry_checks.append(
-        tree.leaves[p["node"]].state() == tree.leaves[p["node"]].state_at_activation))
+    at_start, retry_checks = {}, []
+    bus.subscribe("*/state", lambda t, p: p["event"] == "started" and at_start.__setitem__(
+        p["node"], (tree.leaves[p["node"]].activation_level, tree.leaves[p["node"]].activation_potential)))
+
+    def check_retry(name):
+        leaf = tree.leaves[name]
+        retry_checks.append((name, leaf.state() == type(leaf.state())(*at_start[name], False, False)
+                             and not leaf.paused and not leaf.open_issues and leaf.behavior.step_index == 0
+                             and not leaf.behavior.waiting and tree.locks.holder("right_arm") is None))
+
+    bus.subscribe("*/state", lambda t, p: p["event"] == "reset" and check_retry(p["node"]))
 
     for _ in range(20_000):
-        if tree.done:
+        if tree.done or tree.stuck:
             break
         before = [n.state() for n in nodes] if tree.paused else None
         answered = len(resolutions_sent)
@@ -86,7 +109,14 @@ def test_random_trees_with_random_faults_always_complete_cleanly(data):
         if before is not None and len(resolutions_sent) == answered:
             assert [n.state() for n in nodes] == before, "the tree changed while paused"
 
-    assert tree.done, "the task did not complete"
-    assert check_run(root_spec, events_from_messages(bus.messages), claimed_done=True) == []
-    assert all(retry_checks)
+    gave_up = [leaf for leaf in tree.leaves.values() if leaf.given_up]
+    assert tree.done or (tree.stuck and gave_up), "the task neither completed nor got stuck on a leaf that gave up"
+    assert check_run(root_spec, events_from_messages(bus.messages), claimed_done=tree.done) == []
+    assert all(ok for _, ok in retry_checks), [name for name, ok in retry_checks if not ok]
+    assert all(leaf.attempts <= tree.max_attempts for leaf in tree.leaves.values()), "retries are not bounded"
+    assert all(fault_times.get(leaf.name, 1) >= tree.max_attempts and resolutions[leaf.name] == "robot_retry"
+               for leaf in gave_up), "a leaf gave up that had attempts left"
     assert set(tree.done_order) <= {l.name for l in leaves}
+    OUTCOMES["completed" if tree.done else "stuck"] += 1
+    OUTCOMES["leaves gave up"] += len(gave_up)
+    OUTCOMES["retries"] += len(retry_checks)
