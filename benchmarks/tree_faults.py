@@ -12,6 +12,7 @@ broken invariant fails with the example hypothesis shrank it to.
 import argparse
 import importlib.util
 import os
+import sys
 import time
 from pathlib import Path
 
@@ -38,4 +39,4 @@ def main(argv: list[str] | None = None) -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])
