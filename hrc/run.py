@@ -258,7 +258,8 @@ class _Parts:
             for leaf in self.tree.running:
                 self.progress.step(leaf.name, getattr(leaf.behavior, "step_index", 0))
                 self.script.observe(leaf.behavior)
-        while self.talk.held and self.clock.now < self.scenario.max_sim_s:  # the last words of a dialogue
+        # the last words of a dialogue, and the human's last move (a part placed on human_finish) before the world is judged
+        while (self.talk.held or self.human.busy()) and self.clock.now < self.scenario.max_sim_s:
             self.clock.advance(self.scenario.cycle_s)
             self.talk.release()
             self.bus.spin()
@@ -310,6 +311,7 @@ class _Parts:
             "outcome": self.outcome(completed, given_up),
             "faults": faults,
             "placed": placed,
+            "part_positions": {name: [round(float(v), 3) for v in self.world.part_pose(name)[0]] for name in self.world.parts},
             "order": list(self.tree.done_order),
             "given_up": given_up,
             "completed": completed,
