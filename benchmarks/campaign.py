@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import time
 from pathlib import Path
 
@@ -23,10 +24,15 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv if argv is not None else [])
     out = Path(args.out or f"campaigns/bench-{time.strftime('%Y%m%d-%H%M%S')}")
     progress = (lambda line: None) if args.json else (lambda line: print(line, flush=True))
+    signal.signal(signal.SIGTERM, _interrupt)  # 'as many runs as time allows': stop it, and the finished runs count
     result = Campaign(args.runs, args.seed, out, jobs=args.jobs, progress=progress).run()
     if not args.json:
         print(format_table(result))
-    goal_met = (result["totals"]["constraint_violations"] == 0 and not result["failing"])
-    print(json.dumps({"runs": args.runs, "seed": args.seed, "jobs": args.jobs, "wall_s": result["wall_s"],
+    goal_met = not result["interrupted"] and (result["totals"]["constraint_violations"] == 0 and not result["failing"])
+    print(json.dumps({"runs": result["totals"]["runs"], "planned_runs": args.runs, "seed": args.seed, "jobs": args.jobs, "wall_s": result["wall_s"],
                       "totals": result["totals"], "failing": result["failing"], "goal_met": goal_met,
                       "chart": result["chart"]}))
+
+
+def _interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt

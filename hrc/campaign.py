@@ -80,39 +80,62 @@ class Campaign:
         self.wall_bound_s = wall_bound_s
         self.progress = progress or (lambda line: None)
         self.records: list[RunRecord] = []
+        self._playing: set[subprocess.Popen] = set()
+        self._stopping = False
 
     def run(self) -> dict:
+        """Every run, or those finished when interrupted (Ctrl-C / SIGTERM): the runs still going are killed
+        and left out, and the result says ``interrupted``."""
         (self.out / "scenarios").mkdir(parents=True, exist_ok=True)
         (self.out / "reports").mkdir(exist_ok=True)
         self.progress(f"campaign: {self.runs} runs, seed {self.seed}, {self.jobs} at a time, "
                       f"wall bound {self.wall_bound_s:.0f} s per run, in {self.out}")
         started = time.perf_counter()
-        with ThreadPoolExecutor(max_workers=self.jobs) as pool:
+        pool = ThreadPoolExecutor(max_workers=self.jobs)
+        interrupted = False
+        try:
             futures = [pool.submit(self._one, index) for index in range(self.runs)]
-            for done, future in enumerate(as_completed(futures), 1):
+            for future in as_completed(futures):
                 record = future.result()
+                if record is None:
+                    continue
                 self.records.append(record)
-                self.progress(_progress_line(record, done, self.runs))
+                with (self.out / "runs.jsonl").open("a") as log:
+                    log.write(json.dumps(record.to_json()) + "\n")
+                self.progress(_progress_line(record, len(self.records), self.runs))
+        except KeyboardInterrupt:
+            interrupted = True
+            self._stopping = True
+            for process in list(self._playing):
+                _kill_group(process)
+            self.progress(f"campaign: interrupted; {len(self.records)} of {self.runs} runs finished, the rest left out")
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
         self.records.sort(key=lambda r: r.index)
         result = tally(self.records)
-        result["seed"], result["wall_s"] = self.seed, round(time.perf_counter() - started, 1)
+        result.update(seed=self.seed, planned_runs=self.runs, interrupted=interrupted,
+                      wall_s=round(time.perf_counter() - started, 1))
         result["failing"] = [r.scenario for r in self.records if r.failing]
         (self.out / "campaign.json").write_text(json.dumps(result, indent=2))
         (self.out / "failing.txt").write_text("".join(f"hrc run {path}\n" for path in result["failing"]))
         from .campaign_chart import draw_outcomes
 
         draw_outcomes(result["by_fault"], self.out / "campaign.png",
-                      title=f"hrc campaign --runs {self.runs} --seed {self.seed}: outcomes by fault type")
+                      title=f"hrc campaign --runs {len(self.records)} --seed {self.seed}: outcomes by fault type")
         result["chart"] = str(self.out / "campaign.png")
         return result
 
-    def _one(self, index: int) -> RunRecord:
+    def _one(self, index: int) -> RunRecord | None:
+        if self._stopping:
+            return None
         path, draw = draw_scenario(self.seed, index, self.out / "scenarios")
         record = RunRecord(index, str(path), draw.fault_types or ["none"], draw.faults)
         report = self.out / "reports" / path.stem
         record.report = str(report)
         started = time.perf_counter()
-        code, out, err = _play(path, report, self.wall_bound_s)
+        code, out, err = self._play(path, report)
+        if self._stopping:
+            return None
         record.wall_s = round(time.perf_counter() - started, 1)
         if code is None:
             record.outcome, record.reason = HANG, f"still running after {self.wall_bound_s:.0f} s wall; killed"
@@ -126,19 +149,29 @@ class Campaign:
         judge(record, summary, draw)
         return record
 
+    def _play(self, scenario: Path, report: Path) -> tuple[int | None, str, str]:
+        """``hrc run SCENARIO --json`` in its own process group; exit code None if it outlived the wall bound."""
+        command = [sys.executable, "-m", "hrc.cli", "run", str(scenario), "--json", "--out", str(report)]
+        process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                   start_new_session=True)
+        self._playing.add(process)
+        try:
+            out, err = process.communicate(timeout=self.wall_bound_s)
+            return process.returncode, out, err
+        except subprocess.TimeoutExpired:
+            _kill_group(process)
+            out, err = process.communicate(timeout=30)
+            return None, out, err
+        finally:
+            self._playing.discard(process)
 
-def _play(scenario: Path, report: Path, bound_s: float) -> tuple[int | None, str, str]:
-    """``hrc run SCENARIO --json`` in its own process group; exit code None if it outlived ``bound_s``."""
-    command = [sys.executable, "-m", "hrc.cli", "run", str(scenario), "--json", "--out", str(report)]
-    process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               start_new_session=True)
+
+def _kill_group(process: subprocess.Popen) -> None:
+    """The run and its decoder workers."""
     try:
-        out, err = process.communicate(timeout=bound_s)
-        return process.returncode, out, err
-    except subprocess.TimeoutExpired:
-        os.killpg(process.pid, signal.SIGKILL)  # the run and its decoder workers
-        out, err = process.communicate(timeout=30)
-        return None, out, err
+        os.killpg(process.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
 
 
 def judge(record: RunRecord, summary: dict, draw: Draw) -> None:

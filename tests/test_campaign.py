@@ -125,3 +125,15 @@ def test_a_short_fixed_seed_campaign_through_the_real_stack(tmp_path, capsys):
     recorded = json.loads((Path(first["report"]) / "summary.json").read_text())
     assert again["faults"] == recorded["faults"] and again["order"] == recorded["order"]
     assert again["sim_s"] == recorded["sim_s"] and again["part_positions"] == recorded["part_positions"]
+
+
+def test_an_interrupted_campaign_tallies_the_runs_that_finished(tmp_path):
+    def stop_after_the_first_run(line):
+        if line.startswith("[  1/"):
+            raise KeyboardInterrupt
+
+    campaign = Campaign(2, seed=3, out=tmp_path / "c", jobs=2, wall_bound_s=3.0, progress=stop_after_the_first_run)
+    result = campaign.run()
+    assert result["interrupted"] is True and result["planned_runs"] == 2
+    assert result["totals"]["runs"] == 1 and len((tmp_path / "c" / "runs.jsonl").read_text().splitlines()) == 1
+    assert (tmp_path / "c" / "campaign.png").is_file()
