@@ -8,28 +8,25 @@ endpointer and recogniser (``ReplayListener``), never a text shortcut.
 
 from __future__ import annotations
 
-import subprocess
 from pathlib import Path
 
 from architecture.errors import InputError
 from architecture.messages import DIALOGUE_TOPIC
 from dialogue.answers import NO_SPEECH, Answer
 from speech.listener import ReplayListener
+from speech.tts import PromptFailed, render_wav
 
 from .scenario import FaultAnswers, SpokenAnswer
 
 
 def synthesise(answer: SpokenAnswer, out: Path) -> Path:
-    """Speak a text answer into a WAV with espeak-ng (the human's voice)."""
+    """Speak a text answer into a WAV with espeak-ng (the human's voice), within the renderer's time bound."""
     out.parent.mkdir(parents=True, exist_ok=True)
-    command = ["espeak-ng", "-v", answer.voice, "-s", str(answer.rate), "-w", str(out), answer.text]
     try:
-        result = subprocess.run(command, capture_output=True, text=True, timeout=30)
-    except FileNotFoundError:
-        raise InputError("espeak-ng is not installed; run 'make install' (it installs espeak-ng)") from None
-    if result.returncode != 0 or not out.is_file():
-        raise InputError(f"espeak-ng could not speak {answer.text!r} with voice {answer.voice!r}; "
-                         f"list voices with 'espeak-ng --voices'")
+        render_wav(answer.text, out, answer.voice, answer.rate)
+    except PromptFailed as err:
+        raise InputError(f"could not speak {answer.text!r} with voice {answer.voice!r} ({err}); "
+                         f"list voices with 'espeak-ng --voices'") from None
     return out
 
 
