@@ -22,11 +22,13 @@ from typing import Callable, Iterable
 
 from .errors import InputError
 from .nodes import And, Leaf, Node, Or, Then
+from .validation import unknown_field
 from .yaml_lines import fields, line_of, load_yaml_with_lines
 
 GOAL_TYPES = {"THEN": Then, "AND": And, "OR": Or}
 LEAF_TYPE = "leaf"
 NODE_FIELDS = {"type", "name", "children", "behavior", "object"}
+TOP_FIELDS = {"name", "description", "root"}
 
 BehaviorFactory = Callable[[str], object]
 
@@ -71,6 +73,9 @@ def load_tree_spec(path: str | Path, behaviors: Iterable[str] = ("PickAndPlace",
 def parse_tree_spec(data: object, path: Path, behaviors: set[str], objects: set[str] | None = None) -> TreeSpec:
     if not isinstance(data, dict) or "root" not in data:
         raise TreeError(f"{path}: a tree file is a mapping with a 'root' node (and an optional 'name'); see data/trees/eket.yaml")
+    unknown = unknown_field(fields(data), TOP_FIELDS)
+    if unknown is not None:
+        raise TreeError(f"{path}: unknown top-level field {unknown!r}; allowed: {', '.join(sorted(TOP_FIELDS))}")
     parser = _SpecParser(path, behaviors, objects)
     root = parser.node(data["root"], where="root")
     return TreeSpec(name=str(data.get("name", path.stem)), root=root, path=path)
@@ -97,9 +102,9 @@ class _SpecParser:
             raise self.fail(line, where, "missing 'name'; give every node a unique name")
         if not isinstance(name, str):
             raise self.fail(line, where, f"'name' must be a string, not {name!r}")
-        unknown = set(values) - NODE_FIELDS
-        if unknown:
-            raise self.fail(line, name, f"unknown field {sorted(unknown)[0]!r}; allowed: {', '.join(sorted(NODE_FIELDS))}")
+        unknown = unknown_field(values, NODE_FIELDS)
+        if unknown is not None:
+            raise self.fail(line, name, f"unknown field {unknown!r}; allowed: {', '.join(sorted(NODE_FIELDS))}")
         if name in self.seen:
             raise self.fail(line, name, f"duplicate name (first used on line {self.seen[name]}); names must be unique")
         self.seen[name] = line

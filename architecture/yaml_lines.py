@@ -1,10 +1,23 @@
-"""YAML loading that remembers on which line each mapping started.
+"""The one way the project reads a YAML file a user may have written.
 
-Validation errors name the line, so a user can go straight to it.
+PyYAML's SafeLoader is safe against code, not against size or shape: an
+alias bomb ("billion laughs") expands a 1 kB file into gigabytes, a few
+hundred nested brackets overflow Python's stack, and a key given twice
+silently keeps the last value.  Every loader here (tree, scenario, scene,
+faults, dialogue) goes through :func:`parse_yaml`, which refuses all of
+that with one line naming the file and the line:
+
+- aliases (``*name``) are not allowed at all (no shipped file needs one);
+- nesting deeper than :data:`MAX_DEPTH` and files over :data:`MAX_BYTES`;
+- a mapping key given twice, or a key that is a list or mapping.
+
+Each mapping may also remember the line it started on (``lines=True``),
+so validation errors can name the line.
 """
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import yaml
@@ -12,37 +25,116 @@ import yaml
 from .errors import InputError
 
 LINE_KEY = "__line__"
+MAX_DEPTH = 64
+MAX_BYTES = 1_000_000
 
 
-class _LineLoader(yaml.SafeLoader):
+class _SafeLoader(yaml.SafeLoader):
+    """SafeLoader without aliases, with a depth bound, unique hashable keys and optional line marks."""
+
+    keep_lines = False
+
+    def __init__(self, stream) -> None:
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            raise yaml.composer.ComposerError(None, None, f"alias *{event.anchor} is not allowed; write the value out",
+                                              event.start_mark)
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise yaml.composer.ComposerError(None, None, f"nested deeper than {MAX_DEPTH} levels",
+                                                  self.peek_event().start_mark)
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
     def construct_mapping(self, node, deep=False):
-        mapping = super().construct_mapping(node, deep=deep)
-        mapping[LINE_KEY] = node.start_mark.line + 1
+        if not isinstance(node, yaml.MappingNode):
+            return super().construct_mapping(node, deep=deep)
+        self.flatten_mapping(node)
+        mapping = {}
+        for key_node, value_node in node.value:
+            key = self.construct_object(key_node, deep=True)
+            try:
+                hash(key)
+            except TypeError:
+                raise yaml.constructor.ConstructorError(None, None, "a key must be a plain word or number, not a list or mapping",
+                                                        key_node.start_mark) from None
+            if key in mapping or (self.keep_lines and key == LINE_KEY):
+                raise yaml.constructor.ConstructorError(None, None, f"key {key!r} is given twice; keep one",
+                                                        key_node.start_mark)
+            mapping[key] = self.construct_object(value_node, deep=deep)
+        if self.keep_lines:
+            mapping[LINE_KEY] = node.start_mark.line + 1
         return mapping
+
+
+_SafeLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
+                            lambda loader, node: loader.construct_mapping(node, deep=True))
+
+
+class _LineLoader(_SafeLoader):
+    keep_lines = True
+
+
+class _WordLoader(_SafeLoader):
+    """Without the YAML 1.1 booleans yes/no/on/off, so ``trigger: yes`` stays a word."""
+
+
+_WordLoader.yaml_implicit_resolvers = {
+    first: [(tag, regexp) for tag, regexp in resolvers if tag != "tag:yaml.org,2002:bool"]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+_WordLoader.add_implicit_resolver("tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF"))
+
+
+def parse_yaml(text: str, source: str, error: type[InputError] = InputError, lines: bool = False,
+               yes_no_words: bool = False) -> object:
+    """``text`` as YAML, or ``error`` with one line naming ``source`` (and the line) and what to do."""
+    if len(text) > MAX_BYTES:
+        raise error(f"{source}: {len(text)} characters; a file here is at most {MAX_BYTES} (is it the right file?)")
+    loader = _WordLoader if yes_no_words else _LineLoader if lines else _SafeLoader
+    try:
+        return yaml.load(text, Loader=loader)
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None) or getattr(err, "context_mark", None)
+        where = f":{mark.line + 1}" if mark else ""
+        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
+        if isinstance(err, (yaml.constructor.ConstructorError, yaml.composer.ComposerError)):
+            raise error(f"{source}{where}: {problem}") from None
+        raise error(f"{source}{where}: YAML syntax error: {problem}; fix the YAML") from None
+    except RecursionError:  # a bound above should make this unreachable; never a traceback all the same
+        raise error(f"{source}: nested too deeply; flatten the YAML") from None
+
+
+def read_text(path: str | Path, what: str = "file", error: type[InputError] = InputError) -> str:
+    """The file as UTF-8 text, or ``error`` naming the file and what to do."""
+    path = Path(path)
+    try:
+        if path.is_file() and path.stat().st_size > 4 * MAX_BYTES:
+            raise error(f"{path}: {path.stat().st_size} bytes; a {what} is at most {MAX_BYTES} (is it the right file?)")
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise error(f"{path}: no such {what}; check the path") from None
+    except IsADirectoryError:
+        raise error(f"{path}: is a folder; give the path of a {what}") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise error(f"{path}: cannot read this {what} ({err.__class__.__name__}); give a readable YAML file") from None
+
+
+def read_yaml(path: str | Path, what: str = "file", error: type[InputError] = InputError, lines: bool = False,
+              yes_no_words: bool = False) -> object:
+    """The file's YAML through :func:`parse_yaml`."""
+    return parse_yaml(read_text(path, what, error), str(path), error, lines=lines, yes_no_words=yes_no_words)
 
 
 def load_yaml_with_lines(path: str | Path, what: str = "file", error: type[InputError] = InputError) -> object:
     """The file's YAML, each mapping carrying the line it started on."""
-    return read_yaml(path, what, error, loader=_LineLoader)
-
-
-def read_yaml(path: str | Path, what: str = "file", error: type[InputError] = InputError,
-              loader: type[yaml.SafeLoader] = yaml.SafeLoader) -> object:
-    """The file's YAML, or ``error`` with one line naming the file (and line) and what to do."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise error(f"{path}: no such {what}; check the path") from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise error(f"{path}: cannot read this {what} ({err.__class__.__name__}); give a readable YAML file") from None
-    try:
-        return yaml.load(text, Loader=loader)
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f":{mark.line + 1}" if mark else ""
-        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
-        raise error(f"{path}{where}: YAML syntax error: {problem}; fix the YAML") from None
+    return read_yaml(path, what, error, lines=True)
 
 
 def line_of(mapping: object) -> int | None:

@@ -15,10 +15,10 @@ import string
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
-
 from architecture.errors import InputError
 from architecture.messages import RESOLUTIONS
+from architecture.validation import number_problem
+from architecture.yaml_lines import parse_yaml, read_text
 from dialogue.answers import NO, NO_SPEECH, NOT_UNDERSTOOD, YES
 
 #: the answer triggers a question state listens for
@@ -40,6 +40,9 @@ CALLBACKS = ACTION_CALLBACKS + CONDITION_CALLBACKS
 
 DEFAULT_MAX_TURNS = 12
 DEFAULT_MAX_TRIES = 3
+#: documented ranges: a dialogue longer than this is a config mistake, not a conversation
+MAX_TURNS_RANGE = (1, 100)
+MAX_TRIES_RANGE = (1, 10)
 DEFAULT_REPROMPTS = {
     NOT_UNDERSTOOD: "Sorry, I did not understand. {question} Please answer yes or no.",
     NO_SPEECH: "I did not hear an answer. {question} Please answer yes or no.",
@@ -53,33 +56,6 @@ _RETRY_FIELDS = ("max_tries", "fallback") + RETRY_TRIGGERS
 
 class DialogueConfigError(InputError):
     """A dialogue config that cannot be used; the message says where and what to do."""
-
-
-class _AnswerWordLoader(yaml.SafeLoader):
-    """YAML without the 1.1 booleans yes/no/on/off, so `trigger: yes` stays a word."""
-
-
-_AnswerWordLoader.yaml_implicit_resolvers = {
-    first: [(tag, regexp) for tag, regexp in resolvers if tag != "tag:yaml.org,2002:bool"]
-    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
-}
-_AnswerWordLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")
-)
-
-
-def _mapping_without_duplicates(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict:
-    """A key given twice (two states of one name) is a mistake, not 'the last one wins'."""
-    seen = set()
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node)
-        if key in seen:
-            raise yaml.constructor.ConstructorError(None, None, f"{key!r} is given twice", key_node.start_mark)
-        seen.add(key)
-    return loader.construct_mapping(node)
-
-
-_AnswerWordLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping_without_duplicates)
 
 
 @dataclass(frozen=True)
@@ -143,14 +119,7 @@ class DialogueConfig:
 
 def load_config(path: str | Path) -> DialogueConfig:
     """Read and validate one dialogue file; raise DialogueConfigError on any fault."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise DialogueConfigError(f"{path}: no such dialogue file; give the path of a .yaml dialogue config") from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise DialogueConfigError(f"{path}: cannot read it ({err}); give a readable UTF-8 YAML file") from None
-    return parse_config(text, str(path))
+    return parse_config(read_text(path, "dialogue file", DialogueConfigError), str(path))
 
 
 def parse_config(text: str, path: str = "<dialogue>") -> DialogueConfig:
@@ -158,16 +127,7 @@ def parse_config(text: str, path: str = "<dialogue>") -> DialogueConfig:
 
 
 def _parse_yaml(text: str, path: str) -> dict:
-    try:
-        data = yaml.load(text, Loader=_AnswerWordLoader)
-    except yaml.MarkedYAMLError as err:
-        mark = err.problem_mark or err.context_mark
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-        if isinstance(err, yaml.constructor.ConstructorError):
-            raise DialogueConfigError(f"{path}: {where}{err.problem}; keep one") from None
-        raise DialogueConfigError(f"{path}: {where}YAML syntax error: {err.problem}; fix the YAML there") from None
-    except yaml.YAMLError as err:
-        raise DialogueConfigError(f"{path}: YAML error: {err}; fix the YAML") from None
+    data = parse_yaml(text, path, DialogueConfigError, yes_no_words=True)
     if not isinstance(data, dict):
         raise DialogueConfigError(f"{path}: a dialogue config must be a YAML mapping with fields {', '.join(_TOP_FIELDS)}")
     return data
@@ -197,7 +157,7 @@ class _Validator:
             transitions=transitions,
             retry=retry,
             description=str(data.get("description", "")).strip(),
-            max_turns=self._positive_int(data.get("max_turns", DEFAULT_MAX_TURNS), "field 'max_turns'"),
+            max_turns=self._whole(data.get("max_turns", DEFAULT_MAX_TURNS), "field 'max_turns'", MAX_TURNS_RANGE),
         )
         self._check_shape(config)
         self._check_reachable(config)
@@ -215,9 +175,10 @@ class _Validator:
             self.fail(where, f"{value!r} is not a lower-case name (letters, digits, _); {hint}")
         return value
 
-    def _positive_int(self, value, where: str) -> int:
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            self.fail(where, f"{value!r} is not a whole number >= 1; give one")
+    def _whole(self, value, where: str, bounds: tuple[int, int]) -> int:
+        problem = number_problem(value, *bounds, whole=True)
+        if problem:
+            self.fail(where, problem)
         return value
 
     def _state_ref(self, value, states: dict, where: str) -> str:
@@ -297,7 +258,7 @@ class _Validator:
             for trigger in RETRY_TRIGGERS
         }
         return RetryPolicy(
-            max_tries=self._positive_int(raw.get("max_tries", DEFAULT_MAX_TRIES), "retry max_tries"),
+            max_tries=self._whole(raw.get("max_tries", DEFAULT_MAX_TRIES), "retry max_tries", MAX_TRIES_RANGE),
             fallback=self._state_ref(raw.get("fallback"), states, "retry fallback"),
             prompts=prompts,
         )

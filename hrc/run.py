@@ -192,6 +192,7 @@ class _Parts:
         self.report = report
         self.closers = []
         self.microphone = None
+        self.out_of_wall_time = False
         try:
             self._build(scenario, options, report)
         except BaseException:
@@ -252,7 +253,11 @@ class _Parts:
         return ScriptedAnswers(self.bus, self.scenario.answers, self.recognizer, self.report.file("audio/answers"))
 
     def loop(self) -> bool:
+        deadline = time.perf_counter() + self.scenario.max_wall_s
         while not self.tree.done and not self.tree.stuck and self.clock.now < self.scenario.max_sim_s:
+            if time.perf_counter() > deadline:
+                self.out_of_wall_time = True
+                break
             self.talk.release()
             self.tree.tick()
             for leaf in self.tree.running:
@@ -331,6 +336,8 @@ class _Parts:
             return f"failed: {len(self.manager.failures)} dialogue(s) broke; first {self.manager.failures[0]}"
         if completed:
             return "completed"
+        if self.out_of_wall_time:
+            return f"stopped: not done after {self.scenario.max_wall_s:g} wall-clock seconds (max_wall_s)"
         if self.tree.stuck:
             return f"stopped: gave up on {', '.join(given_up)} after {self.tree.max_attempts} attempts each; nothing else may run"
         return f"stopped: not done after {self.scenario.max_sim_s:.0f} simulated seconds (max_sim_s)"

@@ -18,20 +18,29 @@ and what the human answers.  Validated with errors naming file and field.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from architecture.errors import InputError
 from architecture.messages import RESOLUTIONS
+from architecture.validation import Checker
 from architecture.yaml_lines import fields, line_of, load_yaml_with_lines
 from speech.audio_source import read_wav
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = REPO / "data" / "scenarios"
 DEFAULT_SCENARIO = SCENARIOS / "paper.yaml"
-TOP_FIELDS = {"name", "description", "tree", "scene", "robot_voice", "robot_rate", "cycle_s", "max_sim_s",
+TOP_FIELDS = {"name", "description", "tree", "scene", "robot_voice", "robot_rate", "cycle_s", "max_sim_s", "max_wall_s",
               "human", "answers", "expect", "dialogues", "needs_human"}
+#: the documented range of every number in a scenario file: (low, high, whole number)
+RANGES = {
+    "cycle_s": (0.01, 0.1, False),      # the tree's cycle: 10-100 Hz (the paper's 20 Hz is 0.05)
+    "max_sim_s": (1.0, 3600.0, False),  # the simulated time a run may take
+    "max_wall_s": (1.0, 7200.0, False), # the wall-clock time a run may take, whatever happens inside it
+    "robot_rate": (80, 450, True),      # words per minute, espeak-ng's useful range
+    "rate": (80, 450, True),
+    "times": (1, 20, True),             # attempts of one fault these answers cover (a leaf has 4)
+}
 ANSWER_FIELDS = {"object", "issue", "say", "wav", "voice", "rate", "times"}
 EXPECT_FIELDS = {"faults", "placed", "given_up", "not_understood"}
 
@@ -68,6 +77,7 @@ class Scenario:
     robot_rate: int | None = None
     cycle_s: float = 0.05
     max_sim_s: float = 900.0
+    max_wall_s: float = 1800.0
     human: list[dict] = field(default_factory=list)
     answers: list[FaultAnswers] = field(default_factory=list)
     dialogues: Path | None = None
@@ -97,15 +107,12 @@ class _Parser:
         self.path = path
         self.base = path.resolve().parent
 
-    def fail(self, where: str, what: str, line: int | None = None) -> ScenarioError:
-        at = f"{self.path}:{line}" if line else str(self.path)
-        return ScenarioError(f"{at}: {where}: {what}")
+        self.check = Checker(path, ScenarioError)
+        self.fail = self.check.fail
 
     def scenario(self, data: dict) -> Scenario:
         values = fields(data)
-        unknown = set(values) - TOP_FIELDS
-        if unknown:
-            raise self.fail(sorted(unknown)[0], f"unknown field; allowed: {', '.join(sorted(TOP_FIELDS))}")
+        self.check.known_fields(values, TOP_FIELDS)
         if "tree" not in values:
             raise self.fail("tree", "missing; name the task tree file")
         scenario = Scenario(
@@ -118,6 +125,7 @@ class _Parser:
             robot_rate=self.number(values, "robot_rate", int, None),
             cycle_s=self.number(values, "cycle_s", float, 0.05),
             max_sim_s=self.number(values, "max_sim_s", float, 900.0),
+            max_wall_s=self.number(values, "max_wall_s", float, 1800.0),
             human=self.human(values.get("human", [])),
             answers=[fault for i, item in enumerate(self.listed(values, "answers")) for fault in self.fault_answers(item, i)],
             dialogues=self.file(values["dialogues"], "dialogues", folder=True) if values.get("dialogues") else None,
@@ -147,18 +155,11 @@ class _Parser:
         return path
 
     def number(self, values: dict, key: str, kind, default, where: str | None = None, line=None):
+        """A number in its documented range (RANGES); an int where a float is wanted is fine."""
         if key not in values:
             return default
-        value = values[key]
-        try:
-            if isinstance(value, bool):
-                raise TypeError
-            number = kind(value)
-        except (TypeError, ValueError):
-            raise self.fail(where or key, f"{value!r} is not a number", line) from None
-        if not 0 < number < math.inf:
-            raise self.fail(where or key, f"{value!r} must be a positive, finite number", line)
-        return number
+        low, high, whole = RANGES[key]
+        return kind(self.check.number(values[key], where or key, low, high, whole=whole, line=line))
 
     def human(self, rules) -> list[dict]:
         rules = rules or []
@@ -172,16 +173,12 @@ class _Parser:
             raise self.fail(where, "must be a mapping with object, issue and say or wav")
         line = line_of(item)
         values = fields(item)
-        unknown = set(values) - ANSWER_FIELDS
-        if unknown:
-            raise self.fail(f"{where}.{sorted(unknown)[0]}", f"unknown field; allowed: {', '.join(sorted(ANSWER_FIELDS))}", line)
+        self.check.known_fields(values, ANSWER_FIELDS, where, line)
         for key in ("object", "issue"):
             if not isinstance(values.get(key), str):
                 raise self.fail(f"{where}.{key}", "missing; name the fault these answers are for", line)
         voice = str(values.get("voice", "en-us"))
         rate = self.number(values, "rate", int, 150, f"{where}.rate", line)
-        if not 80 <= rate <= 450:
-            raise self.fail(f"{where}.rate", f"{rate} words per minute; give 80-450", line)
         answers: list[SpokenAnswer] = []
         for wav in self.strings(values.get("wav", []), f"{where}.wav", line):
             path = (self.base / wav).resolve()
@@ -196,9 +193,7 @@ class _Parser:
             answers.append(SpokenAnswer(text=text, voice=voice, rate=rate))
         if "wav" in values and "say" in values:
             raise self.fail(where, "give either wav or say, not both", line)
-        times = values.get("times", 1)
-        if not isinstance(times, int) or isinstance(times, bool) or times < 1:
-            raise self.fail(f"{where}.times", f"{times!r}: how many times this fault gets these answers (1 or more)", line)
+        times = self.number(values, "times", int, 1, f"{where}.times", line)
         return [FaultAnswers(values["object"], values["issue"], answers) for _ in range(times)]
 
     def strings(self, value, where: str, line) -> list[str]:
@@ -214,9 +209,7 @@ class _Parser:
         if not isinstance(raw, dict):
             raise self.fail("expect", "must be a mapping (faults, placed, given_up, not_understood)")
         expect = _plain(raw)
-        unknown = set(expect) - EXPECT_FIELDS
-        if unknown:
-            raise self.fail(f"expect.{sorted(unknown)[0]}", f"unknown field; allowed: {', '.join(sorted(EXPECT_FIELDS))}")
+        self.check.known_fields(expect, EXPECT_FIELDS, "expect")
         for item in self.listed(expect, "faults") if "faults" in expect else []:
             if not (isinstance(item, list) and len(item) == 3 and item[2] in RESOLUTIONS):
                 raise self.fail("expect.faults", f"{item!r} is not [object, issue, resolution]")

@@ -32,6 +32,7 @@ import pybullet as pb
 
 from architecture.errors import InputError
 from architecture.messages import DIALOGUE_TOPIC, RESOLUTIONS
+from architecture.validation import number_problem, unknown_field
 
 from .world import DT, TOOL_LINK, World
 
@@ -273,6 +274,8 @@ ACTION_ARGS = {"take_from_gripper": ("xyz",), "move_part": ("xyz",), "put_back":
 REQUIRED_ARGS = {"move_part": ("xyz",)}
 ACTIONS = tuple(ACTION_ARGS)
 EVENTS = ("step", "resolution", "issue")
+WHEN_FIELDS = ("object", "event", "step", "resolution", "issue")
+TIMES_RANGE = (1, 20)  # how often one rule may fire
 
 
 @dataclass
@@ -350,8 +353,11 @@ def _parse_rule(item, index: int, source: str, world: World) -> Rule:
     when = item.get("when")
     if not isinstance(when, dict):
         raise ScriptError(f"{where}.when: missing or not a mapping (object, event, step/resolution/issue)")
+    unknown = unknown_field(when, WHEN_FIELDS)
+    if unknown is not None:
+        raise ScriptError(f"{where}.when.{unknown}: unknown field; allowed: {', '.join(WHEN_FIELDS)}")
     part = when.get("object")
-    if part not in world.parts:
+    if not isinstance(part, str) or part not in world.parts:
         raise ScriptError(f"{where}.when.object: {part!r} is not a part of the scene ({', '.join(world.parts)})")
     event = when.get("event", "step")
     if event not in EVENTS:
@@ -360,10 +366,10 @@ def _parse_rule(item, index: int, source: str, world: World) -> Rule:
     if action not in ACTIONS:
         raise ScriptError(f"{where}.do: {action!r}; expected one of {', '.join(ACTIONS)}")
     times = item.get("times", 1)
-    if isinstance(times, bool) or not isinstance(times, int) or times < 1:
-        raise ScriptError(f"{where}.times: {times!r}; expected a whole number >= 1")
+    if number_problem(times, *TIMES_RANGE, whole=True):
+        raise ScriptError(f"{where}.times: {number_problem(times, *TIMES_RANGE, whole=True)}")
     target = item.get("part", part)
-    if target not in world.parts:
+    if not isinstance(target, str) or target not in world.parts:
         raise ScriptError(f"{where}.part: {target!r} is not a part of the scene ({', '.join(world.parts)})")
     args = {k: v for k, v in item.items() if k not in ("when", "do", "times", "part")}
     for name in args:

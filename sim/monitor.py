@@ -36,6 +36,7 @@ from typing import Callable
 import numpy as np
 
 from architecture.errors import InputError
+from architecture.validation import Checker
 from architecture.yaml_lines import read_yaml
 from architecture.messages import Issue
 from perception.held import GraspWatch, HeldCheck
@@ -112,19 +113,17 @@ def load_faults(path: str | Path | None = None) -> FaultConfig:
 
 
 def _read_config(path: Path, data) -> FaultConfig:
-    def fail(where: str, what: str) -> FaultsFileError:
-        return FaultsFileError(f"{path}: {where}: {what}")
-
+    checker = Checker(path, FaultsFileError)
+    fail = checker.fail
     if not isinstance(data, dict) or not isinstance(data.get("faults"), list) or not data["faults"]:
         raise fail("faults", "expected a list of faults")
+    checker.known_fields(data, ("faults", "needs_human", "forearm_period_s", "confirm_frames", "lost_frames", "drop_ratio"))
     faults = []
     for i, entry in enumerate(data["faults"]):
         where = f"faults[{i}]"
         if not isinstance(entry, dict):
             raise fail(where, "expected a mapping with name, from_step, to_step, check")
-        unknown = set(entry) - {"name", "from_step", "to_step", "check", "pauses", "gripper_closed"}
-        if unknown:
-            raise fail(f"{where}.{sorted(unknown)[0]}", "unknown field")
+        checker.known_fields(entry, ("name", "from_step", "to_step", "check", "pauses", "gripper_closed"), where)
         name = entry.get("name")
         if not isinstance(name, str) or not name:
             raise fail(f"{where}.name", "expected a fault name")

@@ -17,6 +17,7 @@ from typing import Callable
 
 
 from architecture.errors import InputError
+from architecture.validation import Checker
 from architecture.yaml_lines import read_yaml
 from perception.colours import HSV_BANDS
 
@@ -28,6 +29,13 @@ COLOR_BANDS: dict[str, tuple[int, int, int]] = {part.split("_", 1)[0]: band[:3] 
 KNOWN_PARTS = tuple(HSV_BANDS)
 MAX_GRASP_WIDTH = 0.08  # the PR2 gripper opens to 0.09 m
 PLACE_CLEARANCE = 0.01  # free space required between two place targets
+SECTION_FIELDS = {
+    "top level": ("table", "robot", "parts"),
+    "table": ("position", "yaw_deg", "size", "top_z"),
+    "robot": ("torso_lift", "head_pan", "head_tilt", "reach_radius"),
+    "part": ("size", "color", "mass", "start", "place"),
+    "pose": ("x", "y", "yaw_deg"),
+}
 
 
 class SceneError(InputError):
@@ -102,13 +110,14 @@ class _SceneReader:
     def __init__(self, path: Path, data) -> None:
         self.path = path
         self.data = data
+        self.check = Checker(path, SceneError)
+        self.fail = self.check.fail
 
-    def fail(self, where: str, what: str) -> SceneError:
-        return SceneError(f"{self.path}: {where}: {what}")
-
-    def section(self, data, where: str) -> dict:
+    def section(self, data, where: str, kind: str | None = None) -> dict:
         if not isinstance(data, dict):
             raise self.fail(where, "expected a mapping of fields")
+        if kind:
+            self.check.known_fields(data, SECTION_FIELDS[kind], "" if where == "top level" else where)
         return data
 
     def get(self, data: dict, key: str, where: str, default=...):
@@ -140,9 +149,9 @@ class _SceneReader:
         return tuple(float(v) for v in value)
 
     def scene(self) -> Scene:
-        root = self.section(self.data, "top level")
-        table = self.section(self.get(root, "table", ""), "table")
-        robot = self.section(self.get(root, "robot", "", {}), "robot")
+        root = self.section(self.data, "top level", "top level")
+        table = self.section(self.get(root, "table", ""), "table", "table")
+        robot = self.section(self.get(root, "robot", "", {}), "robot", "robot")
         parts_data = self.section(self.get(root, "parts", ""), "parts")
         if not parts_data:
             raise self.fail("parts", "no parts listed")
@@ -171,7 +180,7 @@ class _SceneReader:
         where = f"parts.{name}"
         if name not in KNOWN_PARTS:
             raise self.fail(where, f"unknown part; expected one of {', '.join(KNOWN_PARTS)}")
-        spec = self.section(spec, where)
+        spec = self.section(spec, where, "part")
         size = self.vector(spec, "size", where, 3, low=0.005, high=0.5)
         if size[1] > MAX_GRASP_WIDTH:
             raise self.fail(f"{where}.size", f"width {size[1]} m does not fit the gripper (at most {MAX_GRASP_WIDTH} m)")
@@ -200,7 +209,7 @@ class _SceneReader:
 
     def pose(self, spec: dict, key: str, where: str) -> Pose2D:
         field_name = f"{where}.{key}"
-        data = self.section(self.get(spec, key, where), field_name)
+        data = self.section(self.get(spec, key, where), field_name, "pose")
         x = self.number(data, "x", field_name)
         y = self.number(data, "y", field_name)
         yaw = math.radians(self.number(data, "yaw_deg", field_name, default=0.0, low=-180, high=180))

@@ -33,7 +33,7 @@ def test_bad_tree_gets_one_line_and_exit_2(case, tmp_path, capsys):
     text, expected = BAD_TREES[case]
     path = tmp_path / f"{case}.yaml"
     path.write_text(text)
-    assert main(["tree", "check", str(path)]) == 2
+    assert main(["tree", "check", str(path), "--any-objects"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1, err
     assert str(path) in err and expected in err
@@ -42,7 +42,7 @@ def test_bad_tree_gets_one_line_and_exit_2(case, tmp_path, capsys):
 def test_error_names_the_line_of_the_bad_node(tmp_path, capsys):
     path = tmp_path / "t.yaml"
     path.write_text(BAD_TREES["unknown_behavior"][0])
-    main(["tree", "check", str(path)])
+    main(["tree", "check", str(path), "--any-objects"])
     assert f"{path}:5:" in capsys.readouterr().err
 
 
@@ -104,8 +104,19 @@ def test_bad_run_options(args, expected, capsys):
 def test_wrong_types_get_one_line_not_a_traceback(tmp_path, capsys, text, expected):
     path = tmp_path / "t.yaml"
     path.write_text(text)
-    assert main(["tree", "check", str(path)]) == 2
+    assert main(["tree", "check", str(path), "--any-objects"]) == 2
     assert expected in capsys.readouterr().err
+
+
+def test_check_names_a_leaf_whose_object_is_not_in_the_scene(tmp_path, capsys):
+    path = tmp_path / "t.yaml"
+    path.write_text("root:\n  type: THEN\n  name: r\n  children:\n"
+                    "    - {type: leaf, name: x, behavior: PickAndPlace, object: green_leg}\n"
+                    "    - {type: leaf, name: y, behavior: PickAndPlace, object: red_chair}\n")
+    assert main(["tree", "check", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and f"{path}:6: node 'y': object 'red_chair' is not in the scene" in err
+    assert main(["tree", "check", str(path), "--any-objects"]) == 0      # shape only: for another world
 
 
 def test_two_leaves_on_one_object_keep_their_own_faults(tmp_path, capsys):

@@ -20,7 +20,7 @@ FORBIDDEN = {
 }
 #: what dialogue/ may use of the architecture: its message interface and basic types
 DIALOGUE_MAY_USE = {"architecture.messages", "architecture.bus", "architecture.clock", "architecture.errors",
-                    "architecture.yaml_lines"}
+                    "architecture.yaml_lines", "architecture.validation"}
 #: what speech/ may use of the rest: the Speaker / Listener ports and the shared error type
 SPEECH_MAY_USE = {"dialogue.answers", "architecture.errors"}
 

@@ -36,7 +36,7 @@ def error_for(text: str, path: str = "bad.yaml") -> str:
     with pytest.raises(DialogueConfigError) as caught:
         parse_config(text, path)
     message = str(caught.value)
-    assert "\n" not in message and message.startswith(f"{path}: ")
+    assert "\n" not in message and message.startswith(f"{path}:")
     return message
 
 
@@ -60,7 +60,7 @@ def test_config_error_is_an_input_error():
 
 def test_yaml_syntax_error_names_the_line():
     message = error_for(GOOD.replace("initial: ask", "initial: [ask"))
-    assert "line 4" in message and "YAML syntax" in message
+    assert ":4: YAML syntax" in message
 
 
 @pytest.mark.parametrize("old, new, expected", [
@@ -72,7 +72,7 @@ def test_yaml_syntax_error_names_the_line():
     ("    resolution: robot_retry\n", "", "state 'later': is a final state (no transitions out) without a resolution"),
     ("fallback: later", "fallback: ask", "retry fallback: state 'ask' is not a final state"),
     ("fallback: later", "fallback: nowhere", "retry fallback: unknown state 'nowhere'"),
-    ("max_tries: 2", "max_tries: 0", "retry max_tries: 0 is not a whole number >= 1"),
+    ("max_tries: 2", "max_tries: 0", "retry max_tries: 0 is outside 1..10; give a whole number in that range"),
     ("description:", "descripton:", "top level: unknown field 'descripton'"),
     ("  - {trigger: no, source: ask, dest: later}\n", "", "state 'ask': is a question with no transition for 'no'"),
     ("source: ask, dest: thanks}", "source: ask, dest: thanks, after: shout}", "transition 1 after: unknown callback 'shout'"),
@@ -144,7 +144,7 @@ def test_prompt_fields_come_from_the_object_name():
 
 def test_a_state_given_twice_is_an_error_naming_its_line():
     twice = GOOD.replace("  later:\n", "  ask:\n    say: again\n  later:\n")
-    assert "line 13, column 3: 'ask' is given twice; keep one" in error_for(twice)
+    assert ":13: key 'ask' is given twice; keep one" in error_for(twice)
 
 
 def test_a_transition_may_leave_several_states():
@@ -175,4 +175,4 @@ def test_any_damaged_config_is_accepted_or_refused_in_one_line_never_a_crash(lin
     try:
         parse_config("\n".join(lines), "fuzz.yaml")
     except DialogueConfigError as err:
-        assert "\n" not in str(err) and str(err).startswith("fuzz.yaml: ")
+        assert "\n" not in str(err) and str(err).startswith("fuzz.yaml:")

@@ -34,7 +34,7 @@ def tree_line():
     ("TREE\nanswers: [{object: pink_bar, issue: dropped, wav: [gone.wav]}]\n", "answers[0].wav: gone.wav does not exist"),
     ("TREE\nanswers: [{object: pink_bar}]\n", "answers[0].issue: missing"),
     ("TREE\nspeed: 3\n", "speed: unknown field"),
-    ("TREE\ncycle_s: fast\n", "cycle_s: 'fast' is not a number"),
+    ("TREE\ncycle_s: fast\n", "cycle_s: 'fast' is not a number; give a number in 0.01..0.1"),
     ("TREE\nanswers: [{object: pink_bar, issue: dropped, say: [yes], times: 0}]\n", "times"),
 ])
 def test_bad_scenarios(tmp_path, capsys, text, expected):
@@ -118,7 +118,7 @@ def test_shipped_scenarios_load():
     ("TREE\nexpect: {faults: 3}\n", "must be a list"),
     ("TREE\nexpect: {placd: [green_leg]}\n", "expect.placd: unknown field"),
     ("TREE\nneeds_human: pink_bar\n", "needs_human: must be a list"),
-    ("TREE\ncycle_s: .nan\n", "positive, finite"),
+    ("TREE\ncycle_s: .nan\n", "cycle_s: nan is outside 0.01..0.1"),
     ("TREE\ncycle_s: true\n", "is not a number"),
     ("TREE\nanswers: {object: pink_bar}\n", "answers: must be a list"),
 ])

@@ -14,8 +14,13 @@ def register(commands) -> None:
                                description="Task trees are YAML files of THEN / AND / OR goal nodes and behaviour leaves; see data/trees/eket.yaml.")
     actions = tree.add_subparsers(dest="tree_command", metavar="ACTION", required=True)
 
-    check = actions.add_parser("check", help="validate a tree file (exit 0, or one line and exit 2)")
+    check = actions.add_parser("check", help="validate a tree file (exit 0, or one line and exit 2)",
+                               description="Checks the tree's shape and that every leaf's object is a part of the scene "
+                               "the tree will run in, as 'hrc run' does.")
     check.add_argument("file")
+    check.add_argument("--scene", metavar="FILE", help="the scene whose parts the leaves name (default: the EKET scene)")
+    check.add_argument("--any-objects", action="store_true",
+                       help="check only the tree's shape, not its objects (a tree for another world, or a dry run)")
     check.set_defaults(func=check_command)
 
     show = actions.add_parser("show", help="print the tree, or draw it with --out")
@@ -53,7 +58,12 @@ def positive_int(text: str) -> int:
 
 
 def check_command(args) -> int:
-    spec = load_tree_spec(args.file)
+    objects = None
+    if not args.any_objects:
+        from sim.scene import load_scene
+
+        objects = load_scene(args.scene).parts
+    spec = load_tree_spec(args.file, objects=objects)
     print(f"{args.file}: ok ({len(spec.root.leaves())} leaves)")
     return 0
 
