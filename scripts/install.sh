@@ -6,8 +6,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # sphinxtrain, sphinxbase-utils and pocketsphinx: only 'hrc asr calibrate' uses them (model adaptation).
+# procps: pgrep, which the campaign test uses to check no worker process is left behind.
 DEBIAN_PACKAGES=(espeak-ng libespeak-ng1 libportaudio2 alsa-utils pulseaudio pulseaudio-utils libasound2-plugins
-                 sphinxtrain sphinxbase-utils pocketsphinx)
+                 sphinxtrain sphinxbase-utils pocketsphinx procps)
 
 missing=()
 for pkg in "${DEBIAN_PACKAGES[@]}"; do

@@ -113,7 +113,7 @@ def test_shipped_scenarios_load():
 
 
 @pytest.mark.parametrize("text, expected", [
-    ("TREE\nanswers: [{object: pink_bar, issue: dropped, say: [yes], rate: fast}]\n", "answers[0].rate: 'fast' is not a number"),
+    ("TREE\nanswers: [{object: pink_bar, issue: dropped, say: [yes], rate: fast}]\n", "answers[0].rate: 'fast' is not a whole number; give a whole number in 80..450"),
     ("TREE\nexpect: [1]\n", "expect: must be a mapping"),
     ("TREE\nexpect: {faults: 3}\n", "must be a list"),
     ("TREE\nexpect: {placd: [green_leg]}\n", "expect.placd: unknown field"),
