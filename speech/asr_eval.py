@@ -21,7 +21,7 @@ from typing import Callable
 from architecture.errors import InputError
 
 from dialogue.answers import ANSWER_WORDS, NO, YES
-from .audio_source import read_wav
+from .audio_source import AudioFileError, read_wav
 
 ANSWER_FOLDERS = (YES, NO)
 CALIBRATION, REPORT, ALL = "calibration", "report", "all"
@@ -52,6 +52,10 @@ def labelled_clips(root: str | Path, part: str = ALL) -> dict[str, list[Path]]:
                          "a clip folder needs yes/ and no/ subfolders (other subfolders hold clips to reject)")
     if part != ALL:
         folders = {name: [p for p in paths if part_of(p) == part] for name, paths in folders.items()}
+        left_out = [name for name in ANSWER_FOLDERS if not folders.get(name)]
+        if left_out:  # an accuracy without one of the two answers would be half a figure
+            raise InputError(f"{root}: the {part} part has no clips in {'/ and '.join(left_out)}/ "
+                             f"(its speakers all fall in the other part); use --part all or add speakers")
     return {name: paths for name, paths in folders.items() if paths}
 
 
@@ -60,22 +64,30 @@ def expected_word(folder: str) -> str | None:
 
 
 def evaluate(clips: dict[str, list[Path]], recognizer, progress: Callable[[int, int], None] | None = None) -> dict:
-    """Decode every clip whole and count; the figures ``hrc asr eval`` prints."""
+    """Decode every clip whole and count; the figures ``hrc asr eval`` prints.
+
+    A clip that cannot be read is left out of the figures and listed under
+    ``unreadable`` with its reason, so one bad file does not void the rest."""
     confusion = {folder: Counter() for folder in clips}
+    unreadable: list[str] = []
     decode_s = 0.0
     total = sum(len(paths) for paths in clips.values())
     done = 0
     for folder, paths in clips.items():
         for path in paths:
-            pcm = read_wav(path)
+            done += 1
+            try:
+                pcm = read_wav(path)
+            except AudioFileError as err:
+                unreadable.append(str(err))
+                continue
             t0 = time.perf_counter()
             answer = recognizer.decode(pcm)
             decode_s += time.perf_counter() - t0
             confusion[folder][answer.word] += 1
-            done += 1
             if progress:
                 progress(done, total)
-    return summarise(confusion, decode_s, total)
+    return {**summarise(confusion, decode_s, total - len(unreadable)), "unreadable": unreadable}
 
 
 def summarise(confusion: dict[str, Counter], decode_s: float, total: int) -> dict:

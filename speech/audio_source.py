@@ -51,22 +51,75 @@ def _lowpass(cutoff: float, taps: int = 63) -> np.ndarray:
     return h / h.sum()
 
 
+#: sample rates an answer may have (telephone to studio); anything else is a broken header
+RATE_RANGE = (8000, 96000)
+WAVE_FORMAT_PCM, WAVE_FORMAT_EXTENSIBLE = 0x0001, 0xFFFE
+MAX_WAV_BYTES = 200_000_000  # about an hour and a half at 16 kHz; an answer is seconds
+
+
 def read_wav(path: str | Path) -> np.ndarray:
-    """A mono 16-bit WAV at any rate, as 16 kHz int16 samples."""
+    """A mono 16-bit PCM WAV at any sensible rate, as 16 kHz int16 samples.
+
+    Read chunk by chunk rather than with the ``wave`` module, which refuses
+    the WAVE_FORMAT_EXTENSIBLE layout many recorders write and says "()"
+    about an empty file: every refusal here names what is wrong.
+    """
     path = Path(path)
     if not path.is_file():
         raise AudioFileError(f"{path}: no such answer file; give an existing WAV path")
+    if path.stat().st_size > MAX_WAV_BYTES:
+        raise AudioFileError(f"{path}: {path.stat().st_size} bytes is too long for an answer; give a clip of seconds")
     try:
-        with wave.open(str(path), "rb") as wav:
-            channels, width, rate = wav.getnchannels(), wav.getsampwidth(), wav.getframerate()
-            data = wav.readframes(wav.getnframes())
-    except (wave.Error, EOFError) as err:
+        channels, width, rate, data = _riff_pcm(path.read_bytes())
+    except ValueError as err:
         raise AudioFileError(f"{path}: not a readable WAV file ({err}); give a 16-bit PCM WAV") from None
     if channels != 1:
-        raise AudioFileError(f"{path}: has {channels} channels; answers must be mono WAV (sox IN.wav -c 1 OUT.wav)")
+        raise AudioFileError(f"{path}: has {channels} channels; answers must be mono (one-channel) WAV")
     if width != 2:
         raise AudioFileError(f"{path}: {8 * width}-bit samples; answers must be 16-bit PCM WAV")
+    if not RATE_RANGE[0] <= rate <= RATE_RANGE[1]:
+        raise AudioFileError(f"{path}: a sample rate of {rate} Hz; answers must be recorded at "
+                             f"{RATE_RANGE[0]}-{RATE_RANGE[1]} Hz (16000 is best)")
+    if len(data) % 2:
+        raise AudioFileError(f"{path}: truncated: the audio ends inside a sample ({len(data)} bytes of 16-bit audio); "
+                             "re-export the WAV")
     return resample(np.frombuffer(data, dtype="<i2"), rate)
+
+
+def _riff_pcm(blob: bytes) -> tuple[int, int, int, bytes]:
+    """(channels, bytes per sample, rate, audio bytes) of a PCM RIFF/WAVE file; ValueError says why not."""
+    if not blob:
+        raise ValueError("the file is empty")
+    if len(blob) < 12 or blob[:4] != b"RIFF" or blob[8:12] != b"WAVE":
+        raise ValueError("no RIFF/WAVE header")
+    fmt = data = None
+    at = 12
+    while at + 8 <= len(blob):
+        chunk, size = blob[at:at + 4], int.from_bytes(blob[at + 4:at + 8], "little")
+        body = blob[at + 8:at + 8 + size]
+        if chunk == b"fmt ":
+            fmt = body
+        elif chunk == b"data":
+            if fmt is None:
+                raise ValueError("the audio comes before its format chunk")
+            if len(body) < size:
+                raise ValueError(f"truncated: the header promises {size} bytes of audio, the file holds {len(body)}")
+            data = body
+            break
+        at += 8 + size + (size & 1)
+    if fmt is None or len(fmt) < 16:
+        raise ValueError("no complete format chunk")
+    kind, channels, rate = int.from_bytes(fmt[0:2], "little"), int.from_bytes(fmt[2:4], "little"), int.from_bytes(fmt[4:8], "little")
+    bits = int.from_bytes(fmt[14:16], "little")
+    if kind == WAVE_FORMAT_EXTENSIBLE and len(fmt) >= 26:
+        kind = int.from_bytes(fmt[24:26], "little")  # the sub-format GUID starts with the plain format code
+    if kind != WAVE_FORMAT_PCM:
+        raise ValueError(f"format code {kind:#06x} is not PCM (compressed or float audio)")
+    if data is None:
+        raise ValueError("no audio data chunk (truncated?)")
+    if channels < 1 or bits % 8 or bits == 0:
+        raise ValueError(f"{channels} channels of {bits}-bit samples")
+    return channels, bits // 8, rate, data
 
 
 def write_wav(path: str | Path, pcm: np.ndarray, rate: int = SAMPLE_RATE) -> None:

@@ -125,3 +125,30 @@ def test_calibrate_refuses_to_adapt_on_too_few_words(clip_dir, tmp_path, capsys)
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "labelled words" in err and "--no-adapt" in err
     assert not out.exists()
+
+
+def test_one_unreadable_clip_is_named_and_left_out_the_rest_is_scored(clip_dir, tmp_path, capsys):
+    clips = tmp_path / "clips"
+    shutil.copytree(clip_dir, clips)
+    (clips / "yes" / "broken.wav").write_bytes(b"")
+    assert main(["asr", "eval", str(clips), "--json"]) == 0
+    out = capsys.readouterr()
+    report = json.loads(out.out)
+    assert report["clips"] == 10 and report["accuracy"] == 1.0 and report["folders"]["yes"]["clips"] == 3
+    assert report["unreadable"] == [f"{clips / 'yes' / 'broken.wav'}: not a readable WAV file (the file is empty); "
+                                    "give a 16-bit PCM WAV"]
+    assert f"hrc: skipped {clips / 'yes' / 'broken.wav'}: not a readable WAV file" in out.err
+
+
+def test_a_part_that_leaves_out_a_whole_answer_class_is_refused(tmp_path, capsys):
+    names = (f"speaker{i}.wav" for i in range(100))
+    report_only = [n for n in names if part_of(Path(n)) == REPORT][:2]
+    for folder in ("yes", "no"):
+        (tmp_path / folder).mkdir()
+    shutil.copy(FIXTURES / "yes_us_150.wav", tmp_path / "yes" / report_only[0])       # yes: report speakers only
+    shutil.copy(FIXTURES / "no_us_150.wav", tmp_path / "no" / report_only[1])
+    calibration_speaker = next(f"other{i}.wav" for i in range(100) if part_of(Path(f"other{i}.wav")) == CALIBRATION)
+    shutil.copy(FIXTURES / "no_gb_175.wav", tmp_path / "no" / calibration_speaker)
+    assert main(["asr", "eval", str(tmp_path), "--part", "calibration"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "the calibration part has no clips in yes/" in err

@@ -105,3 +105,43 @@ def test_hrc_talk_without_any_input_device_exits_2_with_one_line(monkeypatch, ca
     assert main(["talk"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--device" in err and "--list-devices" in err
+
+
+def _riff(data: bytes, rate: int = 16000, channels: int = 1, bits: int = 16, extensible: bool = False,
+          data_size: int | None = None) -> bytes:
+    """A WAV file's bytes, built by hand so the header can say what a broken recorder writes."""
+    import struct
+
+    block = channels * bits // 8
+    fmt = struct.pack("<HHIIHH", 0xFFFE if extensible else 1, channels, rate, (rate * block) & 0xFFFFFFFF, block, bits)
+    if extensible:  # cbSize, valid bits, channel mask, then the PCM sub-format GUID
+        fmt += struct.pack("<HHI", 22, bits, 4) + bytes.fromhex("0100000000001000800000aa00389b71")
+    body = b"WAVE" + b"fmt " + struct.pack("<I", len(fmt)) + fmt
+    body += b"data" + struct.pack("<I", len(data) if data_size is None else data_size) + data
+    return b"RIFF" + struct.pack("<I", len(body)) + body
+
+
+def test_a_16_bit_pcm_wav_in_the_extensible_layout_is_read_like_a_plain_one(tmp_path):
+    pcm = (3000 * np.sin(np.arange(1600) / 5)).astype("<i2")
+    (tmp_path / "ext.wav").write_bytes(_riff(pcm.tobytes(), extensible=True))
+    (tmp_path / "plain.wav").write_bytes(_riff(pcm.tobytes()))
+    assert np.array_equal(read_wav(tmp_path / "ext.wav"), pcm)
+    assert np.array_equal(read_wav(tmp_path / "plain.wav"), pcm)
+
+
+@pytest.mark.parametrize("blob, words", [
+    (b"", "the file is empty"),
+    (_riff(b"\x01\x02\x03"), "ends inside a sample"),
+    (_riff(b"\0" * 320, rate=0), "sample rate of 0 Hz"),
+    (_riff(b"\0" * 320, rate=1), "sample rate of 1 Hz"),
+    (_riff(b"\0" * 320, rate=4_000_000_000), "sample rate of 4000000000 Hz"),
+    (_riff(b"\0" * 320, data_size=32000), "truncated: the header promises 32000 bytes of audio, the file holds 320"),
+    (_riff(b"\0" * 320)[:30], "no complete format chunk"),
+    (_riff(b"\0" * 320, bits=32, extensible=True)[:20] + b"\x03\x00" + _riff(b"\0" * 320)[22:], "not PCM"),
+])
+def test_broken_wavs_say_what_is_wrong_in_one_line(tmp_path, blob, words):
+    path = tmp_path / "answer.wav"
+    path.write_bytes(blob)
+    with pytest.raises(InputError) as err:
+        read_wav(path)
+    assert words in str(err.value) and str(path) in str(err.value) and "\n" not in str(err.value)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 from architecture.errors import InputError
@@ -53,10 +54,13 @@ def run_eval(args) -> int:
     with YesNoRecognizer(grammar=args.grammar, calibration=_calibration(args.calibration)) as recognizer:
         report = evaluate(clips, recognizer, stderr_progress(f"asr eval ({args.grammar})"))
     report = {"grammar": args.grammar, "part": args.part, **report}
+    for reason in report["unreadable"]:
+        print(f"hrc: skipped {reason}", file=sys.stderr)
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
-    print(f"grammar {args.grammar}, part {args.part}: {report['clips']} clips")
+    skipped = f" ({len(report['unreadable'])} unreadable, left out)" if report["unreadable"] else ""
+    print(f"grammar {args.grammar}, part {args.part}: {report['clips']} clips{skipped}")
     print(f"accuracy {report['accuracy']}  false_accept {report['false_accept']}  ms_per_clip {report['ms_per_clip']}")
     for folder, rate in report["false_accept_by_folder"].items():
         print(f"  false accepts in {folder}/: {rate}")
