@@ -31,12 +31,15 @@ class Report:
     def _claim(self, final: Path) -> Path:
         """Make this run's own partial folder; never take over another run's."""
         partial = final.with_name(f".{final.name}.partial")
-        final.parent.mkdir(parents=True, exist_ok=True)
         try:
+            final.parent.mkdir(parents=True, exist_ok=True)
             partial.mkdir()
         except FileExistsError:
             raise InputError(f"{partial}: another run is writing this report (or one was interrupted); "
                              f"remove it or choose another --out") from None
+        except OSError as err:
+            raise InputError(f"{final}: cannot create the report folder in {final.parent} ({err.strerror or err}); "
+                             "choose another --out") from None
         return partial
 
     def _claim_next(self, runs_dir: Path, stamp: str) -> Path:

@@ -34,14 +34,22 @@ def write_rgb(path: str | os.PathLike, rgb: np.ndarray) -> None:
     """Write an RGB array as PNG (or the suffix's format), atomically."""
     path = Path(path)
     suffix = path.suffix or ".png"
-    ok, encoded = cv2.imencode(suffix, cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
+    try:
+        ok, encoded = cv2.imencode(suffix, cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
+    except cv2.error:
+        ok = False
     if not ok:
         raise ImageFileError(f"output {path}: cannot encode an image as {suffix}; use .png")
     if not path.parent.is_dir():
         raise ImageFileError(f"output {path}: folder {path.parent} does not exist; create it or choose another path")
     tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_bytes(encoded.tobytes())
-    os.replace(tmp, path)
+    try:
+        tmp.write_bytes(encoded.tobytes())
+        os.replace(tmp, path)
+    except OSError as err:
+        raise ImageFileError(f"output {path}: cannot write it ({err.strerror or err}); choose another path") from None
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def read_model(path: str | os.PathLike | None = None) -> HsvHistogramModel:

@@ -62,7 +62,7 @@ def test_draw_svg_names_states_triggers_and_resolutions(capsys, tmp_path):
 
 def test_draw_refuses_an_unknown_format_and_writes_nothing(capsys, tmp_path):
     code, _, err = hrc(capsys, "dialogue", "draw", "missed", "--out", tmp_path / "missed.jpg")
-    assert code == 2 and "give --out FILE.png or FILE.svg" in err
+    assert code == 2 and "give a file name ending in .png or .svg" in err
     assert list(tmp_path.iterdir()) == []
 
 

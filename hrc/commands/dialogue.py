@@ -25,7 +25,7 @@ def register(subparsers) -> None:
 
     draw = commands.add_parser("draw", help="draw a dialogue's state machine to a PNG or SVG")
     draw.add_argument("issue", metavar="ISSUE", help="an issue type (e.g. missed) or a dialogue .yaml file")
-    draw.add_argument("--out", required=True, help="FILE.png or FILE.svg")
+    draw.add_argument("--out", required=True, help="a new FILE.png or FILE.svg (never overwrites)")
     _add_dialogues_option(draw)
     draw.set_defaults(func=draw_command)
 
@@ -85,7 +85,9 @@ def check_command(args) -> int:
 def draw_command(args) -> int:
     from dialogue.draw import draw_dialogue
 
-    out = draw_dialogue(_config(args.issue, args.dialogues), args.out)
+    from architecture.outputs import new_file
+
+    out = draw_dialogue(_config(args.issue, args.dialogues), new_file(args.out, (".png", ".svg")))
     print(f"wrote {out}")
     return 0
 
@@ -123,6 +125,10 @@ def run_command(args) -> int:
     from speech.tts import TtsSpeaker
 
     config = _config(args.issue, args.dialogues)
+    if args.record:
+        from architecture.outputs import usable_folder
+
+        usable_folder(args.record, "--record")
     prompts_out = sys.stderr if args.json else sys.stdout
     with contextlib.ExitStack() as stack:
         listener = stack.enter_context(_listener(args))

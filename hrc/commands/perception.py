@@ -9,6 +9,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from architecture.outputs import new_file
 from perception.blobs import BlobDetector
 from perception.draw import annotate
 from perception.imageio import DEFAULT_MODEL, ImageFileError, read_model, read_rgb, save_model, write_rgb
@@ -37,17 +38,13 @@ def register(commands) -> None:
     detect.add_argument("image", help="a PNG or JPEG image")
     detect.add_argument("--model", metavar="MODEL.npz", help=f"colour model (default {DEFAULT_MODEL.name}, committed)")
     detect.add_argument("--mask", metavar="MASK.png", help="robot pixels to ignore (non-zero = robot), same size as the image")
-    detect.add_argument("--out", metavar="ANNOTATED.png", help="also write the image with the blobs drawn")
+    detect.add_argument("--out", metavar="ANNOTATED.png", help="also write the image with the blobs drawn (a new file)")
     detect.add_argument("--json", action="store_true", help="print the blobs as JSON")
     detect.set_defaults(func=detect_command)
 
 
 def train_command(args) -> int:
-    out = Path(args.out)
-    if out.suffix != ".npz":
-        raise ImageFileError(f"--out {out}: a colour model is written as .npz; name it MODEL.npz")
-    if not out.parent.is_dir():
-        raise ImageFileError(f"--out {out}: folder {out.parent} does not exist; create it or choose another path")
+    out = new_file(args.out, (".npz",), error=ImageFileError)
     if args.samples < 1 or args.variations < 0:
         raise ImageFileError("--samples must be at least 1 and --variations at least 0")
     from perception.training import train_model
@@ -77,6 +74,8 @@ def read_mask(path: str, shape: tuple[int, int]) -> np.ndarray:
 
 
 def detect_command(args) -> int:
+    if args.out:
+        new_file(args.out, (".png", ".jpg", ".jpeg"), error=ImageFileError)
     rgb = read_rgb(args.image)
     model = read_model(args.model)
     mask = read_mask(args.mask, rgb.shape[:2]) if args.mask else None

@@ -9,9 +9,12 @@ import cv2
 import numpy as np
 
 from architecture.errors import InputError
+from architecture.validation import number_problem
 from perception.draw import annotate
 from perception.imageio import write_rgb
 
+#: sensor noise a camera may be given, in grey levels (the fault tests use 6)
+NOISE_RANGE = (0.0, 100.0)
 OUTSIDE_SIZE = (800, 600)
 
 
@@ -29,7 +32,8 @@ def register(commands) -> None:
     view.add_argument("--scene", metavar="FILE", help="scene YAML (default: the EKET scene)")
     view.add_argument("--out", required=True, metavar="DIR", help="folder for the PNGs (created if missing)")
     view.add_argument("--hold", metavar="PART", help="first pick PART up and carry it (step 5), so the forearm camera sees it held")
-    view.add_argument("--noise", type=float, default=0.0, help="sensor noise sigma added to the camera images (default 0)")
+    view.add_argument("--noise", type=float, default=0.0,
+                      help=f"sensor noise sigma added to the camera images, {NOISE_RANGE[0]:g}-{NOISE_RANGE[1]:g} grey levels (default 0)")
     view.set_defaults(func=view_command)
 
 
@@ -91,9 +95,14 @@ def view_command(args) -> int:
     from sim.sensing import Sensing
     from sim.world import World
 
-    out = _out_dir(args.out)
+    problem = number_problem(args.noise, *NOISE_RANGE)
+    if problem:
+        raise InputError(f"--noise: {problem}")
     written = []
-    with World.load(args.scene) as world:
+    with World.load(args.scene) as world:  # the scene and --hold are checked before --out is made
+        if args.hold and args.hold not in world.parts:
+            raise InputError(f"--hold {args.hold}: no such part; expected one of {', '.join(world.parts)}")
+        out = _out_dir(args.out)
         sensing = Sensing(world, noise_sigma=args.noise)
         if args.hold:
             _carry(world, sensing, args.hold)

@@ -7,6 +7,7 @@ import json
 from architecture.display import ascii_tree, draw_tree
 from architecture.dryrun import dry_run, parse_faults, parse_potentials
 from architecture.loader import load_tree_spec
+from architecture.outputs import new_file
 
 
 def register(commands) -> None:
@@ -25,7 +26,7 @@ def register(commands) -> None:
 
     show = actions.add_parser("show", help="print the tree, or draw it with --out")
     show.add_argument("file")
-    show.add_argument("--out", metavar="FILE.png|FILE.svg", help="draw the tree into a picture instead")
+    show.add_argument("--out", metavar="FILE.png|FILE.svg", help="draw the tree into a new picture instead (never overwrites)")
     show.set_defaults(func=show_command)
 
     run = actions.add_parser(
@@ -71,7 +72,7 @@ def check_command(args) -> int:
 def show_command(args) -> int:
     spec = load_tree_spec(args.file)
     if args.out:
-        print(f"wrote {draw_tree(spec.root, args.out, title=spec.name)}")
+        print(f"wrote {draw_tree(spec.root, new_file(args.out, ('.png', '.svg')), title=spec.name)}")
     else:
         print(ascii_tree(spec.root))
     return 0
