@@ -32,6 +32,17 @@ def number_problem(value, low: float, high: float, whole: bool = False) -> str |
     return None
 
 
+def _yaml11_number(value):
+    """YAML 1.1 reads 1.0e6 (no sign in the exponent) as text; a person meant the number."""
+    if isinstance(value, str):
+        try:
+            number = float(value)
+        except ValueError:
+            return value
+        return int(number) if number.is_integer() and "." not in value and "e" not in value.lower() else number
+    return value
+
+
 class Checker:
     """Checks for one file: every failure is an ``error`` naming the file, the line if known, and the field."""
 
@@ -52,6 +63,7 @@ class Checker:
             raise self.fail(field, f"unknown field; allowed: {', '.join(sorted(allowed))}", line)
 
     def number(self, value, where: str, low: float, high: float, whole: bool = False, line: int | None = None):
+        value = _yaml11_number(value)
         problem = number_problem(value, low, high, whole)
         if problem:
             raise self.fail(where, problem, line)

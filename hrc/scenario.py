@@ -18,10 +18,12 @@ and what the human answers.  Validated with errors naming file and field.
 
 from __future__ import annotations
 
+import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from architecture.errors import InputError
+from architecture.loader import load_tree_spec
 from architecture.messages import RESOLUTIONS
 from architecture.validation import Checker
 from architecture.yaml_lines import fields, line_of, load_yaml_with_lines
@@ -47,6 +49,32 @@ EXPECT_FIELDS = {"faults", "placed", "given_up", "not_understood"}
 
 class ScenarioError(InputError):
     """A scenario file that cannot be run."""
+
+
+def occurring_issues() -> list[str]:
+    """The issues a run can raise: the faults the monitors watch for, and a failed motion."""
+    from architecture.messages import FAILURE_ISSUE
+    from sim.monitor import load_faults
+
+    return sorted({fault.name for fault in load_faults().faults} | {FAILURE_ISSUE})
+
+
+_VOICES_CHECKED: set[str] = set()
+
+
+def check_voice(voice: str, error: ScenarioError) -> None:
+    """Raise ``error`` unless espeak-ng can speak with ``voice``; checked at load, not 9 s into a run."""
+    if voice in _VOICES_CHECKED:
+        return
+    try:
+        done = subprocess.run(["espeak-ng", "-v", voice, "-q", "yes"], capture_output=True, timeout=30)
+    except FileNotFoundError:
+        raise ScenarioError("espeak-ng is not installed; run ./scripts/install.sh (it installs espeak-ng)") from None
+    except subprocess.TimeoutExpired:
+        raise ScenarioError(f"espeak-ng did not answer within 30 s when checking voice {voice!r}") from None
+    if done.returncode != 0:
+        raise error
+    _VOICES_CHECKED.add(voice)
 
 
 @dataclass(frozen=True)
@@ -115,10 +143,12 @@ class _Parser:
         self.check.known_fields(values, TOP_FIELDS)
         if "tree" not in values:
             raise self.fail("tree", "missing; name the task tree file")
+        tree = self.file(values["tree"], "tree")
+        self.objects = sorted({leaf.object for leaf in load_tree_spec(tree).root.leaves()})
         scenario = Scenario(
             name=str(values.get("name", self.path.stem)),
             path=self.path,
-            tree=self.file(values["tree"], "tree"),
+            tree=tree,
             scene=self.file(values["scene"], "scene") if values.get("scene") else None,
             description=str(values.get("description", "")).strip(),
             robot_voice=values.get("robot_voice"),
@@ -177,7 +207,16 @@ class _Parser:
         for key in ("object", "issue"):
             if not isinstance(values.get(key), str):
                 raise self.fail(f"{where}.{key}", "missing; name the fault these answers are for", line)
+        if values["object"] not in self.objects:
+            raise self.fail(f"{where}.object", f"{values['object']!r} is no leaf's object in the tree, so these answers "
+                            f"would never be used; use one of {', '.join(self.objects)}", line)
+        issues = occurring_issues()
+        if values["issue"] not in issues:
+            raise self.fail(f"{where}.issue", f"{values['issue']!r} is not a fault the robot can report, so these answers "
+                            f"would never be used; use one of {', '.join(issues)}", line)
         voice = str(values.get("voice", "en-us"))
+        if "say" in values:
+            check_voice(voice, self.fail(f"{where}.voice", f"espeak-ng has no voice {voice!r}; list them with 'espeak-ng --voices'", line))
         rate = self.number(values, "rate", int, 150, f"{where}.rate", line)
         answers: list[SpokenAnswer] = []
         for wav in self.strings(values.get("wav", []), f"{where}.wav", line):

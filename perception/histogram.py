@@ -14,6 +14,7 @@ and the bin to a class (a small table precomputed from the histogram).
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -138,4 +139,8 @@ class HsvHistogramModel:
         expected = (len(colours) + 1, H_BINS, S_BINS, V_BINS)
         if counts.shape != expected:
             raise ValueError(f"histogram of shape {counts.shape}, expected {expected}")
+        if not np.isfinite(counts).all() or (counts < 0).any():
+            raise ValueError("its pixel counts must be finite and not negative (NaN, infinity or below zero found)")
+        if not (math.isfinite(model.min_density) and 0 <= model.min_density < 1) or not 0 <= model.smoothing_passes <= 10:
+            raise ValueError(f"min_density {model.min_density} must be in 0..1 and smoothing_passes {model.smoothing_passes} in 0..10")
         return model

@@ -61,7 +61,8 @@ def read_model(path: str | os.PathLike | None = None) -> HsvHistogramModel:
     try:
         return HsvHistogramModel.load(path)
     except (OSError, ValueError, KeyError) as err:
-        raise ImageFileError(f"model {path}: not a colour model ({type(err).__name__}); give the .npz that 'hrc perception train' wrote") from err
+        reason = str(err) if isinstance(err, ValueError) and str(err) else type(err).__name__
+        raise ImageFileError(f"model {path}: not a usable colour model ({reason}); give the .npz that 'hrc perception train' wrote") from None
 
 
 def save_model(model: HsvHistogramModel, path: str | os.PathLike) -> None:

@@ -64,7 +64,7 @@ def test_detect_bad_model_and_mismatched_mask_are_one_line_and_exit_2(head_png, 
     bogus = tmp_path / "model.npz"
     bogus.write_bytes(b"garbage")
     assert main(["perception", "detect", str(head_png / "head.png"), "--model", str(bogus)]) == 2
-    assert "not a colour model" in one_line_error(capsys)
+    assert "not a usable colour model" in one_line_error(capsys)
     small = tmp_path / "small.png"
     cv2.imwrite(str(small), np.zeros((10, 10), np.uint8))
     assert main(["perception", "detect", str(head_png / "head.png"), "--mask", str(small)]) == 2

@@ -9,6 +9,7 @@ import tempfile
 from pathlib import Path
 
 from architecture.errors import InputError
+from hrc.commands import options
 
 
 def register(subparsers) -> None:
@@ -31,11 +32,12 @@ def register(subparsers) -> None:
 
     run = commands.add_parser("run", help="run one dialogue with replayed WAV answers or the microphone")
     run.add_argument("issue", metavar="ISSUE", help="an issue type (e.g. missed) or a dialogue .yaml file")
-    run.add_argument("--object", required=True, help="the part the fault is about, e.g. pink_bar")
+    run.add_argument("--object", required=True, type=options.part, help="the part the fault is about, e.g. pink_bar")
     run.add_argument("--answers", default="", metavar="A.wav,B.wav", help="comma-separated WAV files, the human's answers in order")
     run.add_argument("--mic", action="store_true", help="listen at the microphone and speak the prompts aloud")
-    run.add_argument("--device", default=None, help="input device for --mic (name or index, see 'python -m sounddevice')")
-    run.add_argument("--speaker-device", default=None, metavar="DEV", help="output device the prompts are played on with --mic (default: the system's)")
+    run.add_argument("--device", default=None, type=options.device,
+                     help="input device for --mic: a name, or an index from 'hrc talk --list-devices'")
+    run.add_argument("--speaker-device", default=None, metavar="DEV", type=options.device, help="output device the prompts are played on with --mic (default: the system's)")
     run.add_argument("--voice", default=None, help="TTS voice (id, name or language; see 'hrc dialogue voices')")
     run.add_argument("--rate", type=int, default=None, help="TTS rate in words per minute")
     run.add_argument("--text-only", action="store_true", help="print the prompts instead of synthesising them")

@@ -6,6 +6,7 @@ import json
 import os
 
 from architecture.errors import InputError
+from hrc.commands import options
 from hrc.scenario import DEFAULT_SCENARIO, SCENARIOS, load_scenario
 
 
@@ -20,7 +21,7 @@ def register(commands) -> None:
     )
     run.add_argument("scenario", nargs="?", help="scenario YAML file, or the name of a shipped one (default: paper)")
     run.add_argument("--mic", action="store_true", help="answer at the microphone; prompts play on the speaker")
-    run.add_argument("--device", help="sound device for --mic (name or index; see 'hrc talk --list-devices')")
+    run.add_argument("--device", type=options.device, help="sound device for --mic (name or index; see 'hrc talk --list-devices')")
     run.add_argument("--gui", action="store_true", help="open PyBullet's window (needs a display)")
     run.add_argument("--out", metavar="DIR", help="report folder (default runs/<time>/)")
     run.add_argument("--json", action="store_true", help="print only the summary as JSON")

@@ -5,13 +5,14 @@ from __future__ import annotations
 import json
 
 from architecture.errors import InputError
+from hrc.commands import options
 
 DEFAULT_QUESTION = "Should I do it? Please answer yes or no."
 
 
 def register(subparsers) -> None:
     talk = subparsers.add_parser("talk", help="ask one yes/no question aloud and print what was heard")
-    talk.add_argument("--device", default=None,
+    talk.add_argument("--device", default=None, type=options.device,
                       help="input (and output) device: a name such as pulse, or an index from --list-devices")
     talk.add_argument("--list-devices", action="store_true", help="list the audio devices that can record, then exit")
     talk.add_argument("--question", default=DEFAULT_QUESTION, help="what the robot asks")
@@ -49,7 +50,7 @@ def _ask(args) -> int:
     from speech.listener import MicrophoneListener
     from speech.tts import TtsSpeaker
 
-    device = int(args.device) if args.device is not None and str(args.device).isdigit() else args.device
+    device = args.device
     with MicrophoneListener(device=device, endpointing=Endpointing(max_wait_s=args.wait)) as listener:
         listener.open()
         speaker = TtsSpeaker(live=not args.text_only, text_only=args.text_only, device=device, mute=listener.muted)
