@@ -4,9 +4,14 @@ A leaf owns one :class:`Behavior`.  The tree calls ``potential`` every
 cycle (so utilities follow the world), ``start`` when the leaf is granted
 the arm, ``step`` once per cycle while it runs and is not paused, ``resolve``
 when a fault's dialogue ends with the robot or both carrying on, and
-``reset`` on ``robot_retry``.  Faults are reported through the callback
-given to ``start``; a behaviour never blocks and never claims success it
-did not reach: a motion it cannot finish is a fault or ``FAILURE``.
+``reset`` on ``robot_retry``.  A behaviour never blocks and never claims
+success it did not reach: a motion it cannot finish is a fault or
+``FAILURE`` (with ``failure`` saying why).
+
+Faults do not go through the behaviour at all: whatever watches it (the
+robot's fault monitor) publishes them on ``<node>/issue``, and the tree
+only listens there.  So the same tree drives a behaviour in its own
+process or one whose robot lives elsewhere (:mod:`architecture.remote`).
 """
 
 from __future__ import annotations
@@ -35,14 +40,18 @@ class Behavior(ABC):
 
     def __init__(self, object_name: str) -> None:
         self.object_name = object_name
+        #: where the behaviour is in its plan (a fault names the step it struck at)
+        self.step_index = 0
+        #: why the last ``step`` returned FAILURE ("" otherwise)
+        self.failure = ""
 
     @abstractmethod
     def potential(self) -> float:
         """Utility of running now: finite, >= 0, recomputed from the world."""
 
     @abstractmethod
-    def start(self, report_issue: ReportIssue) -> None:
-        """Begin; faults seen from now on go to ``report_issue``."""
+    def start(self) -> None:
+        """Begin a new attempt."""
 
     @abstractmethod
     def step(self) -> Status:

@@ -1,12 +1,14 @@
 """A small publish/subscribe bus that records every message.
 
-``Bus`` is the interface; :class:`InProcessBus` is the one transport built
-so far.  A networked transport (Zenoh is the plan) can implement the same
-three methods and the ``messages`` record later without any node noticing.
+``Bus`` is the interface; :class:`InProcessBus` is the embedded transport
+and :class:`architecture.zenoh_bus.ZenohBus` the networked one: nodes see
+only these four methods and the ``messages`` record.
 
 Delivery is queued, not immediate: ``publish`` appends, ``spin`` delivers
 in publication order.  That keeps one run single-threaded and deterministic
 and means a handler never re-enters the code that published.
+``spin_until`` is how a node waits for an answer (a step report, a peer's
+"ready") without knowing whether the peer lives in this process.
 """
 
 from __future__ import annotations
@@ -21,6 +23,10 @@ from .clock import SimClock
 
 Handler = Callable[[str, dict], None]
 
+#: what a networked transport says about itself, as local messages to its own node:
+#: a peer's process went or came, a message was refused
+LOST_TOPIC, JOINED_TOPIC, REFUSED_TOPIC = "peer/lost", "peer/joined", "bus/refused"
+
 
 @dataclass(frozen=True)
 class Message:
@@ -33,6 +39,19 @@ class Message:
         return {"sim_t": round(self.sim_t, 6), "wall_t": round(self.wall_t, 6), "topic": self.topic, "payload": self.payload}
 
 
+class NoAnswer(RuntimeError):
+    """``spin_until`` gave up: the node that should have answered did not."""
+
+    def __init__(self, message: str, peer: str = "") -> None:
+        super().__init__(message)
+        self.peer = peer
+
+
+def describe(waiting_for) -> str:
+    """What a waiting node waits for: text, or a callable that says it (evaluated only on failure)."""
+    return waiting_for() if callable(waiting_for) else str(waiting_for)
+
+
 class Bus(Protocol):
     messages: list[Message]
 
@@ -41,6 +60,8 @@ class Bus(Protocol):
     def subscribe(self, pattern: str, handler: Handler) -> None: ...
 
     def spin(self) -> int: ...
+
+    def spin_until(self, done: Callable[[], bool], timeout_s: float, waiting_for, peer) -> None: ...
 
 
 class InProcessBus:
@@ -85,6 +106,15 @@ class InProcessBus:
                 handler(message.topic, message.payload)
             delivered += 1
         return delivered
+
+    def spin_until(self, done: Callable[[], bool], timeout_s: float = 0.0, waiting_for="an answer", peer="") -> None:
+        """Deliver until ``done()``.  Every node of an in-process bus answers
+        within the spin, so an answer still missing afterwards never comes."""
+        if done():
+            return
+        self.spin()
+        if not done():
+            raise NoAnswer(f"nobody answered while waiting for {describe(waiting_for)}", describe(peer))
 
     def on(self, topic_pattern: str) -> list[Message]:
         """The recorded messages whose topic matches, in order."""

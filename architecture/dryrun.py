@@ -2,7 +2,9 @@
 
 ``FakeBehavior`` and ``FakeDialogue`` stand in for the PR2 world and the
 spoken dialogue at a boundary the dry run is not about: they let the
-tree's spreading and fault interface be exercised in milliseconds.
+tree's spreading and fault interface be exercised in milliseconds.  A
+fake behaviour is its own fault monitor: :func:`watch_fakes` gives each one
+the ``<node>/issue`` publisher a real monitor would have.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from .bus import InProcessBus
 from .checker import check_run, events_from_messages
 from .errors import InputError
 from .loader import TreeSpec, build_tree
-from .messages import COLLAB_FINISH, DIALOGUE_TOPIC, RESOLUTIONS, ROBOT_RETRY, Issue, resolution_topic
+from .messages import COLLAB_FINISH, DIALOGUE_TOPIC, RESOLUTIONS, ROBOT_RETRY, Issue, IssuePublisher, resolution_topic
 from .tree import TaskTree
 
 #: the PickAndPlace step at which each fault type shows itself (0 = before step 1)
@@ -52,14 +54,16 @@ class FakeBehavior(Behavior):
         self.waiting = False
         self.faults_fired = 0
         self.fault_fired = False   # in this activation
-        self._report: ReportIssue | None = None
+        self._report: ReportIssue = lambda issue: None
+
+    def watched_by(self, report: ReportIssue) -> None:
+        self._report = report
 
     def potential(self) -> float:
         self._potential += self.drift
         return self._potential
 
-    def start(self, report_issue: ReportIssue) -> None:
-        self._report = report_issue
+    def start(self) -> None:
         self.step_index = 0
         self.waiting = False
         if self.faults_fired < self.fault_times:
@@ -88,6 +92,13 @@ class FakeBehavior(Behavior):
 
     def stop(self) -> None:
         self.waiting = False
+
+
+def watch_fakes(root, bus) -> None:
+    """Let every fake behaviour below ``root`` publish its faults on its leaf's issue topic."""
+    for leaf in root.leaves():
+        if isinstance(leaf.behavior, FakeBehavior):
+            leaf.behavior.watched_by(IssuePublisher(bus, leaf.name))
 
 
 class FakeDialogue:
@@ -171,6 +182,7 @@ def dry_run(spec: TreeSpec, potentials: dict[str, float] | None = None, faults: 
     factories = {leaf.behavior: fake for leaf in spec.root.leaves()}
     bus = InProcessBus()
     tree = TaskTree(build_tree(spec, factories), bus)
+    watch_fakes(tree.root, bus)
     dialogue = FakeDialogue(bus, {plan.leaf: plan.resolution for plan in faults or []})
     done = tree.run(max_cycles)
     violations = check_run(spec.root, events_from_messages(bus.messages), claimed_done=done)

@@ -142,11 +142,14 @@ class _SpecParser:
         return NodeSpec(LEAF_TYPE, name, line, behavior=behavior, object=obj)
 
 
-def build_tree(spec: TreeSpec | NodeSpec, factories: dict[str, BehaviorFactory]) -> Node:
-    """Nodes with live behaviours, one per leaf, from a validated spec."""
+def build_tree(spec: TreeSpec | NodeSpec, factories: dict[str, BehaviorFactory] | None = None,
+               behavior_of: Callable[[NodeSpec], object] | None = None) -> Node:
+    """Nodes with live behaviours, one per leaf, from a validated spec: made
+    by the factory named by the leaf's behaviour (given the object), or by
+    ``behavior_of`` (given the whole leaf, e.g. to name it on the bus)."""
     node_spec = spec.root if isinstance(spec, TreeSpec) else spec
     if node_spec.type == LEAF_TYPE:
-        behavior = factories[node_spec.behavior](node_spec.object)
+        behavior = behavior_of(node_spec) if behavior_of else factories[node_spec.behavior](node_spec.object)
         return Leaf(node_spec.name, behavior, node_spec.behavior, node_spec.object)
-    children = [build_tree(child, factories) for child in node_spec.children]
+    children = [build_tree(child, factories, behavior_of) for child in node_spec.children]
     return GOAL_TYPES[node_spec.type](node_spec.name, children)

@@ -1,9 +1,10 @@
 """The fault interface's message vocabulary: topic names and payloads.
 
 Every component that takes part in fault recovery speaks only these:
-a leaf's fault monitor publishes an :class:`Issue` on ``<node>/issue``, the
-leaf forwards it on ``dialogue``, and the dialogue answers with a
-resolution on ``<node>/resolution``.
+a leaf's fault monitor publishes an :class:`Issue` on ``<node>/issue``
+(:class:`IssuePublisher`), the tree takes it up for the leaf and puts it
+on ``dialogue``, and the dialogue answers with a resolution on
+``<node>/resolution``.
 """
 
 from __future__ import annotations
@@ -62,6 +63,17 @@ class Issue:
             node=str(payload.get("node", "")),
             detail=str(payload.get("detail", "")),
         )
+
+
+class IssuePublisher:
+    """What a fault monitor calls to say a fault was seen: ``<node>/issue`` on the bus."""
+
+    def __init__(self, bus, node: str) -> None:
+        self.bus = bus
+        self.node = node
+
+    def __call__(self, issue: Issue) -> None:
+        self.bus.publish(issue_topic(self.node), {**issue.to_payload(), "node": self.node})
 
 
 def resolution_payload(node: str, resolution: str, **extra) -> dict:

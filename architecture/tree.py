@@ -3,9 +3,10 @@
 One cycle is one call of :meth:`TaskTree.tick`; nothing waits on wall time.
 The fault interface (the paper's contribution) lives here:
 
-- a running leaf's behaviour reports an issue, which goes out on
-  ``<node>/issue``;
-- the leaf forwards it on ``dialogue``; if the issue pauses, the leaf holds:
+- whatever watches a running leaf's behaviour (its fault monitor) publishes
+  an issue on ``<node>/issue``; a behaviour whose step reports FAILURE
+  raises the ``failure`` issue here;
+- the tree puts the issue on ``dialogue``; if it pauses, the leaf holds:
   it stays active and keeps its arm, and the whole tree stops changing;
 - the resolution comes back on ``<node>/resolution`` and is applied.
 """
@@ -93,7 +94,7 @@ class TaskTree:
         leaf.active = True
         self.running.append(leaf)
         self._publish_state(leaf, "started")
-        leaf.behavior.start(lambda issue, leaf=leaf: self._report(leaf, issue))
+        leaf.behavior.start()
 
     def _step_running_leaves(self) -> None:
         for leaf in [leaf for leaf in self.running if not leaf.paused]:
@@ -101,20 +102,18 @@ class TaskTree:
             if status is Status.SUCCESS:
                 self._finish(leaf, "done")
             elif status is Status.FAILURE:
-                self._report(leaf, Issue(FAILURE_ISSUE, leaf.object_name, getattr(leaf.behavior, "step_index", 0),
-                                         detail=str(getattr(leaf.behavior, "failure", ""))))
+                self._raise(leaf, Issue(FAILURE_ISSUE, leaf.object_name, leaf.behavior.step_index,
+                                        node=leaf.name, detail=str(leaf.behavior.failure)))
 
     # -- the fault interface ----------------------------------------------
 
-    def _report(self, leaf: Leaf, issue: Issue) -> None:
-        # Delivered at the next spin, never inside the behaviour's own step.
-        self.bus.publish(issue_topic(leaf.name), {**issue.to_payload(), "node": leaf.name})
-
     def _on_issue(self, topic: str, payload: dict) -> None:
         leaf = self.leaves[topic.rsplit("/", 1)[0]]
-        issue = Issue.from_payload(payload)
-        if not leaf.active:
-            return
+        if leaf.active:
+            self._raise(leaf, Issue.from_payload(payload))
+
+    def _raise(self, leaf: Leaf, issue: Issue) -> None:
+        """An issue of the running leaf: hold if it pauses, and ask the dialogue."""
         leaf.open_issues[issue.issue] = issue
         if issue.pauses:
             leaf.paused = True

@@ -40,7 +40,8 @@ from perception.imageio import read_model
 from sim.cameras import FOREARM_CAMERA, HEAD_CAMERA, training_frames
 from sim.human import SimulatedHuman
 from sim.monitor import FaultMonitor
-from sim.pick_and_place import CONTROL_STEPS, PickAndPlace
+from sim.pick_and_place import PickAndPlace
+from sim.world import DEFAULT_CYCLE_S, physics_steps_per_cycle
 from sim.sensing import Sensing
 from sim.world import World
 from benchmarks._timing import median_ms
@@ -95,7 +96,7 @@ def _carry(part: str, noise: float, seed: int):
     sensing = Sensing(world, noise_sigma=noise, seed=seed)
     monitor = FaultMonitor(world, part, cameras=sensing, needs_human=[])
     pnp = PickAndPlace(world, part, monitor=monitor, locate=sensing.locate)
-    pnp.start(lambda issue: None)
+    pnp.start()
     pnp.run_to_step(5)
     for _ in range(4):
         pnp.step()
@@ -142,7 +143,8 @@ def drop_latency(part: str, phase_steps: int, how: str, noise: float = 6.0, seed
 
 
 def latency(repeats: int) -> dict:
-    phases = [round(i * CONTROL_STEPS / repeats) for i in range(repeats)]
+    steps = physics_steps_per_cycle(DEFAULT_CYCLE_S)
+    phases = [round(i * steps / repeats) for i in range(repeats)]
     parts = ("green_leg", "orange_top", "pink_bar")
     release = [drop_latency(parts[i % len(parts)], p, "release", seed=i) for i, p in enumerate(phases)]
     take = [drop_latency(parts[i % len(parts)], p, "take", seed=i) for i, p in enumerate(phases[:max(2, repeats // 2)])]
@@ -178,7 +180,7 @@ def false_alarms(seeds: int, noise: float = 8.0) -> dict:
                 sensing = Sensing(world, noise_sigma=noise, seed=seed)
                 monitor = FaultMonitor(world, part, cameras=sensing, needs_human=[])
                 pnp = PickAndPlace(world, part, monitor=monitor, locate=sensing.locate)
-                pnp.start(lambda issue: None)
+                pnp.start()
                 for _ in range(400):
                     if pnp.step() is not Status.RUNNING or pnp.paused:
                         break

@@ -19,7 +19,7 @@ import pybullet_data
 
 from architecture.behavior import Status
 from sim.ik import arm_kinematics
-from sim.pick_and_place import CONTROL_STEPS, PickAndPlace
+from sim.pick_and_place import PickAndPlace
 from sim.world import DT, RIGHT_ARM_JOINTS, World
 
 STEPS = 1200
@@ -82,7 +82,7 @@ def pick_and_place_runs(world: World) -> list[dict]:
     runs = []
     for name in PARTS:
         behavior = PickAndPlace(world, name)
-        behavior.start(lambda issue: None)
+        behavior.start()
         t0, steps0, wall0 = world.now, world.steps, time.perf_counter()
         status = Status.RUNNING
         while status is Status.RUNNING and world.now - t0 < 60:
@@ -111,7 +111,7 @@ def main() -> None:
     print(f"physics steps/s, KUKA iiwa on a plane (peer):        {peer:8.0f}  scene/peer = {scene / peer:.3f}")
     print(f"World.load (PR2 prepared + scene):                   {loaded * 1000:8.0f} ms")
     print(f"IK solve (right arm, gripper down), median:          {ik:8.2f} ms")
-    print(f"control cycle: {CONTROL_STEPS} physics steps = {CONTROL_STEPS * DT * 1000:.0f} ms simulated")
+    print(f"control cycle: {world.steps_per_cycle} physics steps = {world.cycle_s * 1000:.0f} ms simulated")
     for r in runs:
         print(f"  PickAndPlace({r['part']:<10}) {r['status']:<8} sim {r['sim_s']:6.2f} s  wall {r['wall_s']:5.2f} s  "
               f"steps {r['physics_steps']:5d}  x{r['realtime_factor']:5.2f} real time  error {r['place_error_mm']:.1f} mm")

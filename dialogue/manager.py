@@ -7,6 +7,12 @@ could not be rendered, a device gone): it then publishes a safe resolution
 rather than leave the node holding the arm forever.  A dialogue with no
 config is a warning; a dialogue that broke is a failure (``failures``, and
 the run's summary says so): never a fallback passed off as a conversation.
+
+Everything a report needs goes out as messages: each turn on
+``dialogue/turn`` (what was said and heard, the audio, when), each warning
+on ``dialogue/warning``, each failure on ``dialogue/failure``, the outcome
+on ``<node>/resolution``.  The listener is told which issue it answers
+(``for_issue``), so no listener needs to watch the bus for it.
 """
 
 from __future__ import annotations
@@ -22,6 +28,8 @@ from dialogue.config import DialogueLibrary
 from dialogue.machine import DialogueResult, Turn, run_dialogue
 
 TURN_TOPIC = "dialogue/turn"
+WARNING_TOPIC = "dialogue/warning"
+FAILURE_TOPIC = "dialogue/failure"
 
 log = logging.getLogger(__name__)
 
@@ -48,21 +56,29 @@ class DialogueManager:
             result = self._without_dialogue(issue)
         else:
             try:
-                result = run_dialogue(config, issue.object, self.speaker, self.listener, self.clock, self._turn_publisher(issue))
+                result = run_dialogue(config, issue.object, self.speaker, self._listener_for(issue), self.clock,
+                                      self._turn_publisher(issue))
             except InputError:
                 raise  # the user's to fix (a voice, a device): one clear line, not a silent fallback
             except Exception as err:  # a prompt or device failing mid-talk must not leave the node holding its arm
                 failed = f"dialogue {issue.issue!r} for {issue.object} failed ({err}); resolved {config.fallback_resolution}"
                 result = DialogueResult(issue.issue, issue.object, config.fallback_resolution, [], "", [])
                 self.failures.append(f"{issue.node or '?'}: {failed}")
+                self.bus.publish(FAILURE_TOPIC, {"failure": self.failures[-1]})
                 log.error(self.failures[-1])
         for warning in result.warnings:
             self._warn(f"{issue.node or '?'}: {warning}")
         self.sessions.append({"node": issue.node, "step": issue.step, **result.to_json(), "failed": failed})
         self.bus.publish(
             resolution_topic(issue.node),
-            resolution_payload(issue.node, result.resolution, issue=issue.issue, object=issue.object, turns=len(result.turns)),
+            resolution_payload(issue.node, result.resolution, issue=issue.issue, object=issue.object, turns=len(result.turns),
+                               final_state=result.final_state, failed=failed),
         )
+
+    def _listener_for(self, issue: Issue) -> Listener:
+        """A listener that knows which fault it hears answers about, or the one listener for all."""
+        for_issue = getattr(self.listener, "for_issue", None)
+        return for_issue(issue) if for_issue else self.listener
 
     def _without_dialogue(self, issue: Issue) -> DialogueResult:
         """Speak nothing: answer with the failure dialogue's fallback, or robot_retry."""
@@ -77,14 +93,12 @@ class DialogueManager:
                 "node": issue.node,
                 "issue": issue.issue,
                 "object": issue.object,
-                "robot": turn.robot,
-                "heard": turn.heard,
-                "confidence": round(turn.confidence, 4),
-                "latency_ms": round(turn.latency_ms, 2),
-                "state": turn.state,
+                "step": issue.step,
+                **turn.to_json(),
             })
         return publish
 
     def _warn(self, message: str) -> None:
         self.warnings.append(message)
+        self.bus.publish(WARNING_TOPIC, {"warning": message})
         log.warning(message)

@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from architecture.errors import InputError
-from architecture.messages import DIALOGUE_TOPIC
+from architecture.messages import Issue
 from dialogue.answers import NO_SPEECH, Answer
 from speech.listener import ReplayListener
 from speech.tts import PromptFailed, render_wav
@@ -31,27 +31,24 @@ def synthesise(answer: SpokenAnswer, out: Path) -> Path:
 
 
 class ScriptedAnswers:
-    """A Listener that answers each fault's questions from that fault's list.
+    """The human's answers to each fault, from that fault's list in the scenario.
 
-    It subscribes to ``dialogue`` before the dialogue manager does, so it
-    knows which fault is being discussed when the first question comes.
+    The dialogue manager asks :meth:`for_issue` for the listener of the
+    fault it is about to discuss; each list is used once, in order.
     """
 
-    def __init__(self, bus, faults: list[FaultAnswers], recognizer, audio_dir: Path) -> None:
+    def __init__(self, faults: list[FaultAnswers], recognizer, audio_dir: Path) -> None:
         self.recognizer = recognizer
         self.unused = list(faults)
         self.audio_dir = audio_dir
-        self.current: ReplayListener | None = None
         self.spoken = 0
-        bus.subscribe(DIALOGUE_TOPIC, self._on_issue)
 
-    def _on_issue(self, topic: str, payload: dict) -> None:
-        match = next((f for f in self.unused if f.object == payload["object"] and f.issue == payload["issue"]), None)
+    def for_issue(self, issue: Issue):
+        match = next((f for f in self.unused if f.object == issue.object and f.issue == issue.issue), None)
         if match is None:
-            self.current = None
-            return
+            return NoAnswerScripted()
         self.unused.remove(match)
-        self.current = ReplayListener([self._wav(answer) for answer in match.answers], recognizer=self.recognizer)
+        return ReplayListener([self._wav(answer) for answer in match.answers], recognizer=self.recognizer)
 
     def _wav(self, answer: SpokenAnswer) -> Path:
         if answer.wav is not None:
@@ -60,7 +57,9 @@ class ScriptedAnswers:
         safe = "".join(c if c.isalnum() else "_" for c in answer.text)[:24]
         return synthesise(answer, self.audio_dir / f"human_{self.spoken:03d}_{safe}.wav")
 
+
+class NoAnswerScripted:
+    """The human of a scenario that gives no answers for this fault: silence."""
+
     def listen(self) -> Answer:
-        if self.current is None:
-            return Answer(word=NO_SPEECH, confidence=1.0, timings={"rejected_by": "no_answer_scripted"})
-        return self.current.listen()
+        return Answer(word=NO_SPEECH, confidence=1.0, timings={"rejected_by": "no_answer_scripted"})

@@ -28,6 +28,18 @@ class Report:
         for sub in ("snapshots", "audio/prompts", "audio/answers"):
             (self.path / sub).mkdir(parents=True, exist_ok=True)
 
+    @classmethod
+    def existing(cls, partial: str | Path, final: str | Path | None = None) -> "Report":
+        """The report folder another process claimed (``hrc run --transport zenoh``): write into it, never rename it."""
+        report = cls.__new__(cls)
+        report.path = Path(partial).resolve()
+        report.final = Path(final).resolve() if final else report.path
+        if not report.path.is_dir():
+            raise InputError(f"--report-dir {partial}: no such folder; it is made by 'hrc run', or give --out instead")
+        for sub in ("snapshots", "audio/prompts", "audio/answers"):
+            (report.path / sub).mkdir(parents=True, exist_ok=True)
+        return report
+
     def _claim(self, final: Path) -> Path:
         """Make this run's own partial folder; never take over another run's."""
         partial = final.with_name(f".{final.name}.partial")

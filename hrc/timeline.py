@@ -42,7 +42,7 @@ def draw_timeline(messages, leaves: list[str], out: str | Path, title: str = "",
 
     out = Path(out)
     end_t = end_t if end_t is not None else (messages[-1].sim_t if messages else 0.0)
-    from .run import faults_from
+    from .analysis import faults_from
 
     spans = spans_from(messages, end_t)
     rows = {leaf: i for i, leaf in enumerate(leaves)}

@@ -34,7 +34,7 @@ from architecture.errors import InputError
 from architecture.messages import DIALOGUE_TOPIC, RESOLUTIONS
 from architecture.validation import number_problem, unknown_field
 
-from .world import DT, TOOL_LINK, World
+from .world import TOOL_LINK, World
 
 HAND_FORCE = 300.0  # N: enough to pull a part out of the squeezing fingers
 HAND_SPEED = 0.5  # m/s along the path
@@ -97,7 +97,7 @@ class Hand:
                             maxForce=force, physicsClientId=self.world.client)
 
     def tick(self) -> None:
-        self.t += DT
+        self.t += self.world.dt
         if self.t < self.path_time:
             self.move_to(self.position_at(self.t), HAND_FORCE)
             return
@@ -106,7 +106,7 @@ class Hand:
     def arrived(self) -> None:
         """At the end of the path: hold still a moment, then let go."""
         self.move_to(self.points[-1], HAND_FORCE)
-        self.settle += DT
+        self.settle += self.world.dt
         if self.settle >= SETTLE_S:
             self.let_go()
 
@@ -138,7 +138,7 @@ class OfferingHand(Hand):
             self.move_to(self.world.tool_position(), SOFT_HAND_FORCE)
             return
         if not gripper.in_contact(self.part) and self.nudge < MAX_NUDGE:
-            self.nudge += NUDGE_SPEED * DT
+            self.nudge += NUDGE_SPEED * self.world.dt
         self.move_to(self.world.tool_position() + self.nudge * finger_axis, HAND_FORCE)
 
 

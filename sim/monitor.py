@@ -5,7 +5,8 @@ monitor looks only at the faults whose step window contains the current
 step, renders a camera only when a watched fault needs one (the forearm
 camera at most every ``forearm_period_s`` simulated seconds), and returns
 an :class:`~architecture.messages.Issue` the first time a fault is seen in
-this activation.  The simulator's ground truth is never read here: the
+this activation, after publishing it itself (``report``, in a run the
+leaf's ``<node>/issue`` publisher).  The simulator's ground truth is never read here: the
 head camera says where the part is, the forearm camera whether it is in
 the gripper, the robot's own joint state where its shoulder and tool are.
 
@@ -183,8 +184,9 @@ class FaultMonitor:
     """Watches one leaf's faults while it runs; ``check(pnp)`` every control cycle."""
 
     def __init__(self, world, object_name: str, faults: FaultConfig | None = None, cameras=None,
-                 needs_human: list[str] | tuple[str, ...] | None = None) -> None:
+                 needs_human: list[str] | tuple[str, ...] | None = None, report=None) -> None:
         self.world = world
+        self.report = report
         self.object_name = object_name
         self.config = faults or load_faults()
         if cameras is None:
@@ -224,6 +226,8 @@ class FaultMonitor:
                 issue = Issue(issue=fault.name, object=self.object_name, step=step, pauses=fault.pauses,
                               detail=self._evidence(fault.check))
                 self.issues.append((self.world.now, issue))
+                if self.report is not None:
+                    self.report(issue)
                 return issue
         return None
 

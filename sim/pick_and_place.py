@@ -4,8 +4,10 @@ Steps: 1 above pick, 2 to pick, 3 close gripper, 4 back above pick,
 5 above place, 6 to place, 7 open gripper, 8 back above place; before
 step 1 (step_index 0) the arm first backs off to its neutral pose if it is
 elsewhere, so that the head camera sees the part unoccluded.  One call of
-:meth:`PickAndPlace.step` is one control cycle (50 ms, 12 physics steps):
-it asks the fault monitor, moves the current motion on and runs physics.
+:meth:`PickAndPlace.step` is one control cycle (``world.cycle_s``): it asks
+the fault monitor and moves the current motion on.  In a run the run's
+clock moves the world's physics (``steps_physics=False``); on its own, for
+tools and tests, the behaviour runs one cycle of physics per step itself.
 Every motion has a deadline, so the skill never hangs, and it reports
 SUCCESS only when the part is seen at its place target.
 
@@ -26,7 +28,7 @@ from typing import Callable
 
 import numpy as np
 
-from architecture.behavior import Behavior, ReportIssue, Status
+from architecture.behavior import Behavior, Status
 from architecture.messages import COLLAB_FINISH, ROBOT_FINISH, Issue
 
 from .ik import NEUTRAL_TOOL_POSITION, arm_kinematics, neutral_arm_configuration
@@ -40,7 +42,6 @@ FULL_PLAN = (1, 2, 3, 4, 5, 6, 7, 8)
 HANDED_OVER_PLAN = (3, 5, 6, 7, 8)  # the part is already between the fingers
 LOOK = 0  # before step 1: back to neutral, out of the head camera's view, so the part is seen whole
 LOOK_DISTANCE = 0.05  # m from neutral beyond which the arm backs off before looking
-CONTROL_STEPS = 12  # physics steps per control cycle: 50 ms at 240 Hz
 APPROACH_HEIGHT = 0.10  # m above the part's resting height for steps 1, 4, 5, 8
 RELEASE_HEIGHT = 0.004  # m above the resting height where the part is let go
 SPEED = 0.2  # m/s of the tool, normal
@@ -221,7 +222,7 @@ class PickAndPlace(Behavior):
     """Pick ``object_name`` where it is perceived and put it at its scene place target."""
 
     def __init__(self, world: World, object_name: str, monitor=None, locate: Locate | None = None,
-                 slow: bool = False, place_tolerance: float = PLACE_TOLERANCE) -> None:
+                 slow: bool = False, place_tolerance: float = PLACE_TOLERANCE, steps_physics: bool = True) -> None:
         if object_name not in world.parts:
             raise KeyError(f"no part {object_name!r} in the scene {world.scene.path}")
         super().__init__(object_name)
@@ -230,6 +231,7 @@ class PickAndPlace(Behavior):
         self.locate: Locate = locate or (lambda name: world.part_pose(name)[0])
         self.slow = slow
         self.place_tolerance = place_tolerance
+        self.steps_physics = steps_physics
         self.status = Status.IDLE
         self.step_index = 0
         # changes at every start() and every resumption after a human's turn, so that
@@ -238,7 +240,6 @@ class PickAndPlace(Behavior):
         self.paused = False
         self.failure = ""
         self.issues: list[Issue] = []
-        self._report: ReportIssue = lambda issue: None
         self._plan: list[int] = []
         self._motion = None
         self._slow_positioning = False
@@ -277,8 +278,7 @@ class PickAndPlace(Behavior):
 
     # -- the behaviour interface ---------------------------------------
 
-    def start(self, report_issue: ReportIssue) -> None:
-        self._report = report_issue
+    def start(self) -> None:
         self.activation += 1
         self.status = Status.RUNNING
         self.step_index = 0
@@ -298,7 +298,8 @@ class PickAndPlace(Behavior):
                 self._on_issue(issue)
         if not self.paused:
             self._advance_plan()
-        self.world.step(CONTROL_STEPS)
+        if self.steps_physics:
+            self.world.cycle()
         return self.status
 
     def run_to_step(self, index: int) -> Status:
@@ -336,8 +337,7 @@ class PickAndPlace(Behavior):
     # -- faults ---------------------------------------------------------
 
     def _on_issue(self, issue: Issue) -> None:
-        self.issues.append(issue)
-        self._report(issue)
+        self.issues.append(issue)  # the monitor has published it
         if not issue.pauses:
             if issue.issue == "positioning":
                 self._slow_positioning = True
@@ -359,7 +359,7 @@ class PickAndPlace(Behavior):
             return
         if isinstance(self._motion, CartesianMotion):
             self._motion.speed = SPEED * (SLOW_FACTOR if self.slow_now else 1.0)
-        progress = self._motion.advance(CONTROL_STEPS / 240.0)
+        progress = self._motion.advance(self.world.cycle_s)
         if progress is Progress.FAILED:
             self._fail(self._motion.failure)
             return

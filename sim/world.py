@@ -1,8 +1,11 @@
 """The simulated world: a PR2 at a table with the EKET parts, in PyBullet.
 
 One :class:`World` owns one PyBullet client.  Time is simulated: it only
-moves when :meth:`World.step` (or :meth:`World.advance_to`) runs physics at
-240 Hz, so a run is deterministic and never depends on wall time.  The
+moves when :meth:`World.step` (or :meth:`World.advance_to`) runs physics,
+so a run is deterministic and never depends on wall time.  The physics
+step is derived from the control cycle the world is built for
+(``cycle_s``): the whole number of steps of at most 1/240 s that fills one
+cycle exactly, so the run's clock and the world's time never drift apart.  The
 robot holds every movable joint with position control (otherwise its arms
 sag); motions change those targets (:meth:`World.set_joint_targets`).
 The right gripper (:class:`Gripper`) is the only way a part gets attached
@@ -21,8 +24,22 @@ import pybullet_data
 from .pr2 import prepared_urdf
 from .scene import Scene, load_scene
 
-PHYSICS_HZ = 240
+PHYSICS_HZ = 240  # the slowest physics rate the PR2's contacts stay stable at
 DT = 1.0 / PHYSICS_HZ
+DEFAULT_CYCLE_S = 0.05  # one control cycle of the task tree
+
+
+def physics_steps_per_cycle(cycle_s: float) -> int:
+    """Physics steps of at most 1/240 s that make up one control cycle exactly."""
+    if not cycle_s > 0:
+        raise ValueError(f"a control cycle must be longer than 0 s, not {cycle_s}")
+    return max(1, math.ceil(round(cycle_s * PHYSICS_HZ, 6)))
+
+
+def physics_dt(cycle_s: float) -> float:
+    """The physics step for a control cycle: 1/240 s when the cycle is a whole number of those."""
+    steps = physics_steps_per_cycle(cycle_s)
+    return DT if abs(steps * DT - cycle_s) < 1e-12 else cycle_s / steps
 
 RIGHT_ARM_JOINTS = (
     "r_shoulder_pan_joint", "r_shoulder_lift_joint", "r_upper_arm_roll_joint", "r_elbow_flex_joint",
@@ -132,9 +149,12 @@ class Gripper:
 class World:
     """The PR2, the table and the parts; ground truth is for tests only."""
 
-    def __init__(self, client: int, scene: Scene, seed: int = 0) -> None:
+    def __init__(self, client: int, scene: Scene, seed: int = 0, cycle_s: float = DEFAULT_CYCLE_S) -> None:
         self.client = client
         self.scene = scene
+        self.cycle_s = float(cycle_s)
+        self.steps_per_cycle = physics_steps_per_cycle(cycle_s)
+        self.dt = physics_dt(cycle_s)
         self.rng = np.random.default_rng(seed)
         self._steps = 0
         self._step_hooks: list = []
@@ -156,17 +176,19 @@ class World:
     # -- construction -------------------------------------------------
 
     @classmethod
-    def load(cls, scene_path: str | Path | None = None, gui: bool = False, seed: int = 0) -> "World":
+    def load(cls, scene_path: str | Path | None = None, gui: bool = False, seed: int = 0,
+             cycle_s: float = DEFAULT_CYCLE_S) -> "World":
         """Read and validate the scene, then build it in a new PyBullet client (headless by default)."""
         scene = load_scene(scene_path)
+        dt = physics_dt(cycle_s)
         client = pb.connect(pb.GUI if gui else pb.DIRECT)
         try:
             pb.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=client)
             pb.setGravity(0, 0, -9.81, physicsClientId=client)
-            pb.setTimeStep(DT, physicsClientId=client)
+            pb.setTimeStep(dt, physicsClientId=client)
             pb.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=client)
             pb.loadURDF("plane.urdf", physicsClientId=client)
-            return cls(client, scene, seed)
+            return cls(client, scene, seed, cycle_s)
         except BaseException:
             if pb.isConnected(client):
                 pb.disconnect(client)
@@ -323,14 +345,18 @@ class World:
     @property
     def now(self) -> float:
         """Simulated seconds since the world was built."""
-        return self._steps * DT
+        return self._steps * self.dt
+
+    def cycle(self) -> float:
+        """One control cycle of physics, for a behaviour that is its own clock (no run around it)."""
+        return self.step(self.steps_per_cycle)
 
     @property
     def steps(self) -> int:
         return self._steps
 
     def step(self, n: int = 1) -> float:
-        """Run ``n`` physics steps of 1/240 s; returns the new simulated time."""
+        """Run ``n`` physics steps of ``dt``; returns the new simulated time."""
         for _ in range(int(n)):
             for hook in list(self._step_hooks):
                 hook()
@@ -340,7 +366,7 @@ class World:
 
     def advance_to(self, sim_t: float) -> float:
         """Keep physics running until simulated time reaches ``sim_t`` (no-op if already there)."""
-        remaining = math.ceil(round((sim_t - self.now) * PHYSICS_HZ, 6))
+        remaining = math.ceil(round((sim_t - self.now) / self.dt, 6))
         if remaining > 0:
             self.step(remaining)
         return self.now

@@ -33,3 +33,12 @@ def rescan_audio_devices() -> None:
 
     sounddevice._terminate()
     sounddevice._initialize()
+
+
+@pytest.fixture(scope="session")
+def paper_in_process(tmp_path_factory):
+    """The paper's scenario in one process, run once for every test that needs it."""
+    from hrc.commands.run import resolve_scenario
+    from hrc.run import RunOptions, run_scenario
+
+    return run_scenario(resolve_scenario("paper"), RunOptions(out=str(tmp_path_factory.mktemp("runs") / "paper"), quiet=True))

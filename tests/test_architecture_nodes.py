@@ -5,7 +5,7 @@ import pytest
 from architecture.behavior import Status
 from architecture.bus import InProcessBus
 from architecture.checker import check_run, events_from_messages
-from architecture.dryrun import FakeBehavior, FakeDialogue
+from architecture.dryrun import FakeBehavior, FakeDialogue, watch_fakes
 from architecture.loader import NodeSpec
 from architecture.messages import Issue, issue_topic, resolution_topic
 from architecture.nodes import And, Leaf, Or, Then, sanitize_potential
@@ -25,6 +25,7 @@ def spec_of(node):
 def run(root, plans=None, max_cycles=2000):
     bus = InProcessBus()
     tree = TaskTree(root, bus)
+    watch_fakes(root, bus)
     FakeDialogue(bus, plans or {})
     done = tree.run(max_cycles)
     violations = check_run(spec_of(root), events_from_messages(bus.messages), claimed_done=done)
@@ -92,6 +93,7 @@ def test_robot_retry_restores_the_state_at_activation_and_runs_again():
     root = Then("t", [a, leaf("b")])
     bus = InProcessBus()
     tree = TaskTree(root, bus)
+    watch_fakes(root, bus)
     FakeDialogue(bus, {"a": "robot_retry"})
     fresh = vars(FakeBehavior("a", 1.0, "missed"))
     at_start, at_reset = [], []
@@ -116,6 +118,7 @@ def test_pause_holds_the_arm_and_freezes_the_tree():
     root.children[0].behavior.drift = 0.002
     bus = InProcessBus()
     tree = TaskTree(root, bus)  # no dialogue: the fault is never answered
+    watch_fakes(root, bus)
     for _ in range(50):
         tree.tick()
     a, b = tree.leaves["a"], tree.leaves["b"]
@@ -140,7 +143,8 @@ def test_a_failing_behaviour_becomes_a_fault_not_a_hang():
     tree = TaskTree(root, bus)
     for _ in range(5):
         tree.tick()
-    issue, = bus.on(issue_topic("a"))
+    assert not bus.on(issue_topic("a"))  # the tree raises it: nothing goes round the bus to come back
+    issue, = bus.on("dialogue")
     assert issue.payload["issue"] == "failure" and tree.leaves["a"].paused
     assert not tree.leaves["a"].done
 
@@ -199,6 +203,7 @@ def test_a_minor_issues_answer_does_not_release_a_pausing_fault():
     a = Leaf("a", MinorThenPausing("a"), "PickAndPlace", "a")
     bus = InProcessBus()
     tree = TaskTree(Then("t", [a]), bus)
+    watch_fakes(tree.root, bus)
     for _ in range(5):
         tree.tick()
     assert a.paused

@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 from architecture.bus import InProcessBus
 from architecture.checker import check_run, events_from_messages
-from architecture.dryrun import FAULT_STEPS, MINOR_ISSUES, FakeBehavior
+from architecture.dryrun import FAULT_STEPS, MINOR_ISSUES, FakeBehavior, watch_fakes
 from architecture.loader import NodeSpec, TreeSpec, build_tree
 from architecture.messages import COLLAB_FINISH, DIALOGUE_TOPIC, RESOLUTIONS, Issue, resolution_topic
 from architecture.tree import TaskTree
@@ -83,6 +83,7 @@ def test_random_trees_with_random_faults_always_complete_cleanly(data):
 
     bus = InProcessBus()
     tree = TaskTree(build_tree(TreeSpec("random", root_spec), {"PickAndPlace": fake}), bus)
+    watch_fakes(tree.root, bus)
     dialogue = DelayedFakeDialogue(bus, resolutions, delay)
     nodes = list(tree.root.walk())
     resolutions_sent = []

@@ -11,7 +11,7 @@ from dialogue.answers import NO_SPEECH, Answer
 from speech.asr import YesNoRecognizer
 from dialogue.config import DialogueLibrary
 from speech.listener import ReplayListener
-from dialogue.manager import TURN_TOPIC, DialogueManager
+from dialogue.manager import TURN_TOPIC, WARNING_TOPIC, DialogueManager
 from speech.tts import PromptFailed, TtsSpeaker
 from tests.test_dialogue_machine import FakeSpeaker
 
@@ -78,6 +78,7 @@ def test_an_issue_with_no_dialogue_speaks_nothing_resolves_and_warns():
     assert speaker.said == []
     assert bus.on("pick_x/resolution")[0].payload["resolution"] == "robot_retry"
     assert "no dialogue for issue 'overheated'" in manager.warnings[0]
+    assert [m.payload["warning"] for m in bus.on(WARNING_TOPIC)] == manager.warnings  # the report reads it there
 
 
 def test_a_broken_listener_frees_the_node_with_the_fallback_and_is_a_failure():

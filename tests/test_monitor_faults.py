@@ -26,11 +26,12 @@ class Run:
         self.world = World.load(seed=seed)
         self.sensing = Sensing(self.world, noise_sigma=noise, seed=seed)
         self.human = SimulatedHuman(self.world)
-        self.monitor = FaultMonitor(self.world, part, cameras=self.sensing, needs_human=list(needs_human))
+        self.issues = []  # what the monitor published itself (in a run: on <node>/issue)
+        self.monitor = FaultMonitor(self.world, part, cameras=self.sensing, needs_human=list(needs_human),
+                                    report=lambda issue: self.issues.append((self.world.now, issue)))
         self.pnp = PickAndPlace(self.world, part, monitor=self.monitor, locate=self.sensing.locate)
         self.part = part
-        self.issues = []
-        self.pnp.start(lambda issue: self.issues.append((self.world.now, issue)))
+        self.pnp.start()
 
     def until(self, done, limit_cycles: int = 600) -> None:
         for _ in range(limit_cycles):

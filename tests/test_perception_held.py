@@ -19,7 +19,7 @@ def carrying(part: str, noise: float = 6.0):
     world = World.load()
     sensing = Sensing(world, noise_sigma=noise, seed=1)
     pnp = PickAndPlace(world, part, locate=sensing.locate)
-    pnp.start(lambda issue: None)
+    pnp.start()
     pnp.run_to_step(5)
     for _ in range(3):
         pnp.step()
@@ -54,7 +54,7 @@ def test_a_part_slid_into_the_line_of_sight_is_not_taken_for_held():
         sensing = Sensing(world, seed=2)
         human = SimulatedHuman(world)
         pnp = PickAndPlace(world, "blue_leg", locate=sensing.locate)
-        pnp.start(lambda issue: None)
+        pnp.start()
         pnp.run_to_step(2)
         human.move_part("blue_leg", (0.45, 0.0))
         pnp.run_to_step(3)

@@ -22,15 +22,18 @@ pytestmark = [pytest.mark.live_audio, pytest.mark.slow]
 class HumanSpeakingIntoTheRoom:
     """Plays the scenario's answer for the fault under discussion into the sink, then lets the microphone hear it."""
 
-    def __init__(self, microphone, scenario, bus):
+    def __init__(self, microphone, scenario):
         self.microphone = microphone
         self.answers = {(f.object, f.issue): [a.wav for a in f.answers] for f in reversed(scenario.answers)}
-        self.bus = bus
+        self.issue = None
         self.played = []
 
+    def for_issue(self, issue):
+        self.issue = issue  # the dialogue manager says which fault it is asking about
+        return self
+
     def listen(self):
-        issue = next(m.payload for m in reversed(self.bus.messages) if m.topic == "dialogue")
-        queue = self.answers.get((issue["object"], issue["issue"]), [])
+        queue = self.answers.get((self.issue.object, self.issue.issue), [])
         player = None
         if queue:
             wav = queue.pop(0)
@@ -46,11 +49,12 @@ class HumanSpeakingIntoTheRoom:
 def test_paper_scenario_answered_through_the_microphone(null_sink, tmp_path):
     humans = []
 
-    def human_at_mic(microphone, scenario, bus):
-        humans.append(HumanSpeakingIntoTheRoom(microphone, scenario, bus))
+    def human_at_mic(microphone, scenario):
+        humans.append(HumanSpeakingIntoTheRoom(microphone, scenario))
         return humans[-1]
 
-    options = RunOptions(mic=True, device=null_sink, out=str(tmp_path / "live"), quiet=True, human_at_mic=human_at_mic)
+    options = RunOptions(mic=True, device=null_sink, out=str(tmp_path / "live"), quiet=True, human_at_mic=human_at_mic,
+                         realtime=False)  # the audio path is under test here, not the pacing
     quick_speaker = dataclasses.replace(resolve_scenario("paper"), robot_rate=330)  # prompts play in real time
     result = run_scenario(quick_speaker, options)
     s = result.summary

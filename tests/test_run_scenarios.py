@@ -20,8 +20,8 @@ def run(name, tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def paper(tmp_path_factory):
-    return run("paper", tmp_path_factory)
+def paper(paper_in_process):
+    return paper_in_process
 
 
 def test_paper_faults_come_in_the_papers_order(paper):
@@ -65,6 +65,9 @@ def test_paper_report_folder(paper):
     events = [json.loads(line) for line in (report / "events.jsonl").read_text().splitlines()]
     assert {"sim_t", "wall_t", "topic", "payload"} <= set(events[0])
     assert sum(e["topic"] == "dialogue" for e in events) == len(summary["faults"])
+    # the robot's fault monitors raised them on <node>/issue; the tree only passed them on
+    assert sum(e["topic"].endswith("/issue") for e in events) == len(summary["faults"])
+    assert {e["topic"].split("/")[0] for e in events if e["topic"].endswith("/command")} == set(summary["order"])
     sim_times = [e["sim_t"] for e in events]
     assert sim_times == sorted(sim_times)
     transcript = (report / "transcript.txt").read_text()

@@ -3,7 +3,7 @@
 from architecture.bus import Message
 from architecture.loader import NodeSpec
 from hrc.report import Report
-from hrc.run import compare_with_expectations, faults_from, world_violations
+from hrc.analysis import compare_with_expectations, faults_from, world_violations
 
 
 def leaf(name):

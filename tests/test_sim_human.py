@@ -38,7 +38,7 @@ def pixels_of(world, part, width=160, height=120):
 
 def grasp(world, name):
     behavior = PickAndPlace(world, name)
-    behavior.start(lambda issue: None)
+    behavior.start()
     while behavior.step_index < 5:
         behavior.step()
     assert behavior.holding

@@ -24,8 +24,8 @@ def world():
 def place(world, name):
     behavior = PickAndPlace(world, name)
     assert isinstance(behavior, Behavior) and behavior.step_index == 0
-    issues = []
-    behavior.start(issues.append)
+    issues = behavior.issues  # what its monitor saw
+    behavior.start()
     status, trace = run(behavior)
     assert status is Status.SUCCESS, behavior.failure
     assert not issues and not behavior.holding
@@ -48,8 +48,8 @@ def test_after_a_placement_the_arm_goes_back_to_neutral_to_look_first(world):
 def test_purple_top_is_placed_after_the_human_hands_it_over(world):
     human = SimulatedHuman(world)
     behavior = PickAndPlace(world, "purple_top", monitor=FakeGroundTruthMonitor(world, "purple_top"))
-    issues = []
-    behavior.start(issues.append)
+    issues = behavior.issues  # what its monitor saw
+    behavior.start()
     tool_before = world.tool_position()
     for _ in range(20):  # paused: running, no progress, the arm does not move
         assert behavior.step() is Status.RUNNING
@@ -69,7 +69,7 @@ def test_a_motion_to_an_unreachable_point_fails_at_once(world):
     motion = CartesianMotion(world, (1.3, -0.2, 0.70), 0.0, 0.15, "test")
     assert not motion.feasible() and "reach" in motion.failure
     behavior = PickAndPlace(world, "purple_top")  # no monitor: the robot just tries
-    behavior.start(lambda issue: None)
+    behavior.start()
     t0 = world.now
     status, _ = run(behavior)
     assert status is Status.FAILURE and "reach" in behavior.failure
@@ -98,7 +98,7 @@ def test_a_part_moved_away_before_the_grasp_is_a_failure_not_a_success(world):
             human.move_part("green_leg", (0.50, -0.40))
 
     behavior = PickAndPlace(world, "green_leg")
-    behavior.start(lambda issue: None)
+    behavior.start()
     status, _ = run(behavior, every_cycle=slide_at_step_two)
     assert status is Status.FAILURE, "the part never reached its target"
     assert place_error(world, "green_leg") > 0.05
@@ -108,13 +108,13 @@ def test_a_drop_in_flight_pauses_at_neutral_and_robot_finish_picks_it_again(worl
     human = SimulatedHuman(world)
     monitor = FakeGroundTruthMonitor(world, "pink_bar")
     behavior = PickAndPlace(world, "pink_bar", monitor=monitor)
-    issues = []
+    issues = behavior.issues  # what its monitor saw
 
     def take_at_step_five(b):
         if b.step_index == 5 and not human.log:
             human.take_from_gripper("pink_bar")
 
-    behavior.start(issues.append)
+    behavior.start()
     run(behavior, limit_s=12, every_cycle=take_at_step_five, until=lambda b: b.paused)
     assert [i.issue for i in issues] == ["dropped"] and issues[0].step == 5
     assert behavior.paused and not behavior.gripper_closed
@@ -133,7 +133,7 @@ def test_a_drop_in_flight_pauses_at_neutral_and_robot_finish_picks_it_again(worl
 
 def test_reset_lets_go_returns_to_neutral_and_forgets_progress(world):
     behavior = PickAndPlace(world, "green_leg")
-    behavior.start(lambda issue: None)
+    behavior.start()
     while behavior.step_index < 4:
         assert behavior.step() is Status.RUNNING
     assert behavior.holding and behavior.gripper_closed
@@ -142,22 +142,22 @@ def test_reset_lets_go_returns_to_neutral_and_forgets_progress(world):
     world.advance_to(world.now + 3.0)
     assert np.linalg.norm(world.tool_position() - NEUTRAL_TOOL_POSITION) < 0.03
     assert world.part_pose("green_leg")[0][2] < 0.66  # it fell back onto the table
-    behavior.start(lambda issue: None)  # and can be chosen again later
+    behavior.start()  # and can be chosen again later
     status, _ = run(behavior)
     assert status is Status.SUCCESS, behavior.failure
 
 
 def test_positioning_slows_steps_five_and_six_only(world):
     normal = PickAndPlace(world, "blue_leg")
-    normal.start(lambda issue: None)
+    normal.start()
     t0 = world.now
     status, trace = run(normal)
     assert status is Status.SUCCESS
     fast = step_durations(trace, world.now - t0)
 
     yellow = PickAndPlace(world, "yellow_bar", monitor=FakeGroundTruthMonitor(world, "yellow_bar", ["positioning"], ["yellow_bar"]))
-    issues = []
-    yellow.start(issues.append)
+    issues = yellow.issues  # what its monitor saw
+    yellow.start()
     t0 = world.now
     status, trace = run(yellow)
     assert status is Status.SUCCESS, yellow.failure
@@ -183,7 +183,7 @@ def test_potential_is_finite_and_grows_as_the_gripper_nears_the_part(world):
 def test_closing_fingers_absorb_a_perception_error_across_the_part(world):
     """Blob centroids are 1-2 cm off; an error across the part is taken up by the squeeze."""
     behavior = PickAndPlace(world, "green_leg", locate=lambda name: world.part_pose(name)[0] + (0.0, 0.013, 0.01))
-    behavior.start(lambda issue: None)
+    behavior.start()
     status, _ = run(behavior)
     assert status is Status.SUCCESS, behavior.failure
     assert place_error(world, "green_leg") < 0.01
@@ -200,7 +200,7 @@ def test_purple_top_from_a_reachable_start_turns_a_quarter_on_the_way(tmp_path):
     path.write_text(yaml.safe_dump(data))
     with World.load(path) as world:
         behavior = PickAndPlace(world, "purple_top")
-        behavior.start(lambda issue: None)
+        behavior.start()
         status, _ = run(behavior)
         assert status is Status.SUCCESS, behavior.failure
         assert place_error(world, "purple_top") < 0.01

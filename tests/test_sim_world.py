@@ -116,7 +116,7 @@ def test_the_same_run_twice_ends_in_exactly_the_same_state():
     for _ in range(2):
         with World.load(seed=3) as w:
             behavior = PickAndPlace(w, "blue_leg")
-            behavior.start(lambda issue: None)
+            behavior.start()
             while behavior.step() is Status.RUNNING:
                 pass
             assert behavior.status is Status.SUCCESS

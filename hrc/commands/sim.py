@@ -63,7 +63,7 @@ def _carry(world, sensing, part: str) -> None:
     if part not in world.parts:
         raise InputError(f"--hold {part}: no such part; expected one of {', '.join(world.parts)}")
     pnp = PickAndPlace(world, part, locate=sensing.locate)
-    pnp.start(lambda issue: None)
+    pnp.start()
     pnp.run_to_step(5)
     for _ in range(6):
         pnp.step()

@@ -1,0 +1,150 @@
+"""The two ends of a leaf whose behaviour runs where the robot is.
+
+The tree drives every leaf through the :class:`~architecture.behavior.Behavior`
+interface.  :class:`RemoteBehavior` implements it with messages only:
+
+- ``<node>/command``: start, step, resolve, reset, stop (from the tree);
+- ``<node>/step``: the step report answering each step (status, step index,
+  why it failed);
+- ``robot/sense`` -> ``robot/potentials``: every hosted leaf's potential,
+  asked once per cycle, when the tree first needs one.
+
+:class:`BehaviorHost` is the robot's end: it runs the real behaviours on
+those commands.  Faults never pass through here: the robot's fault
+monitors publish ``<node>/issue`` themselves.  Whether the two ends share a
+process or talk over a network is the bus's business, never theirs.
+"""
+
+from __future__ import annotations
+
+from .behavior import Behavior, Status
+
+SENSE_TOPIC = "robot/sense"
+POTENTIALS_TOPIC = "robot/potentials"
+COMMANDS = ("start", "step", "resolve", "reset", "stop")
+#: how long the tree waits for the robot's answer before it calls the robot lost (wall seconds)
+ANSWER_TIMEOUT_S = 20.0
+
+
+def command_topic(node: str) -> str:
+    return f"{node}/command"
+
+
+def step_topic(node: str) -> str:
+    return f"{node}/step"
+
+
+class RobotLink:
+    """The tree's end of the robot: sends commands, waits for the answers that must come back."""
+
+    def __init__(self, bus, clock, nodes: list[str], timeout_s: float = ANSWER_TIMEOUT_S) -> None:
+        self.bus = bus
+        self.clock = clock
+        self.nodes = list(nodes)
+        self.timeout_s = timeout_s
+        self.sent = 0
+        self.reports: dict[str, dict] = {}
+        self.potentials: dict[str, float] = {}
+        self.potentials_t: float | None = None
+        self._asked = -1
+        bus.subscribe(POTENTIALS_TOPIC, self._on_potentials)
+        for node in self.nodes:
+            bus.subscribe(step_topic(node), self._on_step)
+
+    def command(self, node: str, command: str, **extra) -> int:
+        self.sent += 1
+        self.bus.publish(command_topic(node), {"node": node, "command": command, "seq": self.sent, **extra})
+        return self.sent
+
+    def step(self, node: str) -> dict:
+        seq = self.command(node, "step")
+        self.bus.spin_until(lambda: self.reports.get(node, {}).get("seq") == seq, self.timeout_s,
+                            waiting_for=f"the robot's report of {node}'s step", peer="robot")
+        return self.reports[node]
+
+    def potential(self, node: str) -> float:
+        now = self.clock.now
+        if self.potentials_t != now:
+            self.sent += 1
+            asked = self.sent
+            self.bus.publish(SENSE_TOPIC, {"seq": asked, "nodes": self.nodes})
+            self.bus.spin_until(lambda: self._asked == asked, self.timeout_s, waiting_for="the robot's potentials", peer="robot")
+            self.potentials_t = now
+        return self.potentials.get(node, 0.0)
+
+    def _on_step(self, topic: str, payload: dict) -> None:
+        self.reports[payload["node"]] = payload
+
+    def _on_potentials(self, topic: str, payload: dict) -> None:
+        self._asked = payload["seq"]
+        self.potentials = {node: float(value) for node, value in payload["potentials"].items()}
+
+
+class RemoteBehavior(Behavior):
+    """Stands in the tree for a behaviour that runs where the robot is."""
+
+    def __init__(self, link: RobotLink, node: str, object_name: str, resource: str = "right_arm") -> None:
+        super().__init__(object_name)
+        self.link = link
+        self.node = node
+        self.resource = resource
+
+    def potential(self) -> float:
+        return self.link.potential(self.node)
+
+    def start(self) -> None:
+        self.step_index = 0
+        self.failure = ""
+        self.link.command(self.node, "start")
+
+    def step(self) -> Status:
+        report = self.link.step(self.node)
+        self.step_index = int(report["step_index"])
+        self.failure = str(report.get("failure", ""))
+        return Status(report["status"])
+
+    def resolve(self, resolution: str) -> None:
+        self.link.command(self.node, "resolve", resolution=resolution)
+
+    def reset(self) -> None:
+        self.link.command(self.node, "reset")
+
+    def stop(self) -> None:
+        self.link.command(self.node, "stop")
+
+
+class BehaviorHost:
+    """The robot's end: the real behaviour of each hosted leaf, run on the tree's commands."""
+
+    def __init__(self, bus, behaviors: dict[str, Behavior]) -> None:
+        self.bus = bus
+        self.behaviors = behaviors
+        #: leaves started and not yet finished, reset or stopped, in the order they started
+        self.running: dict[str, Behavior] = {}
+        bus.subscribe(SENSE_TOPIC, self._on_sense)
+        for node in behaviors:
+            bus.subscribe(command_topic(node), self._on_command)
+
+    def _on_command(self, topic: str, payload: dict) -> None:
+        node, command = payload["node"], payload["command"]
+        behavior = self.behaviors[node]
+        if command == "start":
+            behavior.start()
+            self.running[node] = behavior
+        elif command == "step":
+            status = behavior.step()
+            if status is Status.SUCCESS:
+                self.running.pop(node, None)
+            self.bus.publish(step_topic(node), {"node": node, "seq": payload["seq"], "status": status.value,
+                                                "step_index": behavior.step_index, "failure": behavior.failure})
+        elif command == "resolve":
+            behavior.resolve(payload["resolution"])
+        elif command in ("reset", "stop"):
+            getattr(behavior, command)()
+            self.running.pop(node, None)
+        else:
+            raise ValueError(f"{topic}: unknown command {command!r}; expected one of {', '.join(COMMANDS)}")
+
+    def _on_sense(self, topic: str, payload: dict) -> None:
+        potentials = {node: self.behaviors[node].potential() for node in payload["nodes"] if node in self.behaviors}
+        self.bus.publish(POTENTIALS_TOPIC, {"seq": payload["seq"], "potentials": potentials})

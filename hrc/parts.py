@@ -1,0 +1,296 @@
+"""The three parts of a run, each talking to the others only through a bus.
+
+- :class:`TreePart`: the task tree, the owner of the run's clock; its
+  leaves are :class:`~architecture.remote.RemoteBehavior` s.
+- :class:`RobotPart`: the PR2 world with its cameras and fault monitors,
+  the behaviours the tree drives, and the simulated human.
+- :class:`DialoguePart`: the dialogue manager with its recogniser,
+  speaker and listener.
+
+In one process they share an :class:`~architecture.bus.InProcessBus`; over
+Zenoh each has its own bus in its own process.  They run the same code
+either way, so the run is the same either way.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from architecture.bus import JOINED_TOPIC, LOST_TOPIC
+from architecture.dialogue_timeline import DialogueTimeline
+from architecture.errors import InputError
+from architecture.loader import build_tree, load_tree_spec
+from architecture.lockstep import ClockFollower, ClockOwner
+from architecture.messages import DIALOGUE_TOPIC, FAILURE_ISSUE, ROBOT_RETRY, IssuePublisher, resolution_topic
+from architecture.remote import BehaviorHost, RemoteBehavior, RobotLink
+from architecture.tree import TaskTree
+
+from .analysis import END_TOPIC, ROBOT_FINAL_TOPIC, RUN_WARNING_TOPIC
+from .scenario import Scenario
+
+#: a part counts as placed when its centre is this close to its target (m)
+PLACED_TOLERANCE = 0.03
+ROBOT, DIALOGUE = "robot", "dialogue"
+#: wall seconds a part may take to answer before it counts as lost
+FOLLOWER_TIMEOUT_S = 60.0
+
+
+def scene_parts(scenario: Scenario) -> list[str]:
+    from sim.scene import load_scene
+
+    return list(load_scene(scenario.scene).parts)
+
+
+def tree_spec(scenario: Scenario, parts: list[str]):
+    spec = load_tree_spec(scenario.tree, objects=parts)
+    unknown = sorted(set(scenario.needs_human or ()) - set(parts))
+    if unknown:
+        raise InputError(f"{scenario.path}: needs_human: {unknown[0]!r} is not a part of the scene ({', '.join(parts)})")
+    return spec
+
+
+class TreePart:
+    """The task tree and the run's clock: ticks, then waits for the others to catch up.
+
+    If the dialogue goes (its process died), the tree goes on with the robot
+    alone: a paused leaf stays paused and keeps the arm.  A dialogue that
+    comes back is asked again about every open issue; an issue nobody has
+    answered ``dialogue_timeout_s`` simulated seconds after the dialogue
+    went takes its dialogue's declared fallback resolution.
+    """
+
+    def __init__(self, scenario: Scenario, bus, clock: ClockOwner, followers=(ROBOT, DIALOGUE),
+                 timeout_s: float = FOLLOWER_TIMEOUT_S, dialogue_timeout_s: float = 60.0) -> None:
+        self.scenario = scenario
+        self.bus = bus
+        self.clock = clock
+        self.timeout_s = timeout_s
+        self.dialogue_timeout_s = dialogue_timeout_s
+        self.spec = tree_spec(scenario, scene_parts(scenario))
+        self.link = RobotLink(bus, clock, [leaf.name for leaf in self.spec.root.leaves()], timeout_s)
+        root = build_tree(self.spec, behavior_of=lambda leaf: RemoteBehavior(self.link, leaf.name, leaf.object))
+        self.tree = TaskTree(root, bus, clock, scenario.cycle_s)
+        clock.attach(bus, followers)
+        self.dialogue_lost_at: float | None = None
+        self.asked: dict[tuple[str, str], float] = {}
+        self.fell_back: set[tuple[str, str, float]] = set()
+        bus.subscribe(DIALOGUE_TOPIC, self._on_asked)
+        bus.subscribe(LOST_TOPIC, self._on_lost)
+        bus.subscribe(JOINED_TOPIC, self._on_joined)
+
+    def run(self) -> bool:
+        tree, clock, limit = self.tree, self.clock, self.scenario.max_sim_s
+        while not tree.done and not tree.stuck and clock.now < limit:
+            tree.tick()
+            clock.wait_for_followers(self.timeout_s)
+            self._fall_back_when_due()
+        # the last words of a dialogue, and the human's last move (a part placed on human_finish) before the world is judged
+        while self.still_going_on() and clock.now < limit:
+            clock.advance(self.scenario.cycle_s)
+            clock.wait_for_followers(self.timeout_s)
+        return tree.done
+
+    def still_going_on(self) -> bool:
+        """Words the dialogue still holds, or a hand of the human still moving (as the last ready answers say)."""
+        return any(self.clock.ready.get(role, {}).get(key) for role, key in ((DIALOGUE, "held"), (ROBOT, "human_busy"))
+                   if role in self.clock.waiting_for)
+
+    # -- a dialogue that goes and comes back -------------------------------------
+
+    def _on_asked(self, topic: str, payload: dict) -> None:
+        self.asked.setdefault((payload["node"], payload["issue"]), self.clock.now)
+
+    def _on_lost(self, topic: str, payload: dict) -> None:
+        if payload["role"] == DIALOGUE and DIALOGUE in self.clock.waiting_for:
+            self.clock.drop(DIALOGUE)
+            self.dialogue_lost_at = self.clock.now
+            self.bus.publish(RUN_WARNING_TOPIC, {"warning": f"the dialogue went at {self.clock.now:.2f} s; open issues wait"})
+
+    def _on_joined(self, topic: str, payload: dict) -> None:
+        if payload["role"] != DIALOGUE or self.dialogue_lost_at is None or DIALOGUE in self.clock.waiting_for:
+            return
+        self.clock.follow(DIALOGUE, caught_up=True)
+        self.dialogue_lost_at = None
+        for leaf in self.tree.running:  # ask the new dialogue about what the old one left open
+            for issue in leaf.open_issues.values():
+                self.bus.publish(DIALOGUE_TOPIC, {**issue.to_payload(), "node": leaf.name, "asked_again": True})
+
+    def _fall_back_when_due(self) -> None:
+        if self.dialogue_lost_at is None:
+            return
+        for leaf in self.tree.running:
+            for name in list(leaf.open_issues):
+                since = max(self.dialogue_lost_at, self.asked.get((leaf.name, name), 0.0))
+                key = (leaf.name, name, since)
+                if self.clock.now - since >= self.dialogue_timeout_s and key not in self.fell_back:
+                    self.fell_back.add(key)
+                    self.bus.publish(resolution_topic(leaf.name), {
+                        "node": leaf.name, "resolution": self.fallback(name), "issue": name, "turns": 0,
+                        "by": f"fallback: no dialogue for {self.dialogue_timeout_s:.0f} s"})
+
+    def fallback(self, issue: str) -> str:
+        from dialogue.config import DialogueLibrary
+
+        library = DialogueLibrary(extra_dirs=[self.scenario.dialogues] if self.scenario.dialogues else [])
+        config = library.get(issue) or library.get(FAILURE_ISSUE)
+        return config.fallback_resolution if config else ROBOT_RETRY
+
+    def end(self, outcome: str | None = None, lost: str = "") -> None:
+        """Say how the run ended, and wait for the robot's account of the world (unless the robot is what was lost)."""
+        completed = self.tree.done and outcome is None
+        self.bus.publish(END_TOPIC, {"completed": completed, "outcome": outcome or self.outcome()})
+        if ROBOT in self.clock.waiting_for and ROBOT not in lost:
+            self.bus.spin_until(lambda: any(m.topic == ROBOT_FINAL_TOPIC for m in reversed(self.bus.messages)),
+                                self.timeout_s, waiting_for="the robot's final report", peer=ROBOT)
+        else:
+            self.bus.spin()
+
+    def outcome(self) -> str:
+        if self.tree.done:
+            return "completed"
+        if self.tree.stuck:
+            given_up = [leaf.name for leaf in self.tree.leaves.values() if leaf.given_up]
+            return f"stopped: gave up on {', '.join(given_up)} after {self.tree.max_attempts} attempts each; nothing else may run"
+        return f"stopped: not done after {self.scenario.max_sim_s:.0f} simulated seconds (max_sim_s)"
+
+
+class RobotPart:
+    """The robot's side: world, cameras, monitors, behaviours, human; its physics follows the run's clock."""
+
+    def __init__(self, scenario: Scenario, bus, report, gui: bool = False) -> None:
+        from sim.human import HumanScript, SimulatedHuman
+        from sim.monitor import FaultMonitor
+        from sim.pick_and_place import PickAndPlace
+        from sim.sensing import Sensing
+        from sim.world import World
+
+        self.bus = bus
+        self.report = report
+        self.world = World.load(scenario.scene, gui=gui, cycle_s=scenario.cycle_s)
+        try:
+            self.spec = tree_spec(scenario, list(self.world.parts))
+            self.sensing = Sensing(self.world)
+            self.human = SimulatedHuman(self.world)
+            self.script = HumanScript.from_data(self.human, scenario.human, bus, source=f"{scenario.path}: human")
+            behaviors = {}
+            for leaf in self.spec.root.leaves():
+                monitor = FaultMonitor(self.world, leaf.object, cameras=self.sensing, needs_human=scenario.needs_human,
+                                       report=IssuePublisher(bus, leaf.name))
+                behaviors[leaf.name] = PickAndPlace(self.world, leaf.object, monitor=monitor, locate=self.sensing.locate,
+                                                    steps_physics=False)
+            self.host = BehaviorHost(bus, behaviors)
+            self.clock = ClockFollower(bus, ROBOT, on_time=[self._catch_up])
+            self.snapshots: list[str] = []
+            bus.subscribe(DIALOGUE_TOPIC, self._snapshot)
+            bus.subscribe(END_TOPIC, self._on_end)
+        except BaseException:
+            self.close()
+            raise
+
+    def _catch_up(self, t: float) -> dict:
+        self.world.advance_to(t)
+        for behavior in list(self.host.running.values()):
+            self.script.observe(behavior)
+        return {"human_busy": self.human.busy()}
+
+    def _snapshot(self, topic: str, payload: dict) -> None:
+        """Camera images at each fault, blobs drawn, into the report."""
+        from perception.draw import annotate
+        from perception.imageio import write_rgb
+
+        stem = f"{len(self.snapshots) + 1:02d}_{payload['object']}_{payload['issue']}"
+        head = self.sensing.head_view()
+        write_rgb(self.report.file(f"snapshots/{stem}_head.png"),
+                  annotate(head.frame.rgb, self.sensing.detector.detect(head.frame.rgb, head.frame.robot_mask)))
+        forearm = self.sensing.forearm_frame()
+        write_rgb(self.report.file(f"snapshots/{stem}_forearm.png"),
+                  annotate(forearm.rgb, self.sensing.detector.detect(forearm.rgb, forearm.robot_mask)))
+        self.snapshots.append(stem)
+
+    def placed_parts(self) -> list[str]:
+        placed = []
+        for name in self.world.parts:
+            position = np.asarray(self.world.part_pose(name)[0])
+            target = np.asarray(self.world.scene.place_xyz(name))
+            if np.linalg.norm(position[:2] - target[:2]) <= PLACED_TOLERANCE and abs(position[2] - target[2]) <= 0.02:
+                placed.append(name)
+        return placed
+
+    def _on_end(self, topic: str, payload: dict) -> None:
+        positions = {name: [round(float(v), 3) for v in self.world.part_pose(name)[0]] for name in self.world.parts}
+        self.bus.publish(ROBOT_FINAL_TOPIC, {"placed": self.placed_parts(), "snapshots": self.snapshots,
+                                             "part_positions": positions})
+
+    def close(self) -> None:
+        self.world.close()
+
+
+class KeptAudio:
+    """Between the dialogue manager and its timeline: every turn's audio goes into the
+    report, and the turn names it by its path inside the finished report."""
+
+    def __init__(self, timeline: DialogueTimeline, report) -> None:
+        self.timeline = timeline
+        self.report = report
+
+    def subscribe(self, pattern: str, handler) -> None:
+        self.timeline.subscribe(pattern, handler)
+
+    def publish(self, topic: str, payload: dict) -> None:
+        from dialogue.manager import TURN_TOPIC
+
+        if topic == TURN_TOPIC:
+            wav = payload.get("answer_wav")
+            if wav and not Path(wav).resolve().is_relative_to(self.report.path.resolve()):
+                wav = self.report.keep_audio(wav, "answers")
+            payload = {**payload, "answer_wav": self.report.relative(wav),
+                       "robot_wavs": [self.report.relative(w) for w in payload.get("robot_wavs", [])]}
+        self.timeline.publish(topic, payload)
+
+
+class DialoguePart:
+    """The dialogue manager, its recogniser, its voice and its ears; talks on the run's clock."""
+
+    def __init__(self, scenario: Scenario, bus, report, mic: bool = False, device=None, human_at_mic=None) -> None:
+        from dialogue.config import DialogueLibrary
+        from dialogue.manager import DialogueManager
+        from speech.asr import YesNoRecognizer
+        from speech.tts import TtsSpeaker
+
+        self.closers = []
+        self.microphone = None
+        try:
+            self.recognizer = YesNoRecognizer()
+            self.closers.append(self.recognizer.close)
+            listener = self._listener(scenario, report, mic, device, human_at_mic)
+            speaker = TtsSpeaker(voice=scenario.robot_voice, rate=scenario.robot_rate, out_dir=report.file("audio/prompts"),
+                                 live=mic, device=device, mute=self.microphone.muted if mic else None)
+            library = DialogueLibrary(extra_dirs=[scenario.dialogues] if scenario.dialogues else [])
+            self.clock = ClockFollower(bus, DIALOGUE)
+            self.talk = DialogueTimeline(bus, self.clock)
+            self.clock.on_time.append(self.talk.release)
+            self.manager = DialogueManager(KeptAudio(self.talk, report), library, speaker, listener, self.talk.talk_clock)
+        except BaseException:
+            self.close()
+            raise
+
+    def _listener(self, scenario, report, mic, device, human_at_mic):
+        if mic:
+            from speech.listener import MicrophoneListener
+
+            listener = MicrophoneListener(device, recognizer=self.recognizer, record_dir=report.file("audio/answers")).open()
+            self.closers.append(listener.close)
+            self.microphone = listener
+            return human_at_mic(listener, scenario) if human_at_mic else listener
+        from .answers import ScriptedAnswers
+
+        return ScriptedAnswers(scenario.answers, self.recognizer, report.file("audio/answers"))
+
+    def close(self) -> None:
+        for close in reversed(self.closers):
+            try:
+                close()
+            except Exception:
+                pass
