@@ -33,6 +33,8 @@ from .scenario import Scenario
 #: a part counts as placed when its centre is this close to its target (m)
 PLACED_TOLERANCE = 0.03
 ROBOT, DIALOGUE = "robot", "dialogue"
+#: the tree asks the robot how its world is doing now; the robot answers on ROBOT_STATUS_TOPIC
+ASK_ROBOT_TOPIC, ROBOT_STATUS_TOPIC = "robot/ask", "robot/status"
 #: wall seconds a part may take to answer before it counts as lost
 FOLLOWER_TIMEOUT_S = 60.0
 
@@ -76,6 +78,7 @@ class TreePart:
         self.dialogue_lost_at: float | None = None
         self.asked: dict[tuple[str, str], float] = {}
         self.fell_back: set[tuple[str, str, float]] = set()
+        self.asked_status = 0
         bus.subscribe(DIALOGUE_TOPIC, self._on_asked)
         bus.subscribe(LOST_TOPIC, self._on_lost)
         bus.subscribe(JOINED_TOPIC, self._on_joined)
@@ -94,8 +97,18 @@ class TreePart:
 
     def still_going_on(self) -> bool:
         """Words the dialogue still holds, or a hand of the human still moving (as the last ready answers say)."""
-        return any(self.clock.ready.get(role, {}).get(key) for role, key in ((DIALOGUE, "held"), (ROBOT, "human_busy"))
-                   if role in self.clock.waiting_for)
+        held = DIALOGUE in self.clock.waiting_for and self.clock.ready[DIALOGUE].get("held")
+        return bool(held) or (ROBOT in self.clock.waiting_for and self.robot_status().get("human_busy", False))
+
+    def robot_status(self) -> dict:
+        """Asked, not taken from the last ready answer: the human may have been set going since (a resolution)."""
+        self.asked_status += 1
+        asked = self.asked_status
+        self.bus.publish(ASK_ROBOT_TOPIC, {"seq": asked})
+        answer = lambda: next((m.payload for m in reversed(self.bus.messages)  # noqa: E731
+                               if m.topic == ROBOT_STATUS_TOPIC and m.payload["seq"] == asked), None)
+        self.bus.spin_until(lambda: answer() is not None, self.timeout_s, waiting_for="the robot's status", peer=ROBOT)
+        return answer()
 
     # -- a dialogue that goes and comes back -------------------------------------
 
@@ -185,15 +198,18 @@ class RobotPart:
             self.snapshots: list[str] = []
             bus.subscribe(DIALOGUE_TOPIC, self._snapshot)
             bus.subscribe(END_TOPIC, self._on_end)
+            bus.subscribe(ASK_ROBOT_TOPIC, self._on_ask)
         except BaseException:
             self.close()
             raise
 
-    def _catch_up(self, t: float) -> dict:
+    def _catch_up(self, t: float) -> None:
         self.world.advance_to(t)
         for behavior in list(self.host.running.values()):
             self.script.observe(behavior)
-        return {"human_busy": self.human.busy()}
+
+    def _on_ask(self, topic: str, payload: dict) -> None:
+        self.bus.publish(ROBOT_STATUS_TOPIC, {"seq": payload["seq"], "human_busy": self.human.busy()})
 
     def _snapshot(self, topic: str, payload: dict) -> None:
         """Camera images at each fault, blobs drawn, into the report."""
