@@ -36,9 +36,9 @@ class DialogueTimeline:
     def spin(self) -> int:
         return self.bus.spin()
 
-    def release(self, now: float | None = None) -> dict:
+    def release(self, clock_message: dict | None = None) -> dict:
         """Publish what the dialogue has said by now on the run's bus; says how much is still held."""
-        now = self.clock.now if now is None else now
+        now = self.clock.now
         while self.held and self.held[0][0] <= now + TIME_EPSILON:
             _, topic, payload = self.held.pop(0)
             self.bus.publish(topic, payload)

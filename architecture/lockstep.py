@@ -9,7 +9,10 @@ follower it waits for is ready, so a run spread over processes is the very
 run one process gives, message for message.
 
 ``realtime`` makes the owner keep simulated time no faster than the wall
-clock, for a person at the microphone.
+clock, for a person at the microphone.  ``announce`` hooks add to each
+``clock`` message what the followers should bring along with their ready
+answer (the tree asks the robot for its potentials there, saving a round
+trip per cycle).
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ class ClockOwner(SimClock):
         self.realtime = realtime
         self.ready: dict[str, dict] = {}  # role -> its last ready payload
         self.waiting_for: set[str] = set()
+        self.announce: list[Callable[[], dict]] = []
         self._wall0 = time.perf_counter()
         self._sim0 = start
 
@@ -69,7 +73,10 @@ class ClockOwner(SimClock):
             if ahead > 0:
                 time.sleep(ahead)  # pacing for a live human only; no result depends on it
         if self.bus is not None:
-            self.bus.publish(CLOCK_TOPIC, {"t": now, "cycle": self.cycle})
+            extra: dict = {}
+            for hook in self.announce:
+                extra.update(hook())
+            self.bus.publish(CLOCK_TOPIC, {"t": now, "cycle": self.cycle, **extra})
         return now
 
     def behind(self) -> list[str]:
@@ -84,10 +91,11 @@ class ClockOwner(SimClock):
 class ClockFollower(SimClock):
     """A node's view of the run's clock; ``on_time`` hooks bring the node up to each new time.
 
-    A hook returns what the node adds to its ready answer (or None).
+    A hook is given the ``clock`` message (``t`` and whatever the owner
+    announced) and returns what the node adds to its ready answer (or None).
     """
 
-    def __init__(self, bus, role: str, on_time: list[Callable[[float], dict | None]] | None = None) -> None:
+    def __init__(self, bus, role: str, on_time: list[Callable[[dict], dict | None]] | None = None) -> None:
         super().__init__(0.0)
         self.bus = bus
         self.role = role
@@ -99,5 +107,5 @@ class ClockFollower(SimClock):
         self.advance_to(t)
         extra: dict = {}
         for hook in self.on_time:
-            extra.update(hook(t) or {})
+            extra.update(hook(payload) or {})
         self.bus.publish(ready_topic(self.role), {"t": t, **extra})

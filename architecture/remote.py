@@ -6,8 +6,10 @@ interface.  :class:`RemoteBehavior` implements it with messages only:
 - ``<node>/command``: start, step, resolve, reset, stop (from the tree);
 - ``<node>/step``: the step report answering each step (status, step index,
   why it failed);
-- ``robot/sense`` -> ``robot/potentials``: every hosted leaf's potential,
-  asked once per cycle, when the tree first needs one.
+- every hosted leaf's potential, once per cycle: brought along with the
+  robot's ready answer when the tree announced with the new time that it
+  will need them (:meth:`RobotLink.announce`), else asked for with
+  ``robot/sense`` -> ``robot/potentials`` when the tree first needs one.
 
 :class:`BehaviorHost` is the robot's end: it runs the real behaviours on
 those commands.  Faults never pass through here: the robot's fault
@@ -37,7 +39,7 @@ def step_topic(node: str) -> str:
 class RobotLink:
     """The tree's end of the robot: sends commands, waits for the answers that must come back."""
 
-    def __init__(self, bus, clock, nodes: list[str], timeout_s: float = ANSWER_TIMEOUT_S) -> None:
+    def __init__(self, bus, clock, nodes: list[str], timeout_s: float = ANSWER_TIMEOUT_S, robot: str = "robot") -> None:
         self.bus = bus
         self.clock = clock
         self.nodes = list(nodes)
@@ -48,6 +50,7 @@ class RobotLink:
         self.potentials_t: float | None = None
         self._asked = -1
         bus.subscribe(POTENTIALS_TOPIC, self._on_potentials)
+        bus.subscribe(f"{robot}/ready", self._on_ready)
         for node in self.nodes:
             bus.subscribe(step_topic(node), self._on_step)
 
@@ -71,6 +74,15 @@ class RobotLink:
             self.bus.spin_until(lambda: self._asked == asked, self.timeout_s, waiting_for="the robot's potentials", peer="robot")
             self.potentials_t = now
         return self.potentials.get(node, 0.0)
+
+    def announce(self, will_cycle: bool) -> dict:
+        """What to add to the next ``clock`` message: ask for the potentials if the tree will cycle."""
+        return {"sense": self.nodes} if will_cycle else {}
+
+    def _on_ready(self, topic: str, payload: dict) -> None:
+        if "potentials" in payload:
+            self.potentials = {node: float(value) for node, value in payload["potentials"].items()}
+            self.potentials_t = payload["t"]
 
     def _on_step(self, topic: str, payload: dict) -> None:
         self.reports[payload["node"]] = payload
@@ -145,6 +157,12 @@ class BehaviorHost:
         else:
             raise ValueError(f"{topic}: unknown command {command!r}; expected one of {', '.join(COMMANDS)}")
 
+    def potentials(self, nodes) -> dict[str, float]:
+        return {node: self.behaviors[node].potential() for node in nodes if node in self.behaviors}
+
+    def on_clock(self, clock_message: dict) -> dict | None:
+        """With the robot's ready answer: the potentials, if the tree announced it wants them."""
+        return {"potentials": self.potentials(clock_message["sense"])} if "sense" in clock_message else None
+
     def _on_sense(self, topic: str, payload: dict) -> None:
-        potentials = {node: self.behaviors[node].potential() for node in payload["nodes"] if node in self.behaviors}
-        self.bus.publish(POTENTIALS_TOPIC, {"seq": payload["seq"], "potentials": potentials})
+        self.bus.publish(POTENTIALS_TOPIC, {"seq": payload["seq"], "potentials": self.potentials(payload["nodes"])})

@@ -75,6 +75,7 @@ class TreePart:
         root = build_tree(self.spec, behavior_of=lambda leaf: RemoteBehavior(self.link, leaf.name, leaf.object))
         self.tree = TaskTree(root, bus, clock, scenario.cycle_s)
         clock.attach(bus, followers)
+        clock.announce.append(lambda: self.link.announce(will_cycle=not self.tree.paused and not self.tree.done))
         self.dialogue_lost_at: float | None = None
         self.asked: dict[tuple[str, str], float] = {}
         self.fell_back: set[tuple[str, str, float]] = set()
@@ -96,7 +97,7 @@ class TreePart:
         return tree.done
 
     def still_going_on(self) -> bool:
-        """Words the dialogue still holds, or a hand of the human still moving (as the last ready answers say)."""
+        """Words the dialogue still holds (its last ready answer says), or a hand of the human still moving (the robot says now)."""
         held = DIALOGUE in self.clock.waiting_for and self.clock.ready[DIALOGUE].get("held")
         return bool(held) or (ROBOT in self.clock.waiting_for and self.robot_status().get("human_busy", False))
 
@@ -113,7 +114,8 @@ class TreePart:
     # -- a dialogue that goes and comes back -------------------------------------
 
     def _on_asked(self, topic: str, payload: dict) -> None:
-        self.asked.setdefault((payload["node"], payload["issue"]), self.clock.now)
+        if not payload.get("asked_again"):  # a fault's wait for an answer starts when it is first raised
+            self.asked[(payload["node"], payload["issue"])] = self.clock.now
 
     def _on_lost(self, topic: str, payload: dict) -> None:
         if payload["role"] == DIALOGUE and DIALOGUE in self.clock.waiting_for:
@@ -194,7 +196,7 @@ class RobotPart:
                 behaviors[leaf.name] = PickAndPlace(self.world, leaf.object, monitor=monitor, locate=self.sensing.locate,
                                                     steps_physics=False)
             self.host = BehaviorHost(bus, behaviors)
-            self.clock = ClockFollower(bus, ROBOT, on_time=[self._catch_up])
+            self.clock = ClockFollower(bus, ROBOT, on_time=[self._catch_up, self.host.on_clock])
             self.snapshots: list[str] = []
             bus.subscribe(DIALOGUE_TOPIC, self._snapshot)
             bus.subscribe(END_TOPIC, self._on_end)
@@ -203,8 +205,8 @@ class RobotPart:
             self.close()
             raise
 
-    def _catch_up(self, t: float) -> None:
-        self.world.advance_to(t)
+    def _catch_up(self, clock_message: dict) -> None:
+        self.world.advance_to(clock_message["t"])
         for behavior in list(self.host.running.values()):
             self.script.observe(behavior)
 

@@ -41,7 +41,7 @@ def test_the_tree_waits_for_every_follower_before_the_next_cycle():
     bus = InProcessBus(clock)
     clock.attach(bus, ["robot"])
     seen = []
-    ClockFollower(bus, "robot", on_time=[seen.append])
+    ClockFollower(bus, "robot", on_time=[lambda message: seen.append(message["t"])])
     clock.advance(0.05)
     clock.wait_for_followers(1.0)
     assert seen == [0.05] and clock.behind() == []

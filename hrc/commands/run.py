@@ -25,6 +25,11 @@ def register(commands) -> None:
     run.add_argument("--gui", action="store_true", help="open PyBullet's window (needs a display)")
     run.add_argument("--out", metavar="DIR", help="report folder (default runs/<time>/)")
     run.add_argument("--json", action="store_true", help="print only the summary as JSON")
+    run.add_argument("--transport", choices=["inprocess", "zenoh"], default="inprocess",
+                     help="inprocess: one process, one bus (default); zenoh: tree, robot and dialogue as three "
+                     "processes over Zenoh on loopback, in lock-step, with the same report")
+    run.add_argument("--listen", metavar="ENDPOINT", help="with --transport zenoh: where the tree listens "
+                     "(default: a free port on 127.0.0.1)")
     run.set_defaults(func=run_command)
 
 
@@ -40,7 +45,10 @@ def run_command(args) -> int:
     scenario = resolve_scenario(args.scenario)
     if args.gui and not os.environ.get("DISPLAY"):
         raise InputError("--gui: no display here (DISPLAY is not set); run headless without --gui, or under a desktop / xvfb-run")
-    result = run_scenario(scenario, RunOptions(mic=args.mic, gui=args.gui, out=args.out, device=args.device, quiet=args.json))
+    if args.gui and args.transport == "zenoh":
+        raise InputError("--gui: not with --transport zenoh (the robot runs in its own process); run 'hrc node robot' by hand")
+    result = run_scenario(scenario, RunOptions(mic=args.mic, gui=args.gui, out=args.out, device=args.device, quiet=args.json,
+                                               transport=args.transport, listen=args.listen))
     summary = result.summary
     if args.json:
         print(json.dumps(summary))

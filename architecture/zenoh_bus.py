@@ -1,0 +1,297 @@
+"""The bus over Zenoh: the same :class:`~architecture.bus.Bus` between processes.
+
+Topics map to key expressions under the run's prefix (``pink_bar/issue``
+is ``hrc/<run_id>/pink_bar/issue``), payloads are JSON envelopes that carry
+the sender's role, a sequence number, its simulated time, and an HMAC of
+all of it keyed by the run's secret.  A message is delivered only when it
+is signed with this run's key and its role may publish on that topic
+(:data:`MAY_PUBLISH`); anything else is refused, logged, and recorded as a
+``bus/refused`` entry, never delivered.
+
+A node subscribes in Zenoh to what its handlers ask for, so Zenoh routes
+it only that; the node that records the run (``record_all``, the tree)
+takes everything.  Zenoh delivers on its own threads; every sample goes
+through one queue and
+``spin`` hands them to the handlers on the owning thread, in arrival order,
+interleaved with this node's own publications as they were made, just as
+:class:`~architecture.bus.InProcessBus` does.  The run's determinism comes
+from lock-step time (:mod:`architecture.lockstep`), never from callback
+order.
+
+Peers: every node declares a liveliness token ``hrc/<run_id>/alive/<role>``;
+a token that goes (the process died, its link broke) becomes a local
+``peer/lost`` message, one that comes a ``peer/joined`` message, and a
+``spin_until`` waiting on a lost peer stops at once with
+:class:`~architecture.bus.NoAnswer` instead of waiting out its timeout.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import hashlib
+import hmac
+import json
+import logging
+import queue
+import secrets
+import time
+from dataclasses import dataclass, field
+
+from .bus import JOINED_TOPIC, LOST_TOPIC, REFUSED_TOPIC, Message, NoAnswer, describe
+from .clock import SimClock
+from .errors import InputError
+
+PROTOCOL_VERSION = 1
+PREFIX = "hrc"
+JOIN_KEY = f"{PREFIX}/join"  # run-independent: a joining node asks here which run it found
+#: which role may publish on which topics; a message outside its role's topics is refused
+MAY_PUBLISH = {
+    "tree": ("*/command", "robot/sense", "robot/ask", "*/state", "dialogue", "clock", "run/*", "*/resolution"),
+    "robot": ("*/issue", "*/step", "robot/*"),
+    "dialogue": ("*/resolution", "dialogue/*"),
+}
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class ZenohEndpoints:
+    """Where a node listens and whom it connects to; loopback and no multicast unless told otherwise."""
+
+    listen: list[str] = field(default_factory=list)
+    connect: list[str] = field(default_factory=list)
+    config_file: str | None = None  # a Zenoh JSON5 config merged under ours (TLS, user/password, access control)
+    lease_ms: int = 2000  # a silent peer is declared gone after this long
+
+    def config(self):
+        import zenoh
+
+        try:
+            config = zenoh.Config.from_file(self.config_file) if self.config_file else zenoh.Config()
+        except (zenoh.ZError, OSError) as err:
+            raise InputError(f"--zenoh-config {self.config_file}: {str(err).split(' at ')[0]}; give a Zenoh JSON5 config file") from None
+        config.insert_json5("mode", json.dumps("router" if self.listen else "client"))
+        config.insert_json5("scouting/multicast/enabled", "false")
+        config.insert_json5("scouting/gossip/enabled", "false")
+        config.insert_json5("listen/endpoints", json.dumps(self.listen))
+        config.insert_json5("connect/endpoints", json.dumps(self.connect))
+        config.insert_json5("transport/link/tx/lease", str(self.lease_ms))
+        return config
+
+    def describe(self) -> str:
+        return ", ".join([f"listening on {e}" for e in self.listen] + [f"connected to {e}" for e in self.connect])
+
+
+def open_session(endpoints: ZenohEndpoints):
+    """A Zenoh session, or one line saying what is wrong with the endpoints."""
+    import zenoh
+
+    try:
+        return zenoh.open(endpoints.config())
+    except zenoh.ZError as err:
+        text = str(err).split(" at ")[0]
+        where = ", ".join(endpoints.listen + endpoints.connect)
+        if "Address already in use" in text:
+            raise InputError(f"--listen {where}: the port is in use; choose another port or stop what holds it") from None
+        if "Unable to connect" in text:
+            raise InputError(f"--connect {where}: nothing answers there; start the node that listens first "
+                             f"(hrc node tree --listen ...) or check host and port") from None
+        raise InputError(f"zenoh: {where}: {text}") from None
+
+
+#: topics a transport makes up for its own node, never sent
+LOCAL_PREFIXES = ("peer/", "bus/")
+
+
+def key_expression(pattern: str) -> str:
+    """The Zenoh key expression (under the run's prefix) that a topic pattern needs."""
+    chunks = pattern.split("/")
+    if any(c != "*" and any(ch in c for ch in "*?[") for c in chunks):
+        return "**"  # a pattern Zenoh cannot say chunk by chunk: take everything, the handler filters
+    return pattern
+
+
+def topic_of(run_id: str, key: str) -> str:
+    return key[len(PREFIX) + len(run_id) + 2:]
+
+
+class ZenohBus:
+    """One node's bus over a Zenoh session, recorded like the in-process one."""
+
+    def __init__(self, session, run_id: str, role: str, secret: bytes, clock: SimClock | None = None,
+                 record_all: bool = False) -> None:
+        self.session = session
+        self.run_id = run_id
+        self.role = role
+        self.secret = secret
+        self.clock = clock or SimClock()
+        self.messages: list[Message] = []
+        self.refused: list[dict] = []
+        self.lost: set[str] = set()
+        self.peers: set[str] = set()
+        self._handlers: list[tuple[str, object]] = []
+        self._inbox: queue.Queue = queue.Queue()
+        self._seq = 0
+        self.origin = secrets.token_hex(8)  # this bus instance: a restarted node starts its sequence afresh
+        self._last_seq: dict[str, int] = {}
+        self._wall0 = time.perf_counter()
+        self._closed = False
+        self._subscribers: dict[str, object] = {}
+        if record_all:
+            self._subscribe_key("**")
+        self._alive = session.liveliness().declare_subscriber(f"{PREFIX}/{run_id}/alive/*", self._on_liveliness, history=True)
+        self._token = None
+
+    def join(self) -> None:
+        """Say this node is here, once every subscription it needs is declared (so no message meant for it is lost)."""
+        self._token = self.session.liveliness().declare_token(f"{PREFIX}/{self.run_id}/alive/{self.role}")
+
+    # -- the Bus protocol ------------------------------------------------
+
+    def publish(self, topic: str, payload: dict) -> None:
+        self._seq += 1
+        message = Message(self.clock.now, time.perf_counter() - self._wall0, topic, dict(payload))
+        envelope = {"v": PROTOCOL_VERSION, "run": self.run_id, "role": self.role, "origin": self.origin, "seq": self._seq,
+                    "sim_t": message.sim_t, "topic": topic, "payload": message.payload}
+        envelope["mac"] = self._mac(envelope)
+        self.session.put(f"{PREFIX}/{self.run_id}/{topic}", json.dumps(envelope))
+        self.messages.append(message)
+        self._inbox.put((message, True))
+
+    def subscribe(self, pattern: str, handler) -> None:
+        self._handlers.append((pattern, handler))
+        if not pattern.startswith(LOCAL_PREFIXES):
+            self._subscribe_key(key_expression(pattern))
+
+    def _subscribe_key(self, key: str) -> None:
+        if "**" not in self._subscribers and key not in self._subscribers:
+            self._subscribers[key] = self.session.declare_subscriber(f"{PREFIX}/{self.run_id}/{key}", self._on_sample)
+
+    def spin(self) -> int:
+        delivered = 0
+        while True:
+            try:
+                item = self._inbox.get_nowait()
+            except queue.Empty:
+                return delivered
+            self._deliver(item)
+            delivered += 1
+
+    def spin_until(self, done, timeout_s: float = 30.0, waiting_for="an answer", peer="") -> None:
+        deadline = time.monotonic() + timeout_s
+        while not done():
+            gone = [role for role in describe(peer).split(" and ") if role in self.lost]
+            if gone:
+                raise NoAnswer(f"{' and '.join(gone)} is gone (its process stopped or its link broke) while waiting for "
+                               f"{describe(waiting_for)}", " and ".join(gone))
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                raise NoAnswer(f"no answer within {timeout_s:.0f} s while waiting for {describe(waiting_for)}", describe(peer))
+            try:
+                item = self._inbox.get(timeout=min(remaining, 0.5))
+            except queue.Empty:
+                continue
+            self._deliver(item)
+
+    def on(self, topic_pattern: str) -> list[Message]:
+        return [m for m in self.messages if fnmatch.fnmatchcase(m.topic, topic_pattern)]
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        for entity in (self._token, self._alive, *self._subscribers.values()):
+            if entity is None:
+                continue
+            try:
+                entity.undeclare()
+            except Exception:
+                pass
+        self.session.close()
+
+    # -- delivery ----------------------------------------------------------
+
+    def _deliver(self, item) -> None:
+        if isinstance(item, Exception):
+            raise item
+        item, own = item
+        if item.topic == LOST_TOPIC:
+            self.lost.add(item.payload["role"])
+            self.peers.discard(item.payload["role"])
+        elif item.topic == JOINED_TOPIC:
+            self.lost.discard(item.payload["role"])
+            self.peers.add(item.payload["role"])
+        elif item.topic == REFUSED_TOPIC:
+            self.refused.append(item.payload)
+        if not own:  # own publications were recorded when they were made
+            self.messages.append(item)
+        for pattern, handler in list(self._handlers):
+            if fnmatch.fnmatchcase(item.topic, pattern):
+                handler(item.topic, item.payload)
+
+    def _on_sample(self, sample) -> None:
+        """On a Zenoh thread: check the sample and queue it, or refuse it."""
+        key = str(sample.key_expr)
+        if key.startswith(f"{PREFIX}/{self.run_id}/alive/"):
+            return
+        try:
+            envelope = json.loads(sample.payload.to_bytes())
+            if not isinstance(envelope, dict):
+                raise ValueError("not a JSON object")
+        except ValueError as err:
+            return self._refuse(key, "?", f"not a JSON message ({err})")
+        role = str(envelope.get("role", "?"))
+        if envelope.get("origin") == self.origin and self._signed(envelope):
+            return  # our own publication, already delivered locally
+        if not self._signed(envelope):
+            return self._refuse(key, role, "not signed with this run's key (a foreign session)")
+        if envelope.get("v") != PROTOCOL_VERSION:
+            self._inbox.put(InputError(f"{key}: the {role} speaks protocol version {envelope.get('v')!r}, this node "
+                                       f"{PROTOCOL_VERSION}; run the same version of hrc on every node"))
+            return
+        if envelope.get("run") != self.run_id:
+            return self._refuse(key, role, f"signed for run {envelope.get('run')!r}")
+        topic = topic_of(self.run_id, key)
+        if envelope.get("topic") != topic:
+            return self._refuse(key, role, f"signed for topic {envelope.get('topic')!r}, sent on {topic!r}")
+        if not any(fnmatch.fnmatchcase(topic, p) for p in MAY_PUBLISH.get(role, ())):
+            return self._refuse(key, role, f"a {role} may not publish on {topic}")
+        seq, origin = envelope.get("seq"), str(envelope.get("origin"))
+        if not isinstance(seq, int):
+            return self._refuse(key, role, f"sequence number {seq!r}")
+        if seq <= self._last_seq.get(origin, 0):
+            return  # a second copy (two of our subscriptions match it) or a replay: delivered once at most
+        payload = envelope.get("payload")
+        sim_t = envelope.get("sim_t")
+        if not isinstance(payload, dict) or not isinstance(sim_t, (int, float)):
+            self._inbox.put(InputError(f"{key} from the {role}: malformed message (payload {type(payload).__name__}, "
+                                       f"sim_t {sim_t!r}); are both ends the same version of hrc?"))
+            return
+        self._last_seq[origin] = seq
+        self._inbox.put((Message(float(sim_t), time.perf_counter() - self._wall0, topic, payload), False))
+
+    def _on_liveliness(self, sample) -> None:
+        import zenoh
+
+        role = str(sample.key_expr).rsplit("/", 1)[-1]
+        if role == self.role:
+            return
+        self._local(LOST_TOPIC if sample.kind == zenoh.SampleKind.DELETE else JOINED_TOPIC, {"role": role})
+
+    def _refuse(self, key: str, role: str, why: str) -> None:
+        entry = {"key": key, "role": role, "why": why}
+        log.warning("refused %s (claims to be the %s): %s", key, role, why)
+        self._local(REFUSED_TOPIC, entry)
+
+    def _local(self, topic: str, payload: dict) -> None:
+        """A message about the bus itself, for this node only (recorded, never sent)."""
+        self._inbox.put((Message(self.clock.now, time.perf_counter() - self._wall0, topic, payload), False))
+
+    # -- signatures ------------------------------------------------------
+
+    def _mac(self, envelope: dict) -> str:
+        body = json.dumps({k: v for k, v in envelope.items() if k != "mac"}, sort_keys=True, separators=(",", ":"))
+        return hmac.new(self.secret, body.encode(), hashlib.sha256).hexdigest()
+
+    def _signed(self, envelope: dict) -> bool:
+        mac = envelope.get("mac")
+        return isinstance(mac, str) and hmac.compare_digest(mac, self._mac(envelope))

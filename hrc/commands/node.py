@@ -1,0 +1,57 @@
+"""``hrc node tree|robot|dialogue``: one part of a run, in its own process, over Zenoh."""
+
+from __future__ import annotations
+
+import argparse
+
+from architecture.zenoh_bus import ZenohEndpoints
+
+
+def register(commands) -> None:
+    from hrc.distributed import DEFAULT_ENDPOINT, JOIN_WAIT_S, SECRET_ENV
+
+    node = commands.add_parser(
+        "node", help="run one part of a scenario (tree, robot or dialogue) in this process, over Zenoh",
+        description="Runs one part of a run and connects it to the others over Zenoh. One node listens (usually "
+        "the tree) and the others connect to it; all must be given the same --run id and the same key "
+        f"(--secret-file, or the {SECRET_ENV} environment variable). Multicast scouting is off: endpoints are "
+        "explicit, loopback unless you say otherwise.",
+        epilog="e.g. on the robot's machine: hrc node tree --listen tcp/0.0.0.0:7447 --run r1 & "
+        "hrc node robot --connect tcp/127.0.0.1:7447 --run r1; on the laptop: "
+        "hrc node dialogue --connect tcp/ROBOT_HOST:7447 --run r1 --mic",
+    )
+    node.add_argument("role", choices=["tree", "robot", "dialogue"], help="which part of the run this process is")
+    node.add_argument("scenario", nargs="?", help="scenario YAML file or shipped name (default: paper); the same on every node")
+    node.add_argument("--run", required=True, metavar="ID", help="the run's id: every key is under hrc/ID/")
+    side = node.add_mutually_exclusive_group()
+    side.add_argument("--listen", metavar="ENDPOINT", help=f"listen here and be the hub (the tree's default: {DEFAULT_ENDPOINT})")
+    side.add_argument("--connect", metavar="ENDPOINT", help=f"connect to the hub here (the others' default: {DEFAULT_ENDPOINT})")
+    node.add_argument("--secret-file", metavar="FILE", help=f"the run's key (default: ${SECRET_ENV})")
+    node.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config to start from (TLS, user/password, access control)")
+    node.add_argument("--out", metavar="DIR", help="this node's report folder (the tree's report, the robot's snapshots, the dialogue's audio)")
+    node.add_argument("--report-dir", help=argparse.SUPPRESS)  # the launcher's report folder ('hrc run --transport zenoh')
+    node.add_argument("--report-final", help=argparse.SUPPRESS)
+    node.add_argument("--wait", type=float, default=JOIN_WAIT_S, metavar="S",
+                      help=f"seconds to wait for the hub / the other parts to join (default {JOIN_WAIT_S:.0f})")
+    node.add_argument("--dialogue-timeout", type=float, default=60.0, metavar="S",
+                      help="tree: simulated seconds an issue waits for a lost dialogue before it takes its fallback (default 60)")
+    node.add_argument("--mic", action="store_true", help="dialogue: answer at the microphone")
+    node.add_argument("--device", help="dialogue: sound device for --mic")
+    node.add_argument("--realtime", action="store_true", help="tree: simulated time no faster than the wall clock (on with --mic)")
+    node.add_argument("--quiet", action="store_true", help="tree: no progress lines")
+    node.set_defaults(func=node_command)
+
+
+def node_command(args) -> int:
+    from hrc.commands.run import resolve_scenario
+    from hrc.distributed import DEFAULT_ENDPOINT, NodeOptions, check_run_id, read_secret, run_node
+
+    scenario = resolve_scenario(args.scenario)
+    listen = args.listen or (DEFAULT_ENDPOINT if args.role == "tree" and not args.connect else None)
+    endpoints = ZenohEndpoints(listen=[listen] if listen else [], connect=[] if listen else [args.connect or DEFAULT_ENDPOINT],
+                               config_file=args.zenoh_config)
+    options = NodeOptions(role=args.role, run_id=check_run_id(args.run), secret=read_secret(args.secret_file),
+                          endpoints=endpoints, report_dir=args.report_dir, report_final=args.report_final, out=args.out,
+                          quiet=args.quiet, mic=args.mic, device=args.device, realtime=args.realtime or args.mic,
+                          dialogue_timeout_s=args.dialogue_timeout, wait_s=args.wait)
+    return run_node(scenario, options)

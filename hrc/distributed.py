@@ -1,0 +1,289 @@
+"""A run spread over processes: each part of :mod:`hrc.parts` on its own Zenoh bus.
+
+``hrc node tree|robot|dialogue`` runs one part (:func:`run_node`); ``hrc run
+--transport zenoh`` starts the three on loopback and waits for them
+(:func:`run_distributed`).  One node listens (the tree, for ``hrc run``) and
+is the hub the others connect to, so every message between two parts
+passes one Zenoh router in the order it was sent.
+
+Joining: a node connects, asks ``hrc/join`` which run and protocol version
+the tree serves, and stops with one line (exit 2) if it is not the run it
+was told or not its version.  The tree waits until the robot and the
+dialogue have joined (their liveliness tokens), then runs in lock-step.
+
+Trust: every message is signed with the run's key (``HRC_RUN_SECRET`` or
+``--secret-file``), so a session that has not got the key cannot speak for
+any part: whatever it publishes is refused and logged.  Beyond loopback
+use Zenoh's TLS and user/password or access control as well
+(``--zenoh-config``, see the README).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import secrets
+import signal
+import socket
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from architecture.bus import NoAnswer
+from architecture.errors import InputError
+from architecture.lockstep import ClockOwner
+from architecture.zenoh_bus import JOIN_KEY, PROTOCOL_VERSION, ZenohBus, ZenohEndpoints, open_session
+
+from .parts import DIALOGUE, ROBOT, DialoguePart, RobotPart, TreePart
+from .report import Report
+
+TREE = "tree"
+ROLES = (TREE, ROBOT, DIALOGUE)
+SECRET_ENV = "HRC_RUN_SECRET"
+DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
+#: wall seconds a node waits to join (or the tree for the others) before it gives up
+JOIN_WAIT_S = 30.0
+#: wall seconds a follower waits between two messages of the tree before it calls the tree lost
+TREE_SILENCE_S = 600.0
+
+
+@dataclass
+class NodeOptions:
+    role: str
+    run_id: str
+    secret: bytes
+    endpoints: ZenohEndpoints
+    report_dir: str | None = None     # write into this (partial) report folder, made by the launcher
+    report_final: str | None = None   # ... whose finished name is this
+    out: str | None = None            # or: a report folder of this node's own
+    quiet: bool = False
+    mic: bool = False
+    device: str | None = None
+    realtime: bool = False
+    dialogue_timeout_s: float = 60.0  # simulated seconds without a dialogue before an issue takes its fallback
+    wait_s: float = JOIN_WAIT_S
+
+
+def read_secret(secret_file: str | None) -> bytes:
+    if secret_file:
+        try:
+            text = Path(secret_file).read_text().strip()
+        except OSError as err:
+            raise InputError(f"--secret-file {secret_file}: cannot read it ({err.strerror}); give the file with this run's key") from None
+    else:
+        text = os.environ.get(SECRET_ENV, "").strip()
+    if not text:
+        raise InputError(f"no key for this run: give --secret-file FILE or set {SECRET_ENV} (the same on every node of the run)")
+    return text.encode()
+
+
+def check_run_id(run_id: str) -> str:
+    if not run_id or any(c in run_id for c in "/*?#$ "):
+        raise InputError(f"--run {run_id!r}: a run id is one word of letters, digits, '-' or '_'")
+    return run_id
+
+
+# -- one node ----------------------------------------------------------------
+
+def connect(options: NodeOptions):
+    """Open the session; a node that connects retries until the listener is up or ``wait_s`` is over."""
+    deadline = time.monotonic() + options.wait_s
+    while True:
+        try:
+            return open_session(options.endpoints)
+        except InputError:
+            if options.endpoints.listen or time.monotonic() > deadline:
+                raise
+            time.sleep(0.2)  # a retry pace, not a correctness wait
+
+
+def serve_join(session, run_id: str, clock):
+    """The tree answers joining nodes: which run this is, which protocol, what time it is."""
+    def answer(query) -> None:
+        query.reply(JOIN_KEY, json.dumps({"run": run_id, "version": PROTOCOL_VERSION, "t": clock.now}))
+
+    return session.declare_queryable(JOIN_KEY, answer)
+
+
+def join(session, options: NodeOptions) -> dict:
+    """Ask the tree which run it serves; one line and exit 2 if it is not ours."""
+    deadline = time.monotonic() + options.wait_s
+    where = ", ".join(options.endpoints.listen + options.endpoints.connect)
+    while time.monotonic() < deadline:
+        for reply in session.get(JOIN_KEY, timeout=min(2.0, options.wait_s)):
+            if reply.ok is None:
+                continue
+            try:
+                found = json.loads(reply.ok.payload.to_bytes())
+            except ValueError:
+                raise InputError(f"{where}: the node there answered the join with something that is not JSON; is it an hrc tree?") from None
+            if found.get("version") != PROTOCOL_VERSION:
+                raise InputError(f"{where}: the tree speaks protocol version {found.get('version')!r}, this node "
+                                 f"{PROTOCOL_VERSION}; run the same version of hrc on every node")
+            if found.get("run") != options.run_id:
+                raise InputError(f"--run {options.run_id}: the tree at {where} runs {found.get('run')!r}; "
+                                 f"give this node --run {found.get('run')}")
+            return found
+        time.sleep(0.2)
+    raise InputError(f"{where}: no tree answered within {options.wait_s:.0f} s; start 'hrc node tree' first, "
+                     f"or check the endpoint")
+
+
+def node_report(options: NodeOptions) -> Report:
+    if options.report_dir:
+        return Report.existing(options.report_dir, options.report_final)
+    return Report(options.out)
+
+
+def run_node(scenario, options: NodeOptions) -> int:
+    """Run one part of ``scenario`` until the run ends; 0 if it completed cleanly."""
+    session = connect(options)
+    try:
+        clock = ClockOwner(realtime=options.realtime)
+        if options.role == TREE:
+            queryable = serve_join(session, options.run_id, clock)
+            try:
+                return _run_tree(scenario, options, session, clock)
+            finally:
+                queryable.undeclare()
+        found = join(session, options)
+        return _run_follower(scenario, options, session, found)
+    finally:
+        session.close()
+
+
+def _run_tree(scenario, options: NodeOptions, session, clock: ClockOwner) -> int:
+    from .progress import Progress
+    from .run import drive, write_report
+
+    wall0 = time.perf_counter()
+    bus = ZenohBus(session, options.run_id, TREE, options.secret, clock, record_all=True)  # the tree writes the report
+    tree = TreePart(scenario, bus, clock, dialogue_timeout_s=options.dialogue_timeout_s)
+    bus.join()
+    Progress(bus, clock, enabled=not options.quiet).line(
+        f"scenario {scenario.name}: run {options.run_id}, {options.endpoints.describe()}; waiting for robot and dialogue")
+    try:
+        bus.spin_until(lambda: {ROBOT, DIALOGUE} <= bus.peers, options.wait_s,
+                       waiting_for=lambda: " and ".join(sorted({ROBOT, DIALOGUE} - bus.peers)) + " to join")
+    except NoAnswer as err:
+        raise InputError(f"run {options.run_id}: {err}; start them with 'hrc node robot|dialogue --connect ...'") from None
+    report = node_report(options)
+    drive(tree)
+    summary = write_report(report, scenario, tree, bus.messages, time.perf_counter() - wall0)
+    bus.close()
+    if not options.report_dir:  # on its own (not under 'hrc run', which finishes and prints the report)
+        report.finish()
+        if not options.quiet:
+            from .commands.run import print_summary
+
+            print_summary(summary)
+    return 0 if summary["completed"] and summary["constraint_violations"] == 0 else 1
+
+
+def _run_follower(scenario, options: NodeOptions, session, found: dict) -> int:
+    from .analysis import END_TOPIC
+
+    report = node_report(options)
+    bus = ZenohBus(session, options.run_id, options.role, options.secret)
+    if options.role == ROBOT:
+        part = RobotPart(scenario, bus, report)
+    else:
+        part = DialoguePart(scenario, bus, report, mic=options.mic, device=options.device)
+    bus.clock = part.clock  # messages carry the time this part has been told
+    bus.join()
+    part.clock.advance_to(float(found.get("t", 0.0)))  # a node that joins late starts at the run's time
+    ended = []
+    bus.subscribe(END_TOPIC, lambda topic, payload: ended.append(payload))
+    try:
+        bus.spin_until(lambda: bool(ended), TREE_SILENCE_S, waiting_for="the run to end", peer=TREE)
+    except NoAnswer as err:
+        print(f"hrc node {options.role}: {err}", file=sys.stderr)
+        return 1
+    finally:
+        part.close()
+    try:  # stay until the tree has its answer and leaves (bounded)
+        bus.spin_until(lambda: TREE in bus.lost, 10.0, waiting_for="the tree to leave")
+    except NoAnswer:
+        pass
+    finally:
+        bus.close()
+    if not options.report_dir:
+        report.finish()  # this node's own folder: its snapshots or its audio
+    return 0
+
+
+# -- three nodes on loopback -----------------------------------------------------
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def node_command(role: str, scenario_path, run_id: str, endpoint: str, report: Report, quiet: bool, extra=()) -> list[str]:
+    side = ["--listen", endpoint] if role == TREE else ["--connect", endpoint]
+    command = [sys.executable, "-m", "hrc.cli", "node", role, str(scenario_path), "--run", run_id, *side,
+               "--report-dir", str(report.path), "--report-final", str(report.final), *extra]
+    return command + (["--quiet"] if quiet or role != TREE else [])
+
+
+def run_distributed(scenario, options):
+    """``hrc run --transport zenoh``: tree, robot and dialogue as three processes on loopback."""
+    from .run import RunResult
+
+    report = Report(options.out, options.runs_dir)
+    run_id = f"{scenario.name}-{secrets.token_hex(3)}"
+    env = {**os.environ, SECRET_ENV: secrets.token_hex(16), "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    extra = ["--realtime"] if options.paced else []
+    if options.mic:
+        extra += ["--mic"] + (["--device", str(options.device)] if options.device is not None else [])
+    processes = {}
+    try:
+        endpoint = options.listen or f"tcp/127.0.0.1:{free_port()}"
+        logs = {role: report.file(f"logs/{role}.log") for role in ROLES}
+        logs[TREE].parent.mkdir(exist_ok=True)
+        for role in ROLES:
+            with logs[role].open("w") as log:  # each node's stderr, kept in the report
+                processes[role] = subprocess.Popen(
+                    node_command(role, scenario.path, run_id, endpoint, report, options.quiet, extra), env=env,
+                    stdout=None if role == TREE and not options.quiet else subprocess.DEVNULL, stderr=log)
+        tree_rc = processes[TREE].wait()
+        for role in (ROBOT, DIALOGUE):
+            _finish(processes[role])
+        errors = {role: logs[role].read_text(errors="replace") for role in ROLES}
+    except BaseException:
+        for process in processes.values():
+            _stop(process)
+        report.discard()
+        raise
+    summary_file = report.file("summary.json")
+    if tree_rc == 2 or not summary_file.is_file():
+        report.discard()
+        reason = next((line for role in ROLES for line in errors.get(role, "").splitlines() if line.startswith("hrc")), None)
+        raise InputError(reason.removeprefix("hrc: ") if reason else f"the tree stopped (exit {tree_rc}) without a report: "
+                         f"{errors.get(TREE, '').strip().splitlines()[-1:] or ['no message']}")
+    summary = json.loads(summary_file.read_text())
+    final = report.finish()
+    from .analysis import read_events
+
+    return RunResult(summary, final, read_events(final / "events.jsonl"))
+
+
+def _finish(process, timeout_s: float = 30.0) -> None:
+    """Wait a bounded time for a node to end; stop it if it does not."""
+    try:
+        process.wait(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        _stop(process)
+
+
+def _stop(process) -> None:
+    if process.poll() is None:
+        process.send_signal(signal.SIGTERM)
+        try:
+            process.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
