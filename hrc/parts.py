@@ -14,6 +14,7 @@ either way, so the run is the same either way.
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import numpy as np
@@ -80,13 +81,18 @@ class TreePart:
         self.asked: dict[tuple[str, str], float] = {}
         self.fell_back: set[tuple[str, str, float]] = set()
         self.asked_status = 0
+        self.out_of_wall_time = False
         bus.subscribe(DIALOGUE_TOPIC, self._on_asked)
         bus.subscribe(LOST_TOPIC, self._on_lost)
         bus.subscribe(JOINED_TOPIC, self._on_joined)
 
     def run(self) -> bool:
         tree, clock, limit = self.tree, self.clock, self.scenario.max_sim_s
+        deadline = time.perf_counter() + self.scenario.max_wall_s
         while not tree.done and not tree.stuck and clock.now < limit:
+            if time.perf_counter() > deadline:
+                self.out_of_wall_time = True
+                break
             tree.tick()
             clock.wait_for_followers(self.timeout_s)
             self._fall_back_when_due()
@@ -165,6 +171,8 @@ class TreePart:
     def outcome(self) -> str:
         if self.tree.done:
             return "completed"
+        if self.out_of_wall_time:
+            return f"stopped: not done after {self.scenario.max_wall_s:g} wall-clock seconds (max_wall_s)"
         if self.tree.stuck:
             given_up = [leaf.name for leaf in self.tree.leaves.values() if leaf.given_up]
             return f"stopped: gave up on {', '.join(given_up)} after {self.tree.max_attempts} attempts each; nothing else may run"
