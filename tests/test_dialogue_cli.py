@@ -1,6 +1,7 @@
 """`hrc dialogue ...` as a user types it."""
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -132,3 +133,14 @@ def test_the_installed_command_runs_from_a_shell():
                            "--json", "--answers", answers("yes_us_150.wav")], capture_output=True, text=True, cwd=ROOT)
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout)["resolution"] == "robot_retry"
+
+
+def test_a_prompt_that_cannot_be_rendered_is_one_line_and_exit_1(capsys, tmp_path, monkeypatch):
+    fake = tmp_path / "bin" / "espeak-ng"            # stands in for an espeak-ng that fails
+    fake.parent.mkdir()
+    fake.write_text("#!/bin/sh\necho 'espeak-ng: out of memory' >&2\nexit 1\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("PATH", f"{fake.parent}:{os.environ['PATH']}")
+    assert main(["dialogue", "run", "positioning", "--object", "yellow_bar"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("hrc: the dialogue failed: espeak-ng could not render")

@@ -123,6 +123,7 @@ def _listener(args):
 
 def run_command(args) -> int:
     from architecture.clock import SimClock
+    from dialogue.answers import SpeechFailed
     from dialogue.machine import run_dialogue
     from speech.tts import TtsSpeaker
 
@@ -138,7 +139,11 @@ def run_command(args) -> int:
         speaker = TtsSpeaker(voice=args.voice, rate=args.rate, out_dir=record, live=args.mic, device=args.speaker_device,
                              text_only=args.text_only, mute=listener.muted if args.mic else None, stream=prompts_out)
         on_turn = None if args.json else _turn_printer(args.text_only)
-        result = run_dialogue(config, args.object, speaker, listener, clock=SimClock(), on_turn=on_turn)
+        try:
+            result = run_dialogue(config, args.object, speaker, listener, clock=SimClock(), on_turn=on_turn)
+        except SpeechFailed as err:               # not the user's input: one line, and the dialogue failed
+            print(f"hrc: the dialogue failed: {err}", file=sys.stderr)
+            return 1
     if args.json:
         print(json.dumps(_without_deleted_prompts(result.to_json(), keep=bool(args.record)), indent=2))
     else:
