@@ -46,34 +46,23 @@ def test_alias_bombs_and_deep_nesting_are_refused_in_one_line(tmp_path, capsys, 
     assert not (tmp_path / "never").exists()
 
 
-def test_a_key_given_twice_is_refused_in_a_tree_and_a_scenario(tmp_path, capsys):
-    tree = tmp_path / "tree.yaml"
-    tree.write_text(TREE.read_text().replace("name: eket\n", "name: eket\nname: other\n"))
-    assert main(["tree", "check", str(tree)]) == 2
-    assert f"{tree}:4: key 'name' is given twice; keep one" in one_line(capsys)
-    scenario = tmp_path / "s.yaml"
-    scenario.write_text(f"tree: {TREE}\ncycle_s: 0.05\ncycle_s: 0.02\n")
-    assert main(["run", str(scenario)]) == 2
-    assert f"{scenario}:3: key 'cycle_s' is given twice" in one_line(capsys)
+MIXED_KEYS_TREE = ("root:\n  type: THEN\n  name: r\n  1: one\n  zz: two\n  children:\n"
+                   "    - {type: leaf, name: g, behavior: PickAndPlace, object: green_leg}\n")
 
 
-def test_unknown_keys_of_mixed_type_get_one_line(tmp_path, capsys):
-    tree = tmp_path / "tree.yaml"
-    tree.write_text("root:\n  type: THEN\n  name: r\n  1: one\n  zz: two\n  children:\n"
-                    "    - {type: leaf, name: g, behavior: PickAndPlace, object: green_leg}\n")
-    assert main(["tree", "check", str(tree)]) == 2
-    assert "node 'r': unknown field '1'" in one_line(capsys)
-    scenario = tmp_path / "s.yaml"
-    scenario.write_text(f"tree: {TREE}\n1: one\nzz: two\n")
-    assert main(["run", str(scenario)]) == 2
-    assert f"{scenario}: 1: unknown field" in one_line(capsys)
-
-
-def test_an_unhashable_key_in_a_dialogue_gets_one_line(tmp_path, capsys):
-    path = tmp_path / "d.yaml"
-    path.write_text("issue: missed\n? [a, b]\n: 1\n")
-    assert main(["dialogue", "check", str(path)]) == 2
-    assert f"{path}:2: a key must be a plain word or number" in one_line(capsys)
+@pytest.mark.parametrize("kind, text, expected", [
+    ("tree", TREE.read_text().replace("name: eket\n", "name: eket\nname: other\n"), ":4: key 'name' is given twice; keep one"),
+    ("scenario", f"tree: {TREE}\ncycle_s: 0.05\ncycle_s: 0.02\n", ":3: key 'cycle_s' is given twice"),
+    ("tree", MIXED_KEYS_TREE, "node 'r': unknown field '1'"),
+    ("scenario", f"tree: {TREE}\n1: one\nzz: two\n", ".yaml: 1: unknown field"),
+    ("dialogue", "issue: missed\n? [a, b]\n: 1\n", ":2: a key must be a plain word or number"),
+])
+def test_duplicate_mixed_type_and_unhashable_keys_get_one_line(tmp_path, capsys, kind, text, expected):
+    path = tmp_path / f"{kind}.yaml"
+    path.write_text(text)
+    assert main(command_for(kind, path)) == 2
+    err = one_line(capsys)
+    assert str(path) in err and expected in err
 
 
 @pytest.mark.parametrize("name, text, expected", [

@@ -47,13 +47,18 @@ def test_dialogue_turns_and_tries_have_a_range(tmp_path, capsys, old, new, expec
     ("answers: [{object: pink_bar, issue: dropped, say: [yes], times: 1000000000}]",
      "answers[0].times: 1000000000 is outside 1..20"),
     ("robot_rate: 5", "robot_rate: 5 is outside 80..450"),
+    # answers that could never be used
+    ("answers: [{object: red_chair, issue: dropped, say: [yes]}]", "answers[0].object: 'red_chair' is no leaf's object in the tree"),
+    ("answers: [{object: pink_bar, issue: exploded, say: [yes]}]", "answers[0].issue: 'exploded' is not a fault the robot can report"),
+    ("answers: [{object: pink_bar, issue: dropped, say: [yes], voice: xx-nowhere}]",
+     "answers[0].voice: espeak-ng has no voice 'xx-nowhere'"),
 ])
-def test_scenario_numbers_have_a_range(tmp_path, capsys, line, expected):
+def test_scenario_numbers_have_a_range_and_answers_must_be_usable(tmp_path, capsys, line, expected):
     path = tmp_path / "s.yaml"
     path.write_text(f"tree: {TREE}\n{line}\n")
     assert main(["run", str(path), "--out", str(tmp_path / "r")]) == 2
     assert expected in one_line(capsys)
-    assert not (tmp_path / "r").exists()
+    assert not list(tmp_path.glob(".r*")) and not (tmp_path / "r").exists()   # no report, not even a .partial one
 
 
 @pytest.mark.slow
@@ -64,19 +69,6 @@ def test_hrc_run_stops_at_its_wall_clock_bound_and_says_so(tmp_path, capsys):
     summary = json.loads(capsys.readouterr().out)
     assert not summary["completed"]
     assert summary["outcome"] == "stopped: not done after 1 wall-clock seconds (max_wall_s)"
-
-
-@pytest.mark.parametrize("answer, expected", [
-    ("{object: red_chair, issue: dropped, say: [yes]}", "answers[0].object: 'red_chair' is no leaf's object in the tree"),
-    ("{object: pink_bar, issue: exploded, say: [yes]}", "answers[0].issue: 'exploded' is not a fault the robot can report"),
-    ("{object: pink_bar, issue: dropped, say: [yes], voice: xx-nowhere}", "answers[0].voice: espeak-ng has no voice 'xx-nowhere'"),
-])
-def test_scenario_answers_that_could_never_be_used_are_refused_at_load(tmp_path, capsys, answer, expected):
-    path = tmp_path / "s.yaml"
-    path.write_text(f"tree: {TREE}\nanswers:\n  - {answer}\n")
-    assert main(["run", str(path), "--out", str(tmp_path / "r")]) == 2
-    assert expected in one_line(capsys)
-    assert not list(tmp_path.glob(".r*")) and not (tmp_path / "r").exists()   # no .partial report left
 
 
 def test_an_empty_object_is_not_a_part(capsys):
