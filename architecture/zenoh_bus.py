@@ -8,10 +8,10 @@ is signed with this run's key and its role may publish on that topic
 (:data:`MAY_PUBLISH`); anything else is refused, logged, and recorded as a
 ``bus/refused`` entry, never delivered.
 
-A node subscribes in Zenoh to what its handlers ask for, so Zenoh routes
-it only that; the node that records the run (``record_all``, the tree)
-takes everything.  Zenoh delivers on its own threads; every sample goes
-through one queue and
+A node takes everything under its run's prefix through one Zenoh
+subscriber (one subscriber keeps the samples in the order they arrived;
+its handlers pick their topics).  Zenoh delivers on its own threads; every
+sample goes through one queue and
 ``spin`` hands them to the handlers on the owning thread, in arrival order,
 interleaved with this node's own publications as they were made, just as
 :class:`~architecture.bus.InProcessBus` does.  The run's determinism comes
@@ -98,18 +98,6 @@ def open_session(endpoints: ZenohEndpoints):
         raise InputError(f"zenoh: {where}: {text}") from None
 
 
-#: topics a transport makes up for its own node, never sent
-LOCAL_PREFIXES = ("peer/", "bus/")
-
-
-def key_expression(pattern: str) -> str:
-    """The Zenoh key expression (under the run's prefix) that a topic pattern needs."""
-    chunks = pattern.split("/")
-    if any(c != "*" and any(ch in c for ch in "*?[") for c in chunks):
-        return "**"  # a pattern Zenoh cannot say chunk by chunk: take everything, the handler filters
-    return pattern
-
-
 def topic_of(run_id: str, key: str) -> str:
     return key[len(PREFIX) + len(run_id) + 2:]
 
@@ -117,8 +105,7 @@ def topic_of(run_id: str, key: str) -> str:
 class ZenohBus:
     """One node's bus over a Zenoh session, recorded like the in-process one."""
 
-    def __init__(self, session, run_id: str, role: str, secret: bytes, clock: SimClock | None = None,
-                 record_all: bool = False) -> None:
+    def __init__(self, session, run_id: str, role: str, secret: bytes, clock: SimClock | None = None) -> None:
         self.session = session
         self.run_id = run_id
         self.role = role
@@ -135,11 +122,13 @@ class ZenohBus:
         self._last_seq: dict[str, int] = {}
         self._wall0 = time.perf_counter()
         self._closed = False
-        self._subscribers: dict[str, object] = {}
-        if record_all:
-            self._subscribe_key("**")
+        self._subscriber = session.declare_subscriber(f"{PREFIX}/{run_id}/**", self._on_sample)
         self._alive = session.liveliness().declare_subscriber(f"{PREFIX}/{run_id}/alive/*", self._on_liveliness, history=True)
         self._token = None
+        import zenoh
+
+        # Zenoh's default for a put is to drop it when the link is congested; lock-step time needs every message
+        self._block = zenoh.CongestionControl.BLOCK
 
     def join(self) -> None:
         """Say this node is here, once every subscription it needs is declared (so no message meant for it is lost)."""
@@ -153,18 +142,12 @@ class ZenohBus:
         envelope = {"v": PROTOCOL_VERSION, "run": self.run_id, "role": self.role, "origin": self.origin, "seq": self._seq,
                     "sim_t": message.sim_t, "topic": topic, "payload": message.payload}
         envelope["mac"] = self._mac(envelope)
-        self.session.put(f"{PREFIX}/{self.run_id}/{topic}", json.dumps(envelope))
+        self.session.put(f"{PREFIX}/{self.run_id}/{topic}", json.dumps(envelope), congestion_control=self._block)
         self.messages.append(message)
         self._inbox.put((message, True))
 
     def subscribe(self, pattern: str, handler) -> None:
         self._handlers.append((pattern, handler))
-        if not pattern.startswith(LOCAL_PREFIXES):
-            self._subscribe_key(key_expression(pattern))
-
-    def _subscribe_key(self, key: str) -> None:
-        if "**" not in self._subscribers and key not in self._subscribers:
-            self._subscribers[key] = self.session.declare_subscriber(f"{PREFIX}/{self.run_id}/{key}", self._on_sample)
 
     def spin(self) -> int:
         delivered = 0
@@ -199,7 +182,7 @@ class ZenohBus:
         if self._closed:
             return
         self._closed = True
-        for entity in (self._token, self._alive, *self._subscribers.values()):
+        for entity in (self._token, self._alive, self._subscriber):
             if entity is None:
                 continue
             try:
@@ -259,7 +242,7 @@ class ZenohBus:
         if not isinstance(seq, int):
             return self._refuse(key, role, f"sequence number {seq!r}")
         if seq <= self._last_seq.get(origin, 0):
-            return  # a second copy (two of our subscriptions match it) or a replay: delivered once at most
+            return self._refuse(key, role, f"sequence number {seq} already seen (a replay)")
         payload = envelope.get("payload")
         sim_t = envelope.get("sim_t")
         if not isinstance(payload, dict) or not isinstance(sim_t, (int, float)):

@@ -83,7 +83,7 @@ def echo(endpoint: str, run_id: str) -> None:
 
 def over_zenoh(round_trips: int, count: int) -> dict:
     endpoint, run_id = f"tcp/127.0.0.1:{free_port()}", "bench"
-    bus = ZenohBus(open_session(ZenohEndpoints(listen=[endpoint])), run_id, "tree", KEY, record_all=True)
+    bus = ZenohBus(open_session(ZenohEndpoints(listen=[endpoint])), run_id, "tree", KEY)
     env = {**os.environ, "BENCH_KEY": KEY.hex()}
     child = subprocess.Popen([sys.executable, "-m", "benchmarks.zenoh", "--echo", endpoint, run_id], env=env)
     try:
@@ -127,7 +127,8 @@ def paper_figures(repeats: int) -> dict:
     ratios = [z / p for z, p in zip(walls["zenoh"], walls["inprocess"])]
     return {"inprocess_wall_s": [round(w, 1) for w in walls["inprocess"]], "zenoh_wall_s": [round(w, 1) for w in walls["zenoh"]],
             "wall_ratio_median": round(statistics.median(ratios), 2), "goal_ratio": 1.3,
-            "same_summary": summaries["inprocess"] == summaries["zenoh"]}
+            "same_summary": summaries["inprocess"] == summaries["zenoh"],
+            "differing": sorted(k for k in summaries["inprocess"] if summaries["inprocess"][k] != summaries["zenoh"].get(k))}
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -158,7 +159,8 @@ def main(argv: list[str] | None = None) -> None:
     if "paper" in figures:
         p = figures["paper"]
         print(f"paper scenario: in-process {p['inprocess_wall_s']} s, 3 processes over Zenoh {p['zenoh_wall_s']} s wall; "
-              f"ratio {p['wall_ratio_median']} (goal <= {p['goal_ratio']}); same summary: {p['same_summary']}")
+              f"ratio {p['wall_ratio_median']} (goal <= {p['goal_ratio']}); same summary: {p['same_summary']}"
+              + (f" (differs in {', '.join(p['differing'])})" if p["differing"] else ""))
 
 
 if __name__ == "__main__":

@@ -159,7 +159,7 @@ def _run_tree(scenario, options: NodeOptions, session, clock: ClockOwner) -> int
     from .run import drive, write_report
 
     wall0 = time.perf_counter()
-    bus = ZenohBus(session, options.run_id, TREE, options.secret, clock, record_all=True)  # the tree writes the report
+    bus = ZenohBus(session, options.run_id, TREE, options.secret, clock)
     tree = TreePart(scenario, bus, clock, dialogue_timeout_s=options.dialogue_timeout_s)
     bus.join()
     Progress(bus, clock, enabled=not options.quiet).line(

@@ -19,7 +19,7 @@ def pair():
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     hub = open_session(ZenohEndpoints(listen=[endpoint]))
     peer = open_session(ZenohEndpoints(connect=[endpoint]))
-    tree = ZenohBus(hub, "r1", "tree", KEY, SimClock(), record_all=True)
+    tree = ZenohBus(hub, "r1", "tree", KEY, SimClock())
     dialogue = ZenohBus(peer, "r1", "dialogue", KEY, SimClock(3.5))
     tree.join()
     dialogue.join()
