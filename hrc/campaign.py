@@ -91,8 +91,18 @@ class Campaign:
         self.progress(f"campaign: {self.runs} runs, seed {self.seed}, {self.jobs} at a time, "
                       f"wall bound {self.wall_bound_s:.0f} s per run, in {self.out}")
         started = time.perf_counter()
+        interrupted = not self._play_all()
+        self.records.sort(key=lambda r: r.index)
+        result = tally(self.records)
+        result.update(seed=self.seed, planned_runs=self.runs, interrupted=interrupted,
+                      wall_s=round(time.perf_counter() - started, 1))
+        result["failing"] = [r.scenario for r in self.records if r.failing]
+        self._write(result)
+        return result
+
+    def _play_all(self) -> bool:
+        """Play the runs ``jobs`` at a time, recording each as it ends; False if interrupted."""
         pool = ThreadPoolExecutor(max_workers=self.jobs)
-        interrupted = False
         try:
             futures = [pool.submit(self._one, index) for index in range(self.runs)]
             for future in as_completed(futures):
@@ -103,27 +113,25 @@ class Campaign:
                 with (self.out / "runs.jsonl").open("a") as log:
                     log.write(json.dumps(record.to_json()) + "\n")
                 self.progress(_progress_line(record, len(self.records), self.runs))
+            return True
         except KeyboardInterrupt:
-            interrupted = True
             self._stopping = True
             for process in list(self._playing):
                 _kill_group(process)
             self.progress(f"campaign: interrupted; {len(self.records)} of {self.runs} runs finished, the rest left out")
+            return False
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
-        self.records.sort(key=lambda r: r.index)
-        result = tally(self.records)
-        result.update(seed=self.seed, planned_runs=self.runs, interrupted=interrupted,
-                      wall_s=round(time.perf_counter() - started, 1))
-        result["failing"] = [r.scenario for r in self.records if r.failing]
-        (self.out / "campaign.json").write_text(json.dumps(result, indent=2))
-        (self.out / "failing.txt").write_text("".join(f"hrc run {path}\n" for path in result["failing"]))
+
+    def _write(self, result: dict) -> None:
+        """campaign.json, failing.txt and campaign.png in the campaign's folder."""
         from .campaign_chart import draw_outcomes
 
+        result["chart"] = str(self.out / "campaign.png")
+        (self.out / "campaign.json").write_text(json.dumps(result, indent=2))
+        (self.out / "failing.txt").write_text("".join(f"hrc run {path}\n" for path in result["failing"]))
         draw_outcomes(result["by_fault"], self.out / "campaign.png",
                       title=f"hrc campaign --runs {len(self.records)} --seed {self.seed}: outcomes by fault type")
-        result["chart"] = str(self.out / "campaign.png")
-        return result
 
     def _one(self, index: int) -> RunRecord | None:
         if self._stopping:

@@ -86,7 +86,7 @@ def test_a_run_past_its_wall_bound_is_killed_and_counted_as_a_hang(tmp_path):
     assert result["totals"]["hangs"] == 1 and result["failing"] == [run["scenario"]]
     assert (tmp_path / "c" / "failing.txt").read_text() == f"hrc run {run['scenario']}\n"
     leftover = subprocess.run(["pgrep", "-f", str(tmp_path / "c")], capture_output=True, text=True).stdout
-    assert leftover == ""                                # the run and its decoder workers are gone
+    assert leftover == ""                                # the killed run is gone (with its process group)
 
 
 @pytest.mark.parametrize("argv, message", [
