@@ -94,8 +94,9 @@ def test_a_colour_model_with_nan_counts_is_refused(tmp_path, capsys):
 @pytest.mark.parametrize("command", [
     ["talk", "--text-only", "--device", "99"],
     ["dialogue", "run", "missed", "--object", "blue_leg", "--mic", "--text-only", "--device", "99"],
+    ["run", "--mic", "--device", "99", "--out", "REPORT"],
 ])
-def test_device_99_is_the_index_99_in_every_command(capsys, command):
-    assert main(command) == 2
+def test_device_99_is_the_index_99_in_every_command(tmp_path, capsys, command):
+    assert main([str(tmp_path / "r") if word == "REPORT" else word for word in command]) == 2
     err = one_line(capsys)
     assert "input device 99 cannot be opened" in err, err   # the index, not the name '99'

@@ -202,3 +202,42 @@ def test_a_fault_fires_once_per_activation():
         assert monitor.check(leaf).issue == "positioning"
         leaf.step_index = 6
         assert monitor.check(leaf) is None
+
+
+def test_a_robot_retry_leaves_the_robot_idle_and_the_world_consistent_then_starts_afresh():
+    """The tree's robot_retry on the real PR2: at the reset the behaviour is idle (not still running
+    or paused), nothing is held, the part lies loose; the next attempt starts from the first step."""
+    from architecture.bus import InProcessBus
+    from architecture.dryrun import FakeDialogue
+    from architecture.messages import IssuePublisher
+    from architecture.nodes import Leaf, Then
+    from architecture.tree import TaskTree
+
+    world = World.load(seed=0)
+    try:
+        sensing = Sensing(world, noise_sigma=6.0, seed=0)
+        bus = InProcessBus()
+        monitor = FaultMonitor(world, "green_leg", cameras=sensing, report=IssuePublisher(bus, "green"))
+        pnp = PickAndPlace(world, "green_leg", monitor=monitor, locate=sensing.locate)
+        tree = TaskTree(Then("t", [Leaf("green", pnp, "PickAndPlace", "green_leg")]), bus)
+        FakeDialogue(bus, {"green": "robot_retry"})
+        at_reset, restarts = [], []
+        bus.subscribe("green/state", lambda t, p: p["event"] == "reset" and at_reset.append(
+            (pnp.status, pnp.paused, pnp.step_index, world.gripper.held, pnp.holding)))
+        bus.subscribe("green/state", lambda t, p: p["event"] == "started" and restarts.append(pnp.step_index))
+        carried = 0
+        for _ in range(800):
+            tree.tick()
+            if pnp.step_index == 5 and world.gripper.held == "green_leg" and not at_reset:
+                carried += 1
+                if carried == 4:  # let go while carrying: dropped
+                    world.gripper.release()
+                    world.gripper.open()
+            if len(restarts) == 2:
+                break
+        assert at_reset == [(Status.IDLE, False, 0, None, False)], at_reset
+        assert [i.issue for i in pnp.issues] == ["dropped"]
+        assert restarts == [1, 0]  # each attempt from the start (the second first goes back to look: step 0)
+        assert tree.leaves["green"].attempts == 2 and not tree.leaves["green"].paused
+    finally:
+        world.close()
