@@ -8,7 +8,7 @@ import sys
 
 from architecture.errors import InputError
 
-COMMAND_MODULES = ["tree", "dialogue", "asr", "talk", "perception", "sim", "bench", "run", "campaign", "node"]
+COMMAND_MODULES = ["tree", "dialogue", "asr", "talk", "perception", "sim", "bench", "run", "view", "campaign", "node"]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -22,6 +22,8 @@ from architecture.lockstep import ClockOwner
 from .analysis import compare_with_expectations, sessions_from, summarise
 from .parts import DialoguePart, RobotPart, TreePart
 from .progress import Progress
+from .recording import RECORDING_FILE
+from .recording.run_recording import RecordingOptions
 from .report import Report
 from .scenario import Scenario
 
@@ -43,6 +45,8 @@ class RunOptions:
     listen: str | None = None
     #: simulated time no faster than the wall clock (None: only with --mic, where a person answers)
     realtime: bool | None = None
+    #: run.rrd for the Rerun viewer, and a live viewer to stream to (in-process runs; not yet over Zenoh)
+    recording: RecordingOptions = field(default_factory=RecordingOptions)
 
     @property
     def paced(self) -> bool:
@@ -80,7 +84,8 @@ class ScenarioRun:
             progress.line(f"scenario {self.scenario.name}: tree {self.scenario.tree.name}, "
                           f"{'microphone' if self.options.mic else 'replayed audio'} answers")
             drive(parts.tree)
-            summary = write_report(report, self.scenario, parts.tree, parts.bus.messages, time.perf_counter() - wall0)
+            recorded = {"recording": parts.recording.close()} if parts.recording else {}
+            summary = write_report(report, self.scenario, parts.tree, parts.bus.messages, time.perf_counter() - wall0, recorded)
         except BaseException:
             print(f"hrc: the run did not finish; what it wrote so far is in {report.path}", file=sys.stderr)
             raise
@@ -107,11 +112,19 @@ class _InProcessParts:
         self.clock = ClockOwner(realtime=options.paced)
         self.bus = InProcessBus(self.clock)
         self.parts = []
+        self.recording = None
         try:
             self.tree = TreePart(scenario, self.bus, self.clock)
-            self.parts.append(RobotPart(scenario, self.bus, report, gui=options.gui))
+            robot = RobotPart(scenario, self.bus, report, gui=options.gui)
+            self.parts.append(robot)
             self.parts.append(DialoguePart(scenario, self.bus, report, mic=options.mic, device=options.device,
                                            human_at_mic=options.human_at_mic))
+            if options.recording.enabled:
+                from .recording.run_recording import RunRecording
+
+                self.recording = RunRecording(report.file(RECORDING_FILE), options.recording, robot.world, robot.sensing,
+                                              self.tree.tree, self.bus, name=f"{scenario.name}: {scenario.tree.name}")
+                self.parts.append(self.recording)
         except BaseException:
             self.close()  # a half-built run must not leave the simulator or the decoder running
             raise
@@ -121,11 +134,11 @@ class _InProcessParts:
             part.close()
 
 
-def write_report(report: Report, scenario: Scenario, tree: TreePart, messages, wall_s: float) -> dict:
-    """events.jsonl, the transcript, timeline.png and summary.json, all from the messages."""
+def write_report(report: Report, scenario: Scenario, tree: TreePart, messages, wall_s: float, extra: dict | None = None) -> dict:
+    """events.jsonl, the transcript, timeline.png and summary.json, all from the messages (and ``extra``)."""
     from .timeline import draw_timeline
 
-    summary = summarise(messages, scenario.name, tree.spec.root, wall_s)
+    summary = {**summarise(messages, scenario.name, tree.spec.root, wall_s), **(extra or {})}
     report.write_events(messages)
     report.write_transcript(sessions_from(messages))
     draw_timeline(messages, [leaf.name for leaf in tree.spec.root.leaves()], report.file("timeline.png"),

@@ -7,8 +7,10 @@ cd "$(dirname "$0")/.."
 
 # sphinxtrain, sphinxbase-utils and pocketsphinx: only 'hrc asr calibrate' uses them (model adaptation).
 # procps: pgrep, which the campaign test uses to check no worker process is left behind.
+# chromium and tesseract-ocr: the test that watches 'hrc run --view' in a headless browser (Playwright drives
+# Debian's chromium, no browser download) and reads the page back; xvfb: 'hrc run --gui' on a machine without a display.
 DEBIAN_PACKAGES=(espeak-ng libespeak-ng1 libportaudio2 alsa-utils pulseaudio pulseaudio-utils libasound2-plugins
-                 sphinxtrain sphinxbase-utils pocketsphinx procps)
+                 sphinxtrain sphinxbase-utils pocketsphinx procps chromium tesseract-ocr xvfb)
 
 missing=()
 for pkg in "${DEBIAN_PACKAGES[@]}"; do
@@ -33,4 +35,6 @@ if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
   .venv/bin/pip install -q -e ".[bench]"
   touch "$stamp"
 fi
+# the project's promise: Rerun's usage analytics off (kept in Rerun's config file; CI=true also turns them off)
+.venv/bin/rerun analytics disable >/dev/null
 echo "install: done"

@@ -12,7 +12,7 @@ be shown not to raise false alarms on a noisy camera.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -41,6 +41,7 @@ class HeadView:
     frame: Frame
     sightings: dict[str, PartSighting]
     sim_t: float
+    blobs: dict = field(default_factory=dict)
 
 
 class Sensing:
@@ -60,6 +61,8 @@ class Sensing:
         self._head: HeadView | None = None
         self.last_seen: dict[str, PartSighting] = {}  # last clear sighting of each part
         self.frames_rendered = {"head": 0, "forearm": 0}
+        #: the last forearm frame rendered and its simulated time (a recorder shows it; nothing else reads it)
+        self.last_forearm: tuple[float, Frame] | None = None
 
     def _noisy(self, frame: Frame) -> Frame:
         if self.noise_sigma > 0:
@@ -78,8 +81,13 @@ class Sensing:
             sightings = {colour: locate(blob, frame.depth_m, frame.intrinsics, frame.pose,
                                         self._others(robot, blobs, colour), robot, self._footprint(colour))
                          for colour, blob in blobs.items()}
-            self._head = HeadView(frame, sightings, now)
+            self._head = HeadView(frame, sightings, now, blobs)
             self.last_seen.update({c: s for c, s in sightings.items() if _clear(s)})
+        return self._head
+
+    @property
+    def latest_head_view(self) -> HeadView | None:
+        """The last head frame rendered, without rendering one (for a recorder)."""
         return self._head
 
     def _footprint(self, name: str) -> tuple[float, float] | None:
@@ -119,7 +127,9 @@ class Sensing:
     # -- forearm camera -------------------------------------------------
     def forearm_frame(self) -> Frame:
         self.frames_rendered["forearm"] += 1
-        return self._noisy(self.forearm_camera.render(self.world))
+        frame = self._noisy(self.forearm_camera.render(self.world))
+        self.last_forearm = (self.world.now, frame)
+        return frame
 
     def tool_projection(self, frame: Frame) -> tuple[float, float, float] | None:
         """Pixel (u, v) and depth of the tool point in a forearm frame (from the arm's forward kinematics)."""

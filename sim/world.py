@@ -146,6 +146,16 @@ class Gripper:
         return part
 
 
+def _frame_the_table(client: int) -> None:
+    """PyBullet's window opens 5 m from the origin with three empty camera previews
+    (the robot's cameras render offscreen); show the robot at the table instead."""
+    for flag in (pb.COV_ENABLE_GUI, pb.COV_ENABLE_RGB_BUFFER_PREVIEW, pb.COV_ENABLE_DEPTH_BUFFER_PREVIEW,
+                 pb.COV_ENABLE_SEGMENTATION_MARK_PREVIEW):
+        pb.configureDebugVisualizer(flag, 0, physicsClientId=client)
+    pb.resetDebugVisualizerCamera(cameraDistance=1.9, cameraYaw=150, cameraPitch=-32,
+                                  cameraTargetPosition=(0.55, -0.1, 0.55), physicsClientId=client)
+
+
 class World:
     """The PR2, the table and the parts; ground truth is for tests only."""
 
@@ -163,6 +173,7 @@ class World:
         self._joint_index = self._index_joints()
         self._link_index = {pb.getJointInfo(self.robot, j, physicsClientId=client)[12].decode(): j for j in range(self.num_joints)}
         self._link_names = {i: name for name, i in self._link_index.items()}
+        self._link_parents = [pb.getJointInfo(self.robot, j, physicsClientId=client)[16] for j in range(self.num_joints)]
         self._targets: dict[int, float] = {}
         self._pose_robot()
         self.parts = {name: self._load_part(name) for name in scene.parts}
@@ -188,6 +199,8 @@ class World:
             pb.setTimeStep(dt, physicsClientId=client)
             pb.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=client)
             pb.loadURDF("plane.urdf", physicsClientId=client)
+            if gui:
+                _frame_the_table(client)
             return cls(client, scene, seed, cycle_s)
         except BaseException:
             if pb.isConnected(client):
@@ -286,6 +299,14 @@ class World:
         """World position and quaternion (x, y, z, w) of a robot link frame."""
         state = pb.getLinkState(self.robot, self.link_index(name), computeForwardKinematics=True, physicsClientId=self.client)
         return np.array(state[4]), np.array(state[5])
+
+    def link_frames(self) -> tuple[list[str], np.ndarray, np.ndarray, list[int]]:
+        """Every robot link at once: names, world positions (N x 3), quaternions (N x 4, x y z w)
+        and each link's parent (an index into the same lists, -1 for the base)."""
+        indices = list(range(self.num_joints))
+        states = pb.getLinkStates(self.robot, indices, computeForwardKinematics=True, physicsClientId=self.client)
+        return ([self._link_names[j] for j in indices], np.array([s[4] for s in states]),
+                np.array([s[5] for s in states]), list(self._link_parents))
 
     def tool_position(self) -> np.ndarray:
         return self.link_pose(TOOL_LINK)[0]

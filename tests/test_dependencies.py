@@ -47,3 +47,11 @@ def test_no_forbidden_imports(package):
             if package == "speech" and name.split(".")[0] in {"architecture", "dialogue"} and name not in SPEECH_MAY_USE:
                 offenders.append(f"{path.relative_to(ROOT)} imports {name}")
     assert offenders == []
+
+
+def test_the_recorder_knows_messages_and_rerun_not_the_simulator():
+    """Only the sampler touches the world; the recorder must work wherever the messages arrive."""
+    offenders = [f"{path.name} imports {name}" for path in sorted((ROOT / "hrc/recording").glob("*.py"))
+                 if path.name != "sampler.py" for name in imports(path)
+                 if name.split(".")[0] in {"sim", "pybullet", "cv2", "speech", "dialogue"}]
+    assert offenders == []

@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 
 from architecture.errors import InputError
 from hrc.commands import options
+from hrc.commands.view import add_viewer_ports
+from hrc.recording.run_recording import RecordingOptions
 from hrc.scenario import DEFAULT_SCENARIO, SCENARIOS, load_scenario
 
 
@@ -16,7 +19,7 @@ def register(commands) -> None:
         description="Runs a scenario headless on simulated time. With no SCENARIO it runs the paper's "
         f"({DEFAULT_SCENARIO.relative_to(DEFAULT_SCENARIO.parents[2])}); the human's answers are replayed as audio "
         "through the real recogniser. Each run writes a report folder (events, transcript, timeline.png, "
-        "snapshots, audio, summary.json).",
+        "snapshots, audio, summary.json, and run.rrd: the run for the Rerun viewer, see 'hrc view').",
         epilog=f"shipped scenarios: {', '.join(sorted(p.stem for p in SCENARIOS.glob('*.yaml')))}",
     )
     run.add_argument("scenario", nargs="?", help="scenario YAML file, or the name of a shipped one (default: paper)")
@@ -30,6 +33,15 @@ def register(commands) -> None:
                      "processes over Zenoh on loopback, in lock-step, with the same report")
     run.add_argument("--listen", metavar="ENDPOINT", help="with --transport zenoh: where the tree listens "
                      "(default: a free port on 127.0.0.1)")
+    recording = run.add_argument_group("recording (run.rrd, for the Rerun viewer)")
+    recording.add_argument("--view", action="store_true",
+                           help="watch the run live: serve it to the Rerun web viewer on 127.0.0.1 and print the URL "
+                           "(after the run the viewer stays up until Ctrl-C)")
+    add_viewer_ports(recording)
+    recording.add_argument("--camera-hz", type=float, default=RecordingOptions.camera_hz, metavar="HZ",
+                           help=f"camera frames recorded per simulated second, each camera (default {RecordingOptions.camera_hz:g})")
+    recording.add_argument("--no-record", action="store_true",
+                           help="no run.rrd (the rest of the report is the same; --transport zenoh makes none yet)")
     run.set_defaults(func=run_command)
 
 
@@ -47,14 +59,45 @@ def run_command(args) -> int:
         raise InputError("--gui: no display here (DISPLAY is not set); run headless without --gui, or under a desktop / xvfb-run")
     if args.gui and args.transport == "zenoh":
         raise InputError("--gui: not with --transport zenoh (the robot runs in its own process); run 'hrc node robot' by hand")
-    result = run_scenario(scenario, RunOptions(mic=args.mic, gui=args.gui, out=args.out, device=args.device, quiet=args.json,
-                                               transport=args.transport, listen=args.listen))
-    summary = result.summary
-    if args.json:
-        print(json.dumps(summary))
-    else:
-        print_summary(summary)
+    if args.view and args.transport == "zenoh":
+        raise InputError("--view: not with --transport zenoh yet (the recording is made in-process); leave out --transport")
+    recording = RecordingOptions(enabled=not args.no_record and args.transport != "zenoh", camera_hz=args.camera_hz).check()
+    if args.view and args.no_record:
+        raise InputError("--view and --no-record: the viewer shows the recording; leave out one of them")
+    if recording.enabled:
+        from hrc.recording import rerun_module
+
+        rerun_module()  # before anything is built: a missing Rerun is one line, not a half-made report
+    viewer = _start_viewer(args) if args.view else None
+    try:
+        recording.live_url = viewer.grpc_url if viewer else None
+        options = RunOptions(mic=args.mic, gui=args.gui, out=args.out, device=args.device, quiet=args.json,
+                             transport=args.transport, listen=args.listen, recording=recording)
+        summary = run_scenario(scenario, options).summary
+        if args.json:
+            print(json.dumps(summary), flush=True)
+        else:
+            print_summary(summary)
+        if viewer:
+            print(f"the run is over; the viewer keeps it at {viewer.url} until Ctrl-C", file=_notes(args), flush=True)
+            viewer.wait()
+    finally:
+        if viewer:
+            viewer.stop()
     return 0 if summary["completed"] and summary["constraint_violations"] == 0 and not summary["failures"] else 1
+
+
+def _notes(args):
+    """Where lines for the user go: stderr when stdout carries the JSON summary."""
+    return sys.stderr if args.json else sys.stdout
+
+
+def _start_viewer(args):
+    from hrc.recording.viewer import WebViewer
+
+    viewer = WebViewer(args.web_port, args.grpc_port).start()
+    print(f"viewer: {viewer.url}  (open it in a browser to watch the run)", file=_notes(args), flush=True)
+    return viewer
 
 
 def print_summary(summary: dict) -> None:
@@ -70,4 +113,5 @@ def print_summary(summary: dict) -> None:
     expected = summary.get("expected", {})
     if expected.get("checked"):
         print(f"expected:   {'met' if expected['met'] else 'NOT met: ' + '; '.join(expected['differences'])}")
-    print(f"report:     {summary['report']}  (timeline.png, transcript.txt, summary.json)")
+    print(f"report:     {summary['report']}  (timeline.png, transcript.txt, summary.json"
+          f"{', run.rrd: hrc view ' + summary['report'] if summary.get('recording') else ''})")

@@ -1,0 +1,42 @@
+"""A run as a Rerun recording: ``run.rrd`` in the report, live in a browser with ``hrc run --view``.
+
+- :mod:`.recorder`: turns the run's messages (faults, dialogue turns,
+  resolutions, node events) and the samples it is handed into Rerun
+  entities on the simulated-time and wall-time timelines;
+- :mod:`.sampler`: what only the process holding the world and the tree
+  can see: camera frames with their blobs, poses, link frames, node levels;
+- :mod:`.blueprint`: the layout a newcomer sees without arranging anything;
+- :mod:`.viewer`: the Rerun web viewer on localhost, and checks of a saved recording.
+
+Our own report files stay as they are; the recording is an addition.
+"""
+
+from __future__ import annotations
+
+import shutil
+import sys
+from pathlib import Path
+
+from architecture.errors import InputError
+
+RECORDING_FILE = "run.rrd"
+
+
+def rerun_module():
+    """The Rerun SDK, or one line saying how to get it."""
+    try:
+        import rerun
+    except ImportError:
+        raise InputError("Rerun is not installed (Python package rerun-sdk): run ./scripts/install.sh, "
+                         "or run without a recording (hrc run --no-record)") from None
+    return rerun
+
+
+def rerun_program() -> str:
+    """The ``rerun`` command that comes with the SDK's wheel (the venv's own first)."""
+    beside = Path(sys.executable).with_name("rerun")
+    found = str(beside) if beside.is_file() else shutil.which("rerun")
+    if not found:
+        raise InputError("the 'rerun' program is not installed (it comes with the Python package rerun-sdk): "
+                         "run ./scripts/install.sh")
+    return found

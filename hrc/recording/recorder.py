@@ -1,0 +1,204 @@
+"""One run as Rerun entities, on simulated time and on wall time.
+
+The recorder knows Rerun and the run's message vocabulary, nothing of
+PyBullet: the samplers hand it plain arrays.  Entities:
+
+- ``world/parts/<part>``, ``world/targets/<part>``, ``world/table``: boxes of the parts' sizes and colours;
+- ``world/gripper`` and ``world/robot/{frames,links}``: the tool, every link's frame and the kinematic chain;
+- ``world/<camera>`` (pinhole), ``world/<camera>/image`` and ``.../image/blobs`` (detections as 2D boxes);
+- ``tree/activation|potential|state/<node>`` time series and ``tree/status``, a text panel of the tree;
+- ``events/faults``, ``events/resolutions``, ``events/nodes``: text logs;
+- ``dialogue/turns`` (prompt, what was heard, confidence, latency), ``dialogue/confidence``, ``dialogue/latency_ms``.
+"""
+
+from __future__ import annotations
+
+import time
+import uuid
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from architecture.messages import DIALOGUE_TOPIC
+
+from . import rerun_module
+
+SIM_TIMELINE = "sim_time"
+WALL_TIMELINE = "wall_time"
+TURN_TOPIC = "dialogue/turn"
+#: numbers of the leaf states in the ``tree/state`` time series
+STATE_CODES = {"waiting": 0, "running": 1, "paused": 2, "done": 3, "given up": -1}
+JPEG_QUALITY = 80
+#: length of the x/y/z arrows drawn at each robot link (m)
+LINK_AXIS_M = 0.04
+
+
+@dataclass(frozen=True)
+class NodeStatus:
+    """One tree node at one moment, as the tree's sampler sees it."""
+
+    name: str
+    kind: str
+    depth: int
+    level: float
+    potential: float
+    state: str
+
+
+@dataclass(frozen=True)
+class BoxPose:
+    """A box in the world: centre, quaternion (x, y, z, w), full size, colour (0..1 RGB)."""
+
+    centre: tuple
+    quaternion: tuple
+    size: tuple
+    rgb: tuple
+    label: str = ""
+
+
+class RunRecorder:
+    """Writes one run to ``path`` and, with ``live_url``, streams it to a viewer as it happens.
+
+    It reads the bus's record of messages (``catch_up``) rather than
+    subscribing to topics: a recorded message carries the simulated time it
+    was published at, which a handler is not given, and the record is the
+    same whichever transport carried the messages.
+    """
+
+    def __init__(self, path: str | Path, live_url: str | None = None, blueprint=None, name: str = "hrc run") -> None:
+        self.rr = rr = rerun_module()
+        self.path = Path(path)
+        self.stream = rr.RecordingStream("hrc-recovery", recording_id=str(uuid.uuid4()))
+        sinks = [rr.FileSink(str(self.path))] + ([rr.GrpcSink(live_url)] if live_url else [])
+        self.stream.set_sinks(*sinks, default_blueprint=blueprint)
+        self.stream.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        self.stream.log("run", rr.TextDocument(f"# {name}"), static=True)
+        self.counts: Counter = Counter()
+        self._seen = 0
+        self._pinholes: set[str] = set()
+        self._series_named = False
+        self._frame_colours_logged = False
+        self._closed = False
+
+    # -- time ---------------------------------------------------------------
+    def at(self, sim_t: float) -> None:
+        self.stream.set_time(SIM_TIMELINE, duration=float(sim_t))
+        self.stream.set_time(WALL_TIMELINE, timestamp=time.time())
+
+    # -- the bus's messages ---------------------------------------------------
+    def catch_up(self, messages) -> None:
+        """Log every message recorded since the last call."""
+        while self._seen < len(messages):
+            message = messages[self._seen]
+            self._seen += 1
+            self.at(message.sim_t)
+            self.log_message(message.topic, message.payload)
+
+    def log_message(self, topic: str, p: dict) -> None:
+        rr = self.rr
+        if topic == TURN_TOPIC:
+            self.counts["turns"] += 1
+            text = f"[{p.get('object')} {p.get('issue')}] robot: {p.get('robot')}"
+            if p.get("heard") is not None:
+                text += f"  |  heard: {p['heard']} (confidence {p['confidence']:.2f}, {p['latency_ms']:.0f} ms after speech)"
+                self.stream.log("dialogue/confidence", rr.Scalars(float(p["confidence"])))
+                self.stream.log("dialogue/latency_ms", rr.Scalars(float(p["latency_ms"])))
+            self.stream.log("dialogue/turns", rr.TextLog(text, level=rr.TextLogLevel.INFO))
+        elif topic == DIALOGUE_TOPIC:
+            self.counts["faults"] += 1
+            minor = "" if p.get("pauses", True) else " (minor, no pause)"
+            self.stream.log("events/faults", rr.TextLog(f"{p.get('node')}: fault '{p.get('issue')}' on {p.get('object')} "
+                                                       f"at step {p.get('step')}{minor}", level=rr.TextLogLevel.WARN))
+        elif topic.endswith("/resolution"):
+            self.counts["resolutions"] += 1
+            self.stream.log("events/resolutions", rr.TextLog(f"{p.get('node')}: resolved {p.get('resolution')} "
+                                                            f"({p.get('issue')}, {p.get('turns', 0)} turns)",
+                                                            level=rr.TextLogLevel.INFO))
+        elif topic.endswith("/state"):
+            extra = "".join(f" {key}={p[key]}" for key in ("issue", "resolution", "by") if p.get(key))
+            self.stream.log("events/nodes", rr.TextLog(f"{p.get('node')}: {p.get('event')}{extra}", level=rr.TextLogLevel.DEBUG))
+
+    # -- samples --------------------------------------------------------------
+    def log_tree(self, sim_t: float, nodes: list[NodeStatus]) -> None:
+        """Each node's level and potential (and each leaf's state) as one series, and the tree as a table."""
+        rr = self.rr
+        if not self._series_named:
+            self._series_named = True
+            leaves = [n.name for n in nodes if n.kind == "leaf"]
+            for kind, names in (("activation", [n.name for n in nodes]), ("potential", [n.name for n in nodes]),
+                                ("state", leaves)):
+                self.stream.log(f"tree/{kind}", rr.SeriesLines(names=names), static=True)
+        self.at(sim_t)
+        self.stream.log("tree/activation", rr.Scalars([n.level for n in nodes]))
+        self.stream.log("tree/potential", rr.Scalars([n.potential for n in nodes]))
+        self.stream.log("tree/state", rr.Scalars([STATE_CODES[n.state] for n in nodes if n.kind == "leaf"]))
+        rows = ["| node | kind | level | potential | state |", "|---|---|---:|---:|---|"]
+        rows += [f"| {'&nbsp;&nbsp;' * n.depth}{n.name} | {n.kind} | {n.level:.2f} | {n.potential:.2f} | {n.state} |" for n in nodes]
+        self.stream.log("tree/status", rr.TextDocument("\n".join(rows), media_type=rr.MediaType.MARKDOWN))
+
+    def log_camera(self, camera: str, sim_t: float, rgb: np.ndarray, blobs: dict, focal_px: float,
+                   pose_in_world: np.ndarray, colours: dict[str, tuple]) -> None:
+        """One camera frame: the camera's pose and pinhole, the JPEG image, each blob's box."""
+        rr = self.rr
+        self.at(sim_t)
+        height, width = rgb.shape[:2]
+        entity = f"world/{camera}"
+        self.stream.log(entity, rr.Transform3D(translation=pose_in_world[:3, 3], mat3x3=pose_in_world[:3, :3]))
+        if entity not in self._pinholes:
+            self._pinholes.add(entity)
+            self.stream.log(entity, rr.Pinhole(focal_length=focal_px, width=width, height=height,
+                                               camera_xyz=rr.ViewCoordinates.RDF, image_plane_distance=0.15), static=True)
+        self.stream.log(f"{entity}/image", rr.Image(rgb).compress(jpeg_quality=JPEG_QUALITY))
+        names = sorted(blobs)
+        self.stream.log(f"{entity}/image/blobs", rr.Boxes2D(
+            array=[blobs[n].bbox for n in names] or np.zeros((0, 4)), array_format=rr.Box2DFormat.XYWH,
+            labels=names, colors=[_rgb8(colours.get(n, (1, 1, 1))) for n in names], show_labels=False))
+        self.counts[f"{camera}_images"] += 1
+
+    def log_boxes(self, entity: str, boxes: dict[str, BoxPose], static: bool = False, solid: bool = True,
+                  sim_t: float | None = None) -> None:
+        """Several boxes as one entity (one log call: the recorder's cost is per call)."""
+        rr = self.rr
+        if sim_t is not None:
+            self.at(sim_t)
+        values = list(boxes.values())
+        self.stream.log(entity, rr.Boxes3D(
+            centers=[b.centre for b in values], half_sizes=[[s / 2 for s in b.size] for b in values],
+            quaternions=[rr.Quaternion(xyzw=b.quaternion) for b in values],
+            colors=[_rgb8(b.rgb, 255 if solid else 150) for b in values], labels=[b.label or n for n, b in boxes.items()],
+            show_labels=solid,
+            fill_mode=rr.components.FillMode.Solid if solid else rr.components.FillMode.MajorWireframe), static=static)
+
+    def log_robot(self, sim_t: float, positions: np.ndarray, rotations: np.ndarray, parents: list[int],
+                  gripper: BoxPose) -> None:
+        """Every link's frame (short x/y/z arrows), the chain of links as lines, and the gripper."""
+        rr = self.rr
+        if not self._frame_colours_logged:
+            self._frame_colours_logged = True
+            colours = np.tile([[230, 40, 40], [40, 200, 40], [40, 80, 230]], (len(positions), 1))
+            self.stream.log("world/robot/frames", rr.Arrows3D.from_fields(colors=colours), static=True)
+            self.stream.log("world/robot/links", rr.LineStrips3D.from_fields(colors=[[120, 120, 130]], radii=0.006), static=True)
+        self.at(sim_t)
+        origins = np.repeat(positions, 3, axis=0)
+        vectors = np.swapaxes(rotations, 1, 2).reshape(-1, 3) * LINK_AXIS_M  # columns of each rotation: x, y, z
+        self.stream.log("world/robot/frames", rr.Arrows3D(origins=origins, vectors=vectors))
+        self.stream.log("world/robot/links", rr.LineStrips3D(
+            [[positions[parent], positions[child]] for child, parent in enumerate(parents) if parent >= 0]))
+        self.log_boxes("world/gripper", {"gripper": gripper})
+
+    # -- end ------------------------------------------------------------------
+    def close(self) -> dict:
+        """Flush everything to the file (and the live viewer); returns what was recorded."""
+        if not self._closed:
+            self._closed = True
+            self.stream.flush()
+            self.stream.disconnect()
+        return {"file": self.path.name, "images": {k[:-7]: v for k, v in sorted(self.counts.items()) if k.endswith("_images")},
+                "faults": self.counts["faults"], "turns": self.counts["turns"], "resolutions": self.counts["resolutions"],
+                "mb": round(self.path.stat().st_size / 1e6, 2) if self.path.exists() else 0.0}
+
+
+def _rgb8(rgb: tuple, alpha: int = 255) -> list[int]:
+    return [int(round(255 * min(max(c, 0.0), 1.0))) for c in rgb[:3]] + [alpha]

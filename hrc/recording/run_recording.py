@@ -1,0 +1,50 @@
+"""The recording of one run: its recorder and its sampler, started and closed together."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from architecture.errors import InputError
+
+#: simulated frames per second a camera may be recorded at
+MAX_CAMERA_HZ = 30.0
+
+
+@dataclass
+class RecordingOptions:
+    enabled: bool = True
+    #: camera frames per simulated second (each camera); the tree and the poses go at ``state_hz``
+    camera_hz: float = 2.0
+    state_hz: float = 5.0
+    #: where a live viewer takes the recording as it happens (``hrc run --view``), e.g. rerun+http://127.0.0.1:9876/proxy
+    live_url: str | None = None
+
+    def check(self) -> "RecordingOptions":
+        for name in ("camera_hz", "state_hz"):
+            value = getattr(self, name)
+            if not 0 < value <= MAX_CAMERA_HZ:
+                raise InputError(f"--{name.replace('_', '-')} {value:g}: must be above 0 and at most {MAX_CAMERA_HZ:g} "
+                                 "frames per simulated second")
+        return self
+
+
+class RunRecording:
+    def __init__(self, path: Path, options: RecordingOptions, world, sensing, tree, bus, name: str) -> None:
+        from .blueprint import run_blueprint
+        from .recorder import RunRecorder
+        from .sampler import WorldSampler
+
+        options.check()
+        self.recorder = RunRecorder(path, options.live_url, run_blueprint(), name)
+        self.sampler = WorldSampler(self.recorder, world, sensing, tree, bus, options.camera_hz, options.state_hz)
+        self._summary: dict | None = None
+
+    def close(self) -> dict:
+        """Log the end of the run and close the file; returns what was recorded (for the summary)."""
+        if self._summary is None:
+            try:
+                self.sampler.finish()
+            finally:
+                self._summary = {**self.recorder.close(), "rendered_for_recording": dict(self.sampler.rendered)}
+        return self._summary
