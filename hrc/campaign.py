@@ -159,7 +159,7 @@ class Campaign:
 
     def _play(self, scenario: Path, report: Path) -> tuple[int | None, str, str]:
         """``hrc run SCENARIO --json`` in its own process group; exit code None if it outlived the wall bound."""
-        command = [sys.executable, "-m", "hrc.cli", "run", str(scenario), "--json", "--out", str(report)]
+        command = [sys.executable, "-m", "hrc.cli", "run", str(scenario), "--json", "--no-record", "--out", str(report)]
         process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                    start_new_session=True)
         self._playing.add(process)

@@ -12,6 +12,7 @@ import ast
 import re
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -118,8 +119,8 @@ def test_every_program_run_comes_from_a_package_that_install_sh_installs():
     listed = installed_packages()
     problems = []
     for program, files in sorted(the_code_runs().items()):
-        if program in BOOTSTRAP:
-            continue
+        if program in BOOTSTRAP or (Path(sys.executable).parent / program).is_file():
+            continue  # a program of a Python package (rerun of rerun-sdk): pyproject.toml installs it into the venv
         package = package_of(program)
         if package is None:
             problems.append(f"{program} (run by {files[0]}) is not installed here; add its Debian package to install.sh")
