@@ -39,7 +39,8 @@ def test_the_installed_console_script_runs_a_scenario_and_prints_its_summary(tmp
     assert "faults (0):" in lines
     assert "placed:     green_leg" in lines
     assert any(line.startswith("outcome:    completed   constraint violations: 0") for line in lines)
-    assert f"report:     {out}  (timeline.png, transcript.txt, summary.json)" in lines
+    assert f"report:     {out}  (timeline.png, transcript.txt, summary.json, run.rrd: hrc view {out})" in lines
+    assert (out / "run.rrd").stat().st_size > 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["completed"] and summary["order"] == ["green_leg"] and summary["faults"] == []
 
