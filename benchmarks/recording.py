@@ -1,11 +1,14 @@
 """What the Rerun recording costs: the paper's scenario with run.rrd on and off, in the same
 benchmark run (alternating, so machine load falls on both alike), wall time ratio (goal <= 1.15)
-and the recording's size (goal under 50 MB); the two runs must end alike."""
+and the recording's size (goal under 50 MB); the two runs must end alike.  The CPU seconds of the
+run (this process and the helpers it waited for) are given too: on a machine shared with other
+work they show the cost when wall times swing with the load."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import resource
 import statistics
 import sys
 import tempfile
@@ -19,11 +22,16 @@ GOAL_RATIO = 1.15
 GOAL_MB = 50.0
 
 
-def one_run(record: bool, out: str, camera_hz: float) -> tuple[float, dict]:
+def cpu_s() -> float:
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
+def one_run(record: bool, out: str, camera_hz: float) -> tuple[float, float, dict]:
     options = RunOptions(out=out, quiet=True, recording=RecordingOptions(enabled=record, camera_hz=camera_hz))
-    start = time.perf_counter()
+    start, cpu0 = time.perf_counter(), cpu_s()
     summary = run_scenario(resolve_scenario("paper"), options).summary
-    return time.perf_counter() - start, summary
+    return time.perf_counter() - start, cpu_s() - cpu0, summary
 
 
 def outcome(summary: dict) -> tuple:
@@ -41,24 +49,27 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--quick", action="store_true", help="one pair of runs")
     args = parser.parse_args(argv if argv is not None else [])
     pairs = 1 if args.quick else args.repeats
-    walls = {False: [], True: []}
+    walls, cpus = {False: [], True: []}, {False: [], True: []}
     sizes, same = [], True
     for i in range(pairs):
         ends = {}
         for record in (False, True):
             with tempfile.TemporaryDirectory() as out:
-                wall, summary = one_run(record, f"{out}/r", args.camera_hz)
+                wall, cpu, summary = one_run(record, f"{out}/r", args.camera_hz)
             walls[record].append(wall)
+            cpus[record].append(cpu)
             ends[record] = outcome(summary)
             if record:
                 sizes.append(summary["recording"]["mb"])
             if not args.json:
                 extra = f", run.rrd {summary['recording']['mb']:.1f} MB, {summary['recording']['images']} images" if record else ""
-                print(f"pair {i + 1}: recording {'on ' if record else 'off'} {wall:5.1f} s wall{extra}", flush=True)
+                print(f"pair {i + 1}: recording {'on ' if record else 'off'} {wall:5.1f} s wall, {cpu:5.1f} s CPU{extra}", flush=True)
         same = same and ends[False] == ends[True]
     off, on = statistics.median(walls[False]), statistics.median(walls[True])
+    cpu_off, cpu_on = statistics.median(cpus[False]), statistics.median(cpus[True])
     figures = {"scenario": "paper", "pairs": pairs, "camera_hz": args.camera_hz, "wall_s_off": round(off, 1),
                "wall_s_on": round(on, 1), "ratio": round(on / off, 3), "goal_ratio": GOAL_RATIO,
+               "cpu_s_off": round(cpu_off, 1), "cpu_s_on": round(cpu_on, 1), "cpu_ratio": round(cpu_on / cpu_off, 3),
                "rrd_mb": max(sizes), "goal_mb": GOAL_MB, "same_outcome": same}
     print(json.dumps(figures))
 

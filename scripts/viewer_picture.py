@@ -10,7 +10,7 @@ from playwright.sync_api import sync_playwright
 
 from hrc.recording.viewer import WebViewer, recording_in
 
-SETTLE_MS = 45_000  # the software-rendered viewer takes about 20 s to draw a whole run here
+SETTLE_MS = 240_000  # the software-rendered viewer reads a whole run in one to four minutes here
 
 
 def main(report: str, out: str) -> None:

@@ -126,6 +126,9 @@ def test_the_run_prints_a_localhost_url_and_ends_cleanly_on_ctrl_c(viewed_run):
     succeeded = summary["completed"] and summary["constraint_violations"] == 0 and not summary.get("failures")
     # Ctrl-C after the run stops the viewer, not the run: hrc exits as a run does (not 130, interrupted)
     assert viewed_run["returncode"] == (0 if succeeded else 1), "\n".join(viewed_run["output"].lines[-20:])
+    for port in (viewed_run["web_port"], viewed_run["grpc_port"]):  # and no viewer is left behind holding them
+        with socket.socket() as probe:
+            assert probe.connect_ex(("127.0.0.1", port)) != 0, f"port {port}: a viewer is still serving"
 
 
 def test_the_browser_shows_the_runs_entities_and_words(viewed_run):

@@ -33,7 +33,16 @@ def rerun_module():
 
 
 def rerun_program() -> str:
-    """The ``rerun`` command that comes with the SDK's wheel (the venv's own first)."""
+    """The ``rerun`` program that comes with the SDK's wheel, the binary itself: the venv's ``bin/rerun``
+    is a Python wrapper that starts it as a child, which stopping the wrapper would leave running."""
+    try:
+        import rerun_cli
+
+        binary = Path(rerun_cli.__file__).with_name("rerun")
+        if binary.is_file():
+            return str(binary)
+    except ImportError:
+        pass
     beside = Path(sys.executable).with_name("rerun")
     found = str(beside) if beside.is_file() else shutil.which("rerun")
     if not found:

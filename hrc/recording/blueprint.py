@@ -35,7 +35,7 @@ def run_blueprint():
         rrb.TimeSeriesView(origin="tree/state", name="leaf state (0 waiting, 1 running, 2 paused, 3 done, -1 given up)"),
     )
     return rrb.Blueprint(rrb.Horizontal(cameras, scene, tree, talk, column_shares=[2, 3, 2, 3]),
-                         rrb.TimePanel(timeline=SIM_TIMELINE), collapse_panels=True)
+                         rrb.TimePanel(timeline=SIM_TIMELINE, state="collapsed"), collapse_panels=True)
 
 
 def _text_only():

@@ -29,6 +29,8 @@ IDLE_CAMERA_HZ = 1.0
 
 
 class WorldSampler:
+    """Hands the recorder the world's state, the tree's levels and the cameras' frames on simulated time."""
+
     def __init__(self, recorder: RunRecorder, world, sensing, tree, bus, camera_hz: float = 2.0, state_hz: float = 5.0) -> None:
         self.recorder = recorder
         self.world = world
