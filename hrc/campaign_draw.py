@@ -22,6 +22,7 @@ whatever ``--runs`` or ``--jobs`` was.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -232,8 +233,6 @@ def _start_xy(part: str) -> tuple[float, float]:
 
 
 def _relative(path: Path, folder: Path) -> str:
-    import os
-
     return os.path.relpath(Path(path).resolve(), Path(folder).resolve())
 
 
