@@ -15,7 +15,8 @@ from hrc.run import RunOptions, run_scenario
 pytestmark = pytest.mark.slow
 
 #: what may differ between two runs of one scenario: timings, the report's place, what the network refused
-NOT_COMPARED = ("wall_s", "report", "refused")
+#: "recording": run.rrd is made by in-process runs only, so far
+NOT_COMPARED = ("wall_s", "report", "refused", "recording")
 
 
 class Intruder:
