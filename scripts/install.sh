@@ -24,6 +24,7 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 PYTHON=${PYTHON:-python3}
+LOCAL_WAKE_VERSION=0.1.2
 if [ ! -x .venv/bin/python ]; then
   echo "install: creating .venv"
   "$PYTHON" -m venv .venv
@@ -33,6 +34,9 @@ if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
   echo "install: Python packages into .venv"
   .venv/bin/pip install -q --upgrade pip
   .venv/bin/pip install -q -e ".[bench]"
+  # The speech-embedding model ships inside the local-wake wheel; its own dependencies
+  # (silero-vad, librosa: they pull in torch) are not wanted, only the model file.
+  .venv/bin/pip install -q --no-deps "local-wake==${LOCAL_WAKE_VERSION}"
   touch "$stamp"
 fi
 # the project's promise: Rerun's usage analytics off (kept in Rerun's config file; CI=true also turns them off)

@@ -24,6 +24,22 @@ calls hold the GIL, so a decode that hangs (a looping grammar with
 bestpath on can) would freeze every thread of the dialogue, the
 microphone's callback included; a process can be killed.  A hung or
 crashed decode answers ``not_understood`` and the worker is replaced.
+
+Two more recognisers hear far better than PocketSphinx alone (figures in
+the README), and the ``recogniser`` argument chooses among the three:
+
+* ``embedding`` (the default): Google's speech-embedding model
+  (embedding.py) turns the segment into 96 numbers, and a yes / no / other
+  logistic model over them decides; PocketSphinx only endpoints.
+* ``fused``: the same, with PocketSphinx's calibrated belief
+  in each answer as two more inputs of the yes / no / other model; the
+  embedding is computed while the PocketSphinx workers decode.
+* ``pocketsphinx``: the rejecting PocketSphinx recogniser described above.
+
+Whichever decides, the audio is conditioned first (DC offset removed, and
+a deterministic +-1 LSB dither so that stretches of exact digital silence,
+which raw TTS output is full of, look like the quiet room they stand for)
+and the energy gate is the same.
 """
 
 from __future__ import annotations
@@ -33,15 +49,33 @@ from dataclasses import replace
 
 import numpy as np
 
-from dialogue.answers import NO_SPEECH, NOT_UNDERSTOOD, Answer
+from dialogue.answers import NO, NO_SPEECH, NOT_UNDERSTOOD, YES, Answer
 from .asr_decoder import (ALL, ANSWER_FORMS, ANSWER_PART, COMPETITOR_PART, PLAIN, REJECTING, competitor_features,
                           nbest_features)
-from .asr_params import CALIBRATION_FILE, Calibration
+from .asr_params import CALIBRATION_FILE, EMBEDDING, FUSED, Calibration
 from .asr_worker import DecodeWorker
+from .audio_source import DITHER_SEED
+from .softmax import OTHER
 
 GRAMMARS = (REJECTING, PLAIN)
-__all__ = ["YesNoRecognizer", "Calibration", "CALIBRATION_FILE", "ANSWER_FORMS", "GRAMMARS",
-           "PLAIN", "REJECTING", "loudest_frame_dbfs"]
+POCKETSPHINX = "pocketsphinx"
+RECOGNISERS = (FUSED, EMBEDDING, POCKETSPHINX)
+DEFAULT_RECOGNISER = EMBEDDING
+__all__ = ["YesNoRecognizer", "Calibration", "CALIBRATION_FILE", "ANSWER_FORMS", "GRAMMARS", "RECOGNISERS",
+           "DEFAULT_RECOGNISER", "PLAIN", "REJECTING", "loudest_frame_dbfs", "condition"]
+def condition(pcm: np.ndarray) -> np.ndarray:
+    """DC offset removed and +-1 LSB of seeded triangular dither added: the same audio always gives the same samples."""
+    x = np.asarray(pcm, dtype=np.float64)
+    if len(x) == 0:
+        return np.asarray(pcm, dtype=np.int16)
+    rng = np.random.default_rng(DITHER_SEED)
+    dither = rng.integers(0, 2, len(x)) - rng.integers(0, 2, len(x))
+    return np.clip(np.round(x - x.mean()) + dither, -32768, 32767).astype(np.int16)
+
+
+def ps_fused_features(word: str | None, probability: float) -> list[float]:
+    """PocketSphinx's part of the fused model's input: its belief in yes and in no."""
+    return [probability if word == YES else 0.0, probability if word == NO else 0.0]
 
 
 def loudest_frame_dbfs(pcm: np.ndarray) -> float:
@@ -66,16 +100,30 @@ class YesNoRecognizer:
     """
 
     def __init__(self, grammar: str = REJECTING, calibration: Calibration | None = None,
-                 timeout_s: float = 2.0) -> None:
+                 timeout_s: float = 2.0, recogniser: str | None = None) -> None:
         if grammar not in GRAMMARS:
             raise ValueError(f"grammar {grammar!r}: expected one of {', '.join(GRAMMARS)}")
+        recogniser = recogniser or (POCKETSPHINX if grammar == PLAIN else DEFAULT_RECOGNISER)
+        if recogniser not in RECOGNISERS:
+            raise ValueError(f"recogniser {recogniser!r}: expected one of {', '.join(RECOGNISERS)}")
+        if grammar == PLAIN and recogniser != POCKETSPHINX:
+            raise ValueError(f"grammar plain is PocketSphinx's own: it cannot go with recogniser {recogniser}")
         self.grammar = grammar
+        self.recogniser = recogniser
         self.calibration = (calibration or Calibration.load()).check()
         rejecting = grammar == REJECTING
         if not rejecting:                      # the paper's baseline: its grammar on the model as shipped
             self.calibration = replace(self.calibration, mllr_matrix=None)
-        self.worker = DecodeWorker(self.calibration, timeout_s, parts=ANSWER_PART if rejecting else ALL)
-        self.helper = DecodeWorker(self.calibration, timeout_s, parts=COMPETITOR_PART) if rejecting else None
+        self.embedding = self.answer_model = None
+        if recogniser in (EMBEDDING, FUSED):
+            from .embedding import SpeechEmbedding
+
+            self.answer_model, self.answer_threshold = self.calibration.answer_model(recogniser)
+            self.embedding = SpeechEmbedding(self.calibration.preparation())
+        self.worker = self.helper = None
+        if recogniser != EMBEDDING:
+            self.worker = DecodeWorker(self.calibration, timeout_s, parts=ANSWER_PART if rejecting else ALL)
+            self.helper = DecodeWorker(self.calibration, timeout_s, parts=COMPETITOR_PART) if rejecting else None
         self._workers = [w for w in (self.worker, self.helper) if w is not None]
 
     def warm_up(self) -> "YesNoRecognizer":
@@ -99,31 +147,58 @@ class YesNoRecognizer:
     def decode(self, pcm: np.ndarray) -> Answer:
         t0 = time.perf_counter()
         pcm = np.asarray(pcm, dtype=np.int16)
+        if self.grammar == REJECTING:
+            pcm = condition(pcm)
         audio_s = len(pcm) / 16000.0
         level = loudest_frame_dbfs(pcm)
-        timings = {"level_dbfs": round(level, 1)}
+        timings = {"level_dbfs": round(level, 1), "recogniser": self.recogniser}
         if self.grammar == REJECTING and level < self.calibration.energy_gate_dbfs:
             return self._answer(NO_SPEECH, 1.0, "", t0, audio_s, timings, gate="energy")
         if len(pcm) < 480:
             return self._answer(NO_SPEECH, 1.0, "", t0, audio_s, timings, gate="too_short")
-        result = self._analyse(pcm.tobytes())
+        if self.recogniser == EMBEDDING:
+            return self._decide(self.embedding.vector(pcm), "", t0, audio_s, timings)
+        sent = self._submit(pcm.tobytes())
+        vector = self.embedding.vector(pcm) if self.recogniser == FUSED else None   # while the workers decode
+        result = self._collect(sent)
         if result is None:
             return self._answer(NOT_UNDERSTOOD, 0.0, "", t0, audio_s, timings, gate="watchdog")
         timings["decode_ms"] = round(result["decode_ms"], 2)
+        if self.grammar == PLAIN:
+            if result["word"] is None:
+                return self._answer(NOT_UNDERSTOOD, 0.5, result["hyp"] or "", t0, audio_s, timings, gate="no_match")
+            return self._answer(result["word"], 1.0, result["hyp"], t0, audio_s, timings)
+        p = 0.0
+        if result["word"] is not None:
+            features = dict(result["features"], level=level)
+            p = self.calibration.probability(result["word"], features)
+            timings["features"] = {k: round(v, 3) for k, v in features.items()}
+        if self.recogniser == FUSED:
+            timings["pocketsphinx"] = {"word": result["word"], "confidence": round(p, 3)}
+            fused = np.r_[vector, ps_fused_features(result["word"], p)]
+            return self._decide(fused, result["hyp"] or "", t0, audio_s, timings)
         if result["word"] is None:             # no match, or the grammar failed
             return self._answer(NOT_UNDERSTOOD, 0.5, result["hyp"] or "", t0, audio_s, timings, gate="no_match")
-        if self.grammar == PLAIN:
-            return self._answer(result["word"], 1.0, result["hyp"], t0, audio_s, timings)
-        features = dict(result["features"], level=level)
-        p = self.calibration.probability(result["word"], features)
-        timings["features"] = {k: round(v, 3) for k, v in features.items()}
         if p < self.calibration.threshold:
             return self._answer(NOT_UNDERSTOOD, 1.0 - p, result["hyp"], t0, audio_s, timings, gate="confidence")
         return self._answer(result["word"], p, result["hyp"], t0, audio_s, timings)
 
-    def _analyse(self, pcm: bytes) -> dict | None:
-        """Both searches at once; None if either worker hung or died."""
-        sent = [w.submit(("decode", pcm, self.grammar)) for w in self._workers]
+    def _decide(self, x: np.ndarray, heard: str, t0: float, audio_s: float, timings: dict) -> Answer:
+        """The yes / no / other model's verdict: an answer only if it is the likeliest class and sure enough."""
+        word, p = self.answer_model.decide(x)
+        timings["model"] = {"class": word, "probability": round(p, 3)}
+        if word == OTHER:
+            return self._answer(NOT_UNDERSTOOD, p, heard, t0, audio_s, timings, gate="other")
+        if p < self.answer_threshold:
+            return self._answer(NOT_UNDERSTOOD, 1.0 - p, heard, t0, audio_s, timings, gate="confidence")
+        return self._answer(word, p, heard, t0, audio_s, timings)
+
+    def _submit(self, pcm: bytes) -> list[bool]:
+        """Both searches start at once, one per worker process."""
+        return [w.submit(("decode", pcm, self.grammar)) for w in self._workers]
+
+    def _collect(self, sent: list[bool]) -> dict | None:
+        """The searches' combined result; None if either worker hung or died."""
         replies = [w.collect() if ok else None for w, ok in zip(self._workers, sent)]
         if any(r is None for r in replies):
             return None

@@ -20,12 +20,16 @@ from typing import Callable
 import numpy as np
 
 from dialogue.answers import NO, YES
-from .asr import Calibration, REJECTING, loudest_frame_dbfs
+from .asr import Calibration, REJECTING, condition, loudest_frame_dbfs, ps_fused_features
+from .asr_params import EMBEDDING, FUSED
 from .asr_params import FEATURE_NAMES
 from .asr_adapt import Adapter
 from .asr_decoder import DecoderCore, trim_to_speech
 from .asr_eval import CALIBRATION, expected_word, labelled_clips, speaker_of
+from . import noise
 from .audio_source import read_wav
+from .embedding import SpeechEmbedding
+from .softmax import OTHER, SoftmaxModel
 
 FEATURES = list(FEATURE_NAMES)
 FOLDS = 5
@@ -69,21 +73,26 @@ def _edit_distance(a: tuple, b: tuple) -> int:
 
 
 def clip_features(root: str | Path, base: Calibration, progress: Callable[[int, int], None] | None = None,
-                  adapt: bool = True) -> tuple[list[dict], Calibration, dict]:
+                  adapt: bool = True, augment: bool = True, part: str = CALIBRATION) -> tuple[list[dict], Calibration, dict]:
     """Decode every calibration clip once; one row of scores per clip.
 
     With ``adapt``, the acoustic model is first fitted to the recordings
     (an MLLR transform, asr_adapt.py), and each clip is decoded by a model
     adapted on the other folds' speakers only: the logistic models then
     learn from scores like those of people the transform never heard,
-    which is what the robot will meet.  Returns the rows, the calibration
-    with the transform learned on all clips, and what adaptation did.
+    which is what the robot will meet.  With ``augment``, noisy copies of
+    each clip (``noisy_copies``) are decoded too, by the same fold's
+    model; their rows say which noise they carry and only the embedding and
+    fused models learn from them.  Returns the rows, the calibration with
+    the transform learned on all clips, and what adaptation did.
     """
-    clips = [(folder, path, read_wav(path)) for folder, paths in labelled_clips(root, CALIBRATION).items()
+    clips = [(folder, path, condition(read_wav(path))) for folder, paths in labelled_clips(root, part).items()
              for path in paths]
+    copies = noisy_copies(clips) if augment else [[] for _ in clips]
     rows: list[dict] = []
+    total = len(clips) + sum(len(c) for c in copies)
     if not adapt:
-        _decode(DecoderCore(base), clips, range(len(clips)), rows, progress)
+        _decode(DecoderCore(base), clips, copies, range(len(clips)), rows, progress, total)
         return rows, base, {"adapted": False}
     with tempfile.TemporaryDirectory(prefix="hrc-adapt-") as work:
         adapter = Adapter(Path(work), dictionary_path())
@@ -100,9 +109,37 @@ def clip_features(root: str | Path, base: Calibration, progress: Callable[[int, 
                 continue
             others = [clip_id for clip_id, fold in zip(ids, folds) if fold != k]
             core = DecoderCore(replace(base, mllr_matrix=adapter.transform(f"fold{k}", others)))
-            _decode(core, clips, held, rows, progress)
+            _decode(core, clips, copies, held, rows, progress, total)
         adapted = replace(base, mllr_matrix=adapter.transform("all", ids))
     return rows, adapted, {"adapted": True, "adaptation_words": len(adapter.transcripts)}
+
+
+#: the noisy copies each calibration clip adds: (noise, lowest and highest SNR in dB)
+AUGMENTATION = (("white", 5.0, 20.0), ("babble", 5.0, 20.0))
+AUGMENT_SEED = 7
+
+
+def noisy_copies(clips: list[tuple[str, Path, np.ndarray]]) -> list[list[tuple[str, np.ndarray]]]:
+    """For each clip, one copy per AUGMENTATION at a random SNR, seeded: the same clips give the same copies.
+
+    Babble is made of other speakers' words that are not answers (the
+    clips to reject), so it never carries a "yes" or a "no" of its own;
+    silence clips get noise at the level of a typical answer.
+    """
+    rng = np.random.default_rng(AUGMENT_SEED)
+    talk = [(speaker_of(path), pcm) for folder, path, pcm in clips if folder != "silence" and not expected_word(folder)]
+    answer_power = float(np.median([noise.power(pcm) for folder, _, pcm in clips if expected_word(folder)]))
+    copies = []
+    for folder, path, pcm in clips:
+        speaker = speaker_of(path)
+        others = [p for s, p in talk if s != speaker]
+        reference = answer_power if folder == "silence" else None
+        row = []
+        for kind, low, high in AUGMENTATION:
+            sound = noise.white(len(pcm), rng) if kind == "white" else noise.babble(others, len(pcm), rng)
+            row.append((kind, noise.mix(pcm, sound, float(rng.uniform(low, high)), reference)))
+        copies.append(row)
+    return copies
 
 
 def spoken_word(folder: str, path: Path) -> str | None:
@@ -114,17 +151,19 @@ def spoken_word(folder: str, path: Path) -> str | None:
     return word if word.isalpha() and "_nohash_" in path.name else None
 
 
-def _decode(core: DecoderCore, clips: list, indices, rows: list[dict], progress) -> None:
-    """Append one row of scores per chosen clip, reporting progress over all clips."""
+def _decode(core: DecoderCore, clips: list, copies: list, indices, rows: list[dict], progress, total: int) -> None:
+    """Append one row of scores per chosen clip and per noisy copy of it, reporting progress over all."""
     for i in indices:
         folder, path, pcm = clips[i]
-        row = {"folder": folder, "speaker": speaker_of(path), "level": loudest_frame_dbfs(pcm)}
-        result = core.analyse(pcm.tobytes(), REJECTING)        # no gate yet: it is learned here too
-        row["word"] = result["word"]
-        row.update(result.get("features", {}))
-        rows.append(row)
-        if progress:
-            progress(len(rows), len(clips))
+        for noise_kind, audio in [(None, pcm)] + copies[i]:
+            row = {"folder": folder, "path": path, "speaker": speaker_of(path), "level": loudest_frame_dbfs(audio),
+                   "noise": noise_kind, "pcm": audio}
+            result = core.analyse(audio.tobytes(), REJECTING)        # no gate yet: it is learned here too
+            row["word"] = result["word"]
+            row.update(result.get("features", {}))
+            rows.append(row)
+            if progress:
+                progress(len(rows), total)
 
 
 def dictionary_path() -> Path:
@@ -172,16 +211,25 @@ def _probability(model: tuple, row: dict) -> float:
     return 1 / (1 + math.exp(-max(-50.0, min(50.0, z))))
 
 
-def out_of_fold(rows: list[dict], l2: float) -> list[float | None]:
-    """Each clip scored by models that never saw its speaker."""
-    scores: list[float | None] = [None] * len(rows)
+def out_of_fold(rows: list[dict], l2: float, apply_to: list[dict] | None = None) -> list[float | None]:
+    """Each clip scored by models that never saw its speaker.
+
+    The models learn from ``rows``; they score ``apply_to`` (default the same rows).
+    """
+    targets = rows if apply_to is None else apply_to
+    scores: list[float | None] = [None] * len(targets)
     for k in range(FOLDS):
         train = [r for r in rows if _fold(r["speaker"]) != k]
         models = _models(train, l2)
-        for i, r in enumerate(rows):
+        for i, r in enumerate(targets):
             if _fold(r["speaker"]) == k and r["word"] is not None:
                 scores[i] = _probability(models[r["word"]], r)
     return scores
+
+
+def clean(rows: list[dict]) -> list[dict]:
+    """The rows of the recordings as they are, not of their noisy copies."""
+    return [r for r in rows if r.get("noise") is None]
 
 
 def rates(rows: list[dict], scores: list, threshold: float) -> tuple[float, float]:
@@ -198,7 +246,10 @@ def rates(rows: list[dict], scores: list, threshold: float) -> tuple[float, floa
     return right / max(n_answers, 1), accepted / max(n_rejects, 1)
 
 
-def choose_threshold(rows: list[dict], scores: list, max_false_accept: float) -> float:
+ANSWER_GRID = np.round(np.arange(0.34, 0.996, 0.005), 3)   # a three-way verdict is at least 1/3 sure
+
+
+def choose_threshold(rows: list[dict], scores: list, max_false_accept: float, grid: np.ndarray | None = None) -> float:
     """The threshold with the most accuracy less false accepts, among those under the cap.
 
     A missed answer and a false accept weigh alike, and where a run of
@@ -206,7 +257,7 @@ def choose_threshold(rows: list[dict], scores: list, max_false_accept: float) ->
     move in steps of single clips, so the run's ends are where one more
     clip would flip, and its middle is furthest from both.
     """
-    grid = np.round(np.arange(0.05, 0.96, 0.01), 2)
+    grid = np.round(np.arange(0.05, 0.96, 0.01), 2) if grid is None else grid
     gains = []
     for threshold in grid:
         accuracy, false_accept = rates(rows, scores, threshold)
@@ -227,6 +278,8 @@ DEFAULT_MAX_FALSE_ACCEPT = 0.03
 
 def calibrate(rows: list[dict], base: Calibration, max_false_accept: float = DEFAULT_MAX_FALSE_ACCEPT, l2: float = 3.0,
               source: str = "") -> tuple[Calibration, dict]:
+    """PocketSphinx's logistic models and threshold, from the clean rows (its recogniser never learned noise)."""
+    rows = clean(rows)
     scores = out_of_fold(rows, l2)
     threshold = choose_threshold(rows, scores, max_false_accept)
     accuracy, false_accept = rates(rows, scores, threshold)
@@ -238,3 +291,89 @@ def calibrate(rows: list[dict], base: Calibration, max_false_accept: float = DEF
         models={w: {"weights": [round(float(v), 6) for v in m[0]], "bias": round(m[1], 6)} for w, m in models.items()})
     return calibration, {"out_of_fold_accuracy": round(accuracy, 4), "out_of_fold_false_accept": round(false_accept, 4),
                          "threshold": threshold, "clips": len(rows)}
+
+
+# The embedding and fused recognisers' cap: the issue's goal is 0.01 on unseen speakers.
+ANSWER_MAX_FALSE_ACCEPT = 0.01
+ANSWER_L2 = 10.0
+ANSWER_CLASSES = [YES, NO, OTHER]
+
+
+def embedding_vectors(rows: list[dict], embedding: SpeechEmbedding,
+                      progress: Callable[[int, int], None] | None = None) -> np.ndarray:
+    """Each row's embedding, of the audio PocketSphinx decoded for it (conditioned as the recogniser conditions)."""
+    vectors = []
+    for i, row in enumerate(rows):
+        vectors.append(embedding.vector(row["pcm"]))
+        if progress:
+            progress(i + 1, len(rows))
+    return np.array(vectors)
+
+
+def clip_rows(root: str | Path, part: str, calibration: Calibration,
+              progress: Callable[[int, int], None] | None = None) -> tuple[list[dict], np.ndarray]:
+    """Rows as calibration makes them (noisy copies included), by the given calibration's model, with their embeddings."""
+    rows, _, _ = clip_features(root, calibration, progress, adapt=False, part=part)
+    return rows, embedding_vectors(rows, SpeechEmbedding(calibration.preparation()))
+
+
+def fused_inputs(rows: list[dict], vectors: np.ndarray, ps_scores: list) -> np.ndarray:
+    """The embedding beside PocketSphinx's belief in each answer (out of fold, as for an unseen speaker)."""
+    ps = [ps_fused_features(r["word"], s or 0.0) for r, s in zip(rows, ps_scores)]
+    return np.c_[vectors, np.array(ps)]
+
+
+def answer_label(row: dict) -> str:
+    return expected_word(row["folder"]) or OTHER
+
+
+def answer_out_of_fold(rows: list[dict], x: np.ndarray, l2: float = ANSWER_L2) -> list[tuple[str, float]]:
+    """Each row's (class, probability) by a yes / no / other model that never saw its speaker."""
+    labels = [answer_label(r) for r in rows]
+    folds = np.array([_fold(r["speaker"]) for r in rows])
+    verdicts: list[tuple[str, float]] = [(OTHER, 1.0)] * len(rows)
+    for k in range(FOLDS):
+        held = np.flatnonzero(folds == k)
+        train = np.flatnonzero(folds != k)
+        if len(held) == 0:
+            continue
+        model = SoftmaxModel.fit(x[train], [labels[i] for i in train], ANSWER_CLASSES, l2)
+        for i, p in zip(held, model.probabilities(x[held])):
+            best = int(np.argmax(p))
+            verdicts[i] = (ANSWER_CLASSES[best], float(p[best]))
+    return verdicts
+
+
+def answer_model(rows: list[dict], x: np.ndarray, max_false_accept: float = ANSWER_MAX_FALSE_ACCEPT,
+                 l2: float = ANSWER_L2) -> tuple[dict, dict]:
+    """A yes / no / other model on all rows, and the threshold its out-of-fold verdicts on clean rows support.
+
+    Noisy copies teach the model, but the threshold is held to the
+    recordings as they are: the false-accept cap is about real speakers.
+    """
+    verdicts = answer_out_of_fold(rows, x, l2)
+    kept = [(r, v) for r, v in zip(rows, verdicts) if r.get("noise") is None]
+    as_decoded = [{"folder": r["folder"], "word": None if c == OTHER else c} for r, (c, _) in kept]
+    scores = [None if c == OTHER else p for _, (c, p) in kept]
+    threshold = choose_threshold(as_decoded, scores, max_false_accept, grid=ANSWER_GRID)
+    accuracy, false_accept = rates(as_decoded, scores, threshold)
+    model = SoftmaxModel.fit(x, [answer_label(r) for r in rows], ANSWER_CLASSES, l2)
+    return ({"model": model.to_dict(), "threshold": threshold},
+            {"out_of_fold_accuracy": round(accuracy, 4), "out_of_fold_false_accept": round(false_accept, 4),
+             "threshold": threshold, "rows": len(rows)})
+
+
+def calibrate_answer_models(rows: list[dict], calibration: Calibration, max_false_accept: float = ANSWER_MAX_FALSE_ACCEPT,
+                            progress: Callable[[int, int], None] | None = None,
+                            l2: float = 3.0) -> tuple[Calibration, dict]:
+    """The embedding and fused recognisers' models, learned on the same rows as PocketSphinx's and their noisy copies.
+
+    ``l2`` is PocketSphinx's logistic penalty, for its out-of-fold scores.
+    """
+    preparation = calibration.preparation()
+    vectors = embedding_vectors(rows, SpeechEmbedding(preparation), progress)
+    embedding, embedding_summary = answer_model(rows, vectors, max_false_accept)
+    ps_scores = out_of_fold(clean(rows), l2, apply_to=rows)
+    fused, fused_summary = answer_model(rows, fused_inputs(rows, vectors, ps_scores), max_false_accept)
+    embedding["preparation"] = dict(preparation.__dict__)
+    return replace(calibration, embedding=embedding, fused=fused), {EMBEDDING: embedding_summary, FUSED: fused_summary}

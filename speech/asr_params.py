@@ -13,8 +13,13 @@ from pathlib import Path
 import yaml
 
 from dialogue.answers import NO, YES
+from .embedding import EMBEDDING_SIZE, Preparation
+from .softmax import OTHER, SoftmaxModel
 
 CALIBRATION_FILE = Path(__file__).with_name("asr_calibration.yaml")
+EMBEDDING, FUSED = "embedding", "fused"
+#: what the fused recogniser takes of PocketSphinx, beside the embedding: its calibrated belief in each answer
+PS_FUSED_FEATURES = ("ps_yes", "ps_no")
 # What DecoderCore measures for each clip (plus the caller's "level").
 FEATURE_NAMES = ("word_ascore", "word_frames", "utt_score", "first_phone_frames", "first_phone_score",
                  "worst_phone_score", "shortest_phone_frames", "aligned", "competitor_logit", "competitor_won",
@@ -27,6 +32,8 @@ class _BlockDumper(yaml.SafeDumper):
 
 _BlockDumper.add_representer(str, lambda dumper, text: dumper.represent_scalar(
     "tag:yaml.org,2002:str", text, style="|" if "\n" in text else None))
+_BlockDumper.add_representer(list, lambda dumper, items: dumper.represent_sequence(
+    "tag:yaml.org,2002:seq", items, flow_style=all(isinstance(v, (int, float)) for v in items) and bool(items)))
 
 
 def mllr_numbers(text: str) -> list[float]:
@@ -53,6 +60,8 @@ class Calibration:
     models: dict = field(default_factory=lambda: {w: {"weights": [0.3], "bias": 7.5} for w in (YES, NO)})
     threshold: float = 0.5
     mllr_matrix: str | None = None      # an MLLR transform of the acoustic model (see asr_adapt.py)
+    embedding: dict | None = None       # the speech-embedding recogniser: preparation, model, threshold
+    fused: dict | None = None           # the fused recogniser: model over the embedding and PocketSphinx, threshold
     source: str = "defaults"
 
     @classmethod
@@ -79,7 +88,32 @@ class Calibration:
                 raise ValueError(f"models.{word} needs a bias and one weight per feature ({len(self.features)})")
         if self.mllr_matrix is not None:
             mllr_numbers(self.mllr_matrix)
+        for name, features in ((EMBEDDING, EMBEDDING_SIZE), (FUSED, EMBEDDING_SIZE + len(PS_FUSED_FEATURES))):
+            if getattr(self, name) is not None:
+                self.answer_model(name, features)
         return self
+
+    def answer_model(self, name: str, features: int | None = None) -> tuple["SoftmaxModel", float]:
+        """The yes / no / other model of the ``embedding`` or ``fused`` recogniser, and its threshold."""
+        section = getattr(self, name)
+        if not isinstance(section, dict):
+            raise ValueError(f"{name}: no model; learn one with 'hrc asr calibrate DIR'")
+        try:
+            model = SoftmaxModel.from_dict(section.get("model") or {}, features)
+        except ValueError as err:
+            raise ValueError(f"{name}.model {err}") from None
+        if model.classes != [YES, NO, OTHER]:
+            raise ValueError(f"{name}.model: classes must be {[YES, NO, OTHER]}, not {model.classes}")
+        threshold = section.get("threshold")
+        if not isinstance(threshold, (int, float)) or not 0 < threshold < 1:
+            raise ValueError(f"{name}.threshold {threshold!r}: give a probability between 0 and 1")
+        return model, float(threshold)
+
+    def preparation(self) -> Preparation:
+        """How the embedding recogniser's audio was prepared when it learned (the same at run time)."""
+        known = set(Preparation.__dataclass_fields__)
+        stored = (self.embedding or {}).get("preparation") or {}
+        return Preparation(**{k: float(v) for k, v in stored.items() if k in known})
 
     def probability(self, word: str, features: dict) -> float:
         """How likely the clip really is ``word``, from the decoder's scores."""

@@ -142,15 +142,41 @@ def frames_of(pcm: np.ndarray) -> Iterator[bytes]:
         yield frame.ljust(FRAME_BYTES, b"\0")
 
 
-class WavSource:
-    """One WAV answer, frame by frame, then the end of the stream."""
+DITHER_SEED = 20261215
 
-    def __init__(self, path: str | Path) -> None:
+
+def dithered(frames: Iterator[bytes], seed: int = DITHER_SEED) -> Iterator[bytes]:
+    """Frames with +-1 LSB of seeded triangular dither.
+
+    Exact digital silence (raw TTS output, a null sink with nothing
+    playing) is a sound no room makes; PocketSphinx's VAD and features
+    misjudge it, so the same answer is heard or not depending on whether
+    its pauses hold zeros or the faintest noise.  Dither makes them alike,
+    and the seed keeps a replay deterministic.
+    """
+    rng = np.random.default_rng(seed)
+    for frame in frames:
+        x = np.frombuffer(frame, dtype="<i2").astype(np.int32)
+        x += rng.integers(0, 2, len(x)) - rng.integers(0, 2, len(x))
+        yield np.clip(x, -32768, 32767).astype("<i2").tobytes()
+
+
+class WavSource:
+    """One WAV answer, frame by frame, then the quiet a microphone would go on giving.
+
+    A person stops talking and the room goes on: the tail lets the
+    endpointer hear the end of a clip cut right after the word (raw TTS
+    output is), instead of meeting the end of the stream first.
+    """
+
+    def __init__(self, path: str | Path, lead_s: float = 0.3, tail_s: float = 1.0) -> None:
         self.path = Path(path)
         self.pcm = read_wav(self.path)
+        self.lead = np.zeros(int(lead_s * SAMPLE_RATE), dtype=np.int16)
+        self.tail = np.zeros(int(tail_s * SAMPLE_RATE), dtype=np.int16)
 
     def frames(self) -> Iterator[bytes]:
-        return frames_of(self.pcm)
+        return frames_of(np.concatenate([self.lead, self.pcm, self.tail]))
 
 
 class MicrophoneSource:

@@ -15,7 +15,7 @@ from typing import Iterable, Iterator
 
 from dialogue.answers import NO_SPEECH, Answer
 from .asr import YesNoRecognizer
-from .audio_source import MicrophoneSource, WavSource, read_wav, write_wav
+from .audio_source import MicrophoneSource, WavSource, dithered, read_wav, write_wav
 from .endpoint import Endpointing
 
 
@@ -32,7 +32,7 @@ class FrameListener:
 
     def hear(self, frames: Iterable[bytes]) -> Answer:
         self.recognizer.warm_up()              # decoder start-up is not answer latency
-        segment, consumed = self.endpointing.capture(frames)
+        segment, consumed = self.endpointing.capture(dithered(frames))
         if segment is None:
             return Answer(word=NO_SPEECH, confidence=1.0, audio_s=consumed,
                           timings={"rejected_by": "no_speech_in_time", "waited_s": round(consumed, 3)})

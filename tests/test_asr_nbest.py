@@ -41,7 +41,7 @@ def test_the_spoken_answer_is_in_the_competitor_list_and_the_other_is_not_closer
 def test_the_recogniser_decides_with_the_margin():
     calibration = Calibration.load()
     assert {"nbest_margin", "nbest_has"} <= set(calibration.features)
-    with YesNoRecognizer() as recognizer:
+    with YesNoRecognizer(recogniser="pocketsphinx") as recognizer:
         answer = recognizer.decode(read_wav(FIXTURES / "no_us_150.wav"))
     assert answer.word == "no" and answer.timings["features"]["nbest_has"] == 1.0
     in_process = DecoderCore(calibration).analyse(read_wav(FIXTURES / "no_us_150.wav").tobytes(), REJECTING)
