@@ -9,9 +9,9 @@ BY 4.0, read from there, never copied into the repository):
    heard, decoded clip by clip by each recogniser in turn (so all see the
    same machine load): fused, embedding, PocketSphinx, and the paper's
    plain ``yes | no``;
-2. speaker cross-validation: the embedding and fused models relearned on
-   a random half of the dev speakers and judged on the other half, as
-   many times as ``--splits`` says, mean and spread;
+2. speaker cross-validation: the embedding model (``--fused-cv``: and
+   the fused one) relearned on a random half of the dev speakers and
+   judged on the other half, as many times as ``--splits`` says;
 3. noise: the report half with white and with babble noise at 10 dB SNR
    (babble: twelve other calibration speakers' non-answer words at once);
 4. espeak-ng: every English voice at three rates, yes and no, spoken the
@@ -100,52 +100,72 @@ def in_noise(kind: str) -> dict[str, dict]:
     return side_by_side(clips, noisy, f"{kind} noise")
 
 
-def cross_validation(splits: int) -> dict[str, dict]:
-    """The embedding and fused models relearned on random halves of the dev speakers.
+def cross_validation(splits: int, fused: bool = False) -> dict[str, dict]:
+    """The embedding (and with ``fused``, the fused) model relearned on random halves of the dev speakers.
 
     Each split learns exactly as ``hrc asr calibrate`` does (noisy copies,
     speaker-folded out-of-fold threshold) on one half and is judged on the
-    other half's recordings as they are.  PocketSphinx's part of the fused
-    inputs uses the shipped MLLR transform, learned on the calibration
-    half, so the fused figure is slightly flattered; the embedding's is not.
+    other half's recordings as they are.  The fused inputs need PocketSphinx
+    on every clip and copy (slow), and its part uses the shipped MLLR
+    transform, learned on the calibration half, so the fused figure is
+    slightly flattered; the embedding's is not.
     """
-    from speech.asr import ps_fused_features
-    from speech.asr_calibration import (_models, _probability, answer_model, clean, clip_rows, fused_inputs,
-                                        out_of_fold)
-    from speech.asr_eval import ALL
-    from speech.asr_params import Calibration
-    from speech.softmax import OTHER, SoftmaxModel
+    from speech.asr_calibration import embedding_rows
 
-    rows, vectors = clip_rows(DEV, ALL, Calibration.load())
+    if fused:
+        from speech.asr_calibration import clip_rows
+        from speech.asr_eval import ALL
+        from speech.asr_params import Calibration
+
+        rows, vectors = clip_rows(DEV, ALL, Calibration.load())
+    else:
+        rows, vectors = embedding_rows(DEV)
     speakers = np.array(sorted({r["speaker"] for r in rows}))
     rng = np.random.default_rng(2026)
-    figures = {"embedding": [], "fused": []}
+    figures: dict[str, list] = {"embedding": [], "fused": []} if fused else {"embedding": []}
     for _ in range(splits):
         half = set(rng.choice(speakers, len(speakers) // 2, replace=False))
         train = [i for i, r in enumerate(rows) if r["speaker"] in half]
         test = [i for i, r in enumerate(rows) if r["speaker"] not in half and r["noise"] is None]
-        train_rows = [rows[i] for i in train]
-        ps_train = out_of_fold(clean(train_rows), 3.0, apply_to=train_rows)
-        ps_models = _models(clean(train_rows), 3.0)
-        ps_test = [ps_fused_features(rows[i]["word"], _probability(ps_models[rows[i]["word"]], rows[i])
-                                     if rows[i]["word"] else 0.0) for i in test]
-        inputs = {"embedding": (vectors[train], vectors[test]),
-                  "fused": (fused_inputs(train_rows, vectors[train], ps_train), np.c_[vectors[test], ps_test])}
-        for name, (x_train, x_test) in inputs.items():
-            learned, _ = answer_model(train_rows, x_train)
-            model, threshold = SoftmaxModel.from_dict(learned["model"]), learned["threshold"]
-            p = model.probabilities(x_test)
-            words = [model.classes[j] for j in p.argmax(axis=1)]
-            accepted = [w != OTHER and p[k].max() >= threshold for k, w in enumerate(words)]
-            truth = [rows[i]["folder"] for i in test]
-            answers = [k for k, f in enumerate(truth) if f in ("yes", "no")]
-            rejects = [k for k, f in enumerate(truth) if f not in ("yes", "no")]
-            figures[name].append((np.mean([accepted[k] and words[k] == truth[k] for k in answers]),
-                                  np.mean([accepted[k] for k in rejects])))
+        for name in figures:
+            x_train, x_test = _split_inputs(name, rows, vectors, train, test)
+            figures[name].append(_judge([rows[i] for i in train], x_train, [rows[i] for i in test], x_test))
     return {name: {"splits": splits, "accuracy_mean": round(float(np.mean([a for a, _ in f])), 4),
                    "accuracy_sd": round(float(np.std([a for a, _ in f])), 4),
                    "false_accept_mean": round(float(np.mean([b for _, b in f])), 4),
                    "false_accept_sd": round(float(np.std([b for _, b in f])), 4)} for name, f in figures.items()}
+
+
+def _split_inputs(name: str, rows, vectors, train: list[int], test: list[int]):
+    """What the named model learns from and is judged on, for one split."""
+    if name == "embedding":
+        return vectors[train], vectors[test]
+    from speech.asr import ps_fused_features
+    from speech.asr_calibration import _models, _probability, clean, fused_inputs, out_of_fold
+
+    train_rows = [rows[i] for i in train]
+    ps_models = _models(clean(train_rows), 3.0)
+    ps_test = [ps_fused_features(rows[i]["word"], _probability(ps_models[rows[i]["word"]], rows[i])
+                                 if rows[i]["word"] else 0.0) for i in test]
+    return (fused_inputs(train_rows, vectors[train], out_of_fold(clean(train_rows), 3.0, apply_to=train_rows)),
+            np.c_[vectors[test], ps_test])
+
+
+def _judge(train_rows, x_train, test_rows, x_test) -> tuple[float, float]:
+    """(accuracy, false accepts) on the test rows of a model learned as calibration learns it."""
+    from speech.asr_calibration import answer_model
+    from speech.softmax import OTHER, SoftmaxModel
+
+    learned, _ = answer_model(train_rows, x_train)
+    model, threshold = SoftmaxModel.from_dict(learned["model"]), learned["threshold"]
+    p = model.probabilities(x_test)
+    words = [model.classes[j] for j in p.argmax(axis=1)]
+    accepted = [w != OTHER and p[k].max() >= threshold for k, w in enumerate(words)]
+    truth = [r["folder"] for r in test_rows]
+    answers = [k for k, f in enumerate(truth) if f in ("yes", "no")]
+    rejects = [k for k, f in enumerate(truth) if f not in ("yes", "no")]
+    return (float(np.mean([accepted[k] and words[k] == truth[k] for k in answers])),
+            float(np.mean([accepted[k] for k in rejects])))
 
 
 def espeak_sweep(rates=(130, 175, 220)) -> dict[str, dict]:
@@ -216,9 +236,9 @@ def report(figures: dict) -> str:
     return "\n".join(lines)
 
 
-def measure(splits: int = 30, quick: bool = False) -> dict:
+def measure(splits: int = 30, quick: bool = False, fused_cv: bool = False) -> dict:
     figures = {"held_out": held_out(), "fixtures": fixtures_check()}
-    figures["cross_validation"] = cross_validation(5 if quick else splits)
+    figures["cross_validation"] = cross_validation(5 if quick else splits, fused_cv)
     if not quick:
         figures["noise"] = {kind: in_noise(kind) for kind in ("white", "babble")}
         figures["espeak"] = espeak_sweep()
@@ -229,6 +249,8 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="hrc bench asr", description=__doc__.split("\n\n")[0])
     parser.add_argument("--splits", type=int, default=30, help="random speaker halves for cross-validation (default 30)")
     parser.add_argument("--quick", action="store_true", help="5 splits, no noise and no espeak-ng sweep")
+    parser.add_argument("--fused-cv", action="store_true",
+                        help="cross-validate the fused model too (decodes every clip and copy with PocketSphinx: slow)")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON only")
     args = parser.parse_args(argv or [])
     if not (DEV / "yes").is_dir():
@@ -236,7 +258,7 @@ def main(argv: list[str] | None = None) -> None:
         return
     if args.splits < 1:
         raise SystemExit(f"hrc bench asr: --splits {args.splits}: give 1 or more")
-    figures = measure(args.splits, args.quick)
+    figures = measure(args.splits, args.quick, args.fused_cv)
     print(json.dumps(figures, indent=2) if args.json else report(figures))
     if not args.json:
         print(json.dumps(figures))

@@ -10,7 +10,7 @@ Two latencies per answer:
   in stream time; frames arrive in real time) to the answer, which adds
   the endpointer's wait for enough non-speech to be sure.
 
-Goal: p90 of after_speech_ms under 500 ms.
+Goal: p90 of after_speech_ms under 300 ms.
 """
 
 from __future__ import annotations
@@ -69,7 +69,7 @@ def listen_rounds(rounds: int = ROUNDS) -> dict:
         "heard_right": right,
         "decision_ms": _stats(decision),
         "after_speech_ms": _stats(after_speech),
-        "goal_p90_after_speech_ms": 500,
+        "goal_p90_after_speech_ms": 300,
     }
 
 
@@ -105,7 +105,7 @@ def main() -> None:
     print(f"live path, {figures['answers']} answers, {figures['heard_right']} heard right")
     print(f"  end of speech known -> decision: p50 {d.get('p50')} ms, p90 {d.get('p90')} ms, max {d.get('max')} ms")
     print(f"  end of speech -> decision:       p50 {a.get('p50')} ms, p90 {a.get('p90')} ms, max {a.get('max')} ms "
-          f"(goal p90 < 500 ms)")
+          f"(goal p90 < 300 ms)")
     print(json.dumps(figures))
 
 

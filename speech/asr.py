@@ -54,7 +54,7 @@ from .asr_decoder import (ALL, ANSWER_FORMS, ANSWER_PART, COMPETITOR_PART, PLAIN
                           nbest_features)
 from .asr_params import CALIBRATION_FILE, EMBEDDING, FUSED, Calibration
 from .asr_worker import DecodeWorker
-from .audio_source import DITHER_SEED
+from .audio_source import DITHER_SEED, tpdf_dither
 from .softmax import OTHER
 
 GRAMMARS = (REJECTING, PLAIN)
@@ -68,8 +68,7 @@ def condition(pcm: np.ndarray) -> np.ndarray:
     x = np.asarray(pcm, dtype=np.float64)
     if len(x) == 0:
         return np.asarray(pcm, dtype=np.int16)
-    rng = np.random.default_rng(DITHER_SEED)
-    dither = rng.integers(0, 2, len(x)) - rng.integers(0, 2, len(x))
+    dither = tpdf_dither(len(x), np.random.default_rng(DITHER_SEED))
     return np.clip(np.round(x - x.mean()) + dither, -32768, 32767).astype(np.int16)
 
 

@@ -1,11 +1,14 @@
-"""Learn the recogniser's decision numbers from real recordings.
+"""Learn the recognisers' decision numbers from real recordings.
 
-For each answer word the decoder proposes, a logistic model over
-PocketSphinx's own scores says how likely it is that the clip really is
-that word; the threshold is chosen on out-of-fold predictions (folds by
-speaker) so that false accepts stay under a target, not on the fit's own
-optimism.  Only the calibration part of the speakers is used; the report
-part stays unseen for ``hrc asr eval --part report`` and the benchmark.
+For each answer word PocketSphinx proposes, a logistic model over its own
+scores says how likely it is that the clip really is that word.  The
+embedding and fused recognisers get a yes / no / other model over the
+clip's speech embedding (and, fused, PocketSphinx's belief), learned from
+each clip and its noisy copies.  Every threshold is chosen on out-of-fold
+predictions (folds by speaker) so that false accepts stay under a target,
+not on the fit's own optimism.  Only the calibration part of the speakers
+is used; the report part stays unseen for ``hrc asr eval --part report``
+and the benchmark.
 """
 
 from __future__ import annotations
@@ -21,12 +24,11 @@ import numpy as np
 
 from dialogue.answers import NO, YES
 from .asr import Calibration, REJECTING, condition, loudest_frame_dbfs, ps_fused_features
-from .asr_params import EMBEDDING, FUSED
-from .asr_params import FEATURE_NAMES
+from . import noise
 from .asr_adapt import Adapter
 from .asr_decoder import DecoderCore, trim_to_speech
 from .asr_eval import CALIBRATION, expected_word, labelled_clips, speaker_of
-from . import noise
+from .asr_params import EMBEDDING, FEATURE_NAMES, FUSED
 from .audio_source import read_wav
 from .embedding import SpeechEmbedding
 from .softmax import OTHER, SoftmaxModel
@@ -116,6 +118,8 @@ def clip_features(root: str | Path, base: Calibration, progress: Callable[[int, 
 
 #: the noisy copies each calibration clip adds: (noise, lowest and highest SNR in dB)
 AUGMENTATION = (("white", 5.0, 20.0), ("babble", 5.0, 20.0))
+#: and each silence clip, a crowd talking over its background, as loud as an answer or louder (SNR against one)
+CROWD_COPIES, CROWD_SNR_DB = 2, (-5.0, 10.0)
 AUGMENT_SEED = 7
 
 
@@ -124,7 +128,9 @@ def noisy_copies(clips: list[tuple[str, Path, np.ndarray]]) -> list[list[tuple[s
 
     Babble is made of other speakers' words that are not answers (the
     clips to reject), so it never carries a "yes" or a "no" of its own;
-    silence clips get noise at the level of a typical answer.
+    silence clips get noise at the level of a typical answer, and also
+    ``CROWD_COPIES`` copies with only a crowd in them: without those, a
+    model that learned answers in babble took some crowds alone for "no".
     """
     rng = np.random.default_rng(AUGMENT_SEED)
     talk = [(speaker_of(path), pcm) for folder, path, pcm in clips if folder != "silence" and not expected_word(folder)]
@@ -138,6 +144,9 @@ def noisy_copies(clips: list[tuple[str, Path, np.ndarray]]) -> list[list[tuple[s
         for kind, low, high in AUGMENTATION:
             sound = noise.white(len(pcm), rng) if kind == "white" else noise.babble(others, len(pcm), rng)
             row.append((kind, noise.mix(pcm, sound, float(rng.uniform(low, high)), reference)))
+        if folder == "silence":
+            row += [("crowd", noise.mix(pcm, noise.babble(others, len(pcm), rng), float(rng.uniform(*CROWD_SNR_DB)),
+                                        answer_power)) for _ in range(CROWD_COPIES)]
         copies.append(row)
     return copies
 
@@ -293,10 +302,19 @@ def calibrate(rows: list[dict], base: Calibration, max_false_accept: float = DEF
                          "threshold": threshold, "clips": len(rows)}
 
 
-# The embedding and fused recognisers' cap: the issue's goal is 0.01 on unseen speakers.
-ANSWER_MAX_FALSE_ACCEPT = 0.01
+# The embedding and fused recognisers' cap.  The goal is 0.01 on unseen speakers; out-of-fold
+# rates move in steps of single clips and ran under the held-out ones, so the cap sits a quarter under it.
+ANSWER_MAX_FALSE_ACCEPT = 0.0075
 ANSWER_L2 = 10.0
 ANSWER_CLASSES = [YES, NO, OTHER]
+#: how much a noisy copy, and a crowd alone, counts beside a recording as it is: they teach the
+#: model what noise does without outweighing the real speakers (at full weight, clean false accepts rose)
+NOISY_WEIGHT, CROWD_WEIGHT = 0.5, 0.25
+
+
+def row_weights(rows: list[dict]) -> np.ndarray:
+    return np.array([1.0 if r.get("noise") is None else CROWD_WEIGHT if r["noise"] == "crowd" else NOISY_WEIGHT
+                     for r in rows])
 
 
 def embedding_vectors(rows: list[dict], embedding: SpeechEmbedding,
@@ -308,6 +326,16 @@ def embedding_vectors(rows: list[dict], embedding: SpeechEmbedding,
         if progress:
             progress(i + 1, len(rows))
     return np.array(vectors)
+
+
+def embedding_rows(root: str | Path, part: str = "all") -> tuple[list[dict], np.ndarray]:
+    """Rows of every clip and its noisy copies with their embeddings, no PocketSphinx (for the embedding model alone)."""
+    clips = [(folder, path, condition(read_wav(path))) for folder, paths in labelled_clips(root, part).items()
+             for path in paths]
+    rows = [{"folder": folder, "path": path, "speaker": speaker_of(path), "noise": kind, "pcm": audio}
+            for (folder, path, pcm), copies in zip(clips, noisy_copies(clips))
+            for kind, audio in [(None, pcm)] + copies]
+    return rows, embedding_vectors(rows, SpeechEmbedding())
 
 
 def clip_rows(root: str | Path, part: str, calibration: Calibration,
@@ -330,6 +358,7 @@ def answer_label(row: dict) -> str:
 def answer_out_of_fold(rows: list[dict], x: np.ndarray, l2: float = ANSWER_L2) -> list[tuple[str, float]]:
     """Each row's (class, probability) by a yes / no / other model that never saw its speaker."""
     labels = [answer_label(r) for r in rows]
+    weights = row_weights(rows)
     folds = np.array([_fold(r["speaker"]) for r in rows])
     verdicts: list[tuple[str, float]] = [(OTHER, 1.0)] * len(rows)
     for k in range(FOLDS):
@@ -337,7 +366,7 @@ def answer_out_of_fold(rows: list[dict], x: np.ndarray, l2: float = ANSWER_L2) -
         train = np.flatnonzero(folds != k)
         if len(held) == 0:
             continue
-        model = SoftmaxModel.fit(x[train], [labels[i] for i in train], ANSWER_CLASSES, l2)
+        model = SoftmaxModel.fit(x[train], [labels[i] for i in train], ANSWER_CLASSES, l2, weights[train])
         for i, p in zip(held, model.probabilities(x[held])):
             best = int(np.argmax(p))
             verdicts[i] = (ANSWER_CLASSES[best], float(p[best]))
@@ -357,7 +386,7 @@ def answer_model(rows: list[dict], x: np.ndarray, max_false_accept: float = ANSW
     scores = [None if c == OTHER else p for _, (c, p) in kept]
     threshold = choose_threshold(as_decoded, scores, max_false_accept, grid=ANSWER_GRID)
     accuracy, false_accept = rates(as_decoded, scores, threshold)
-    model = SoftmaxModel.fit(x, [answer_label(r) for r in rows], ANSWER_CLASSES, l2)
+    model = SoftmaxModel.fit(x, [answer_label(r) for r in rows], ANSWER_CLASSES, l2, row_weights(rows))
     return ({"model": model.to_dict(), "threshold": threshold},
             {"out_of_fold_accuracy": round(accuracy, 4), "out_of_fold_false_accept": round(false_accept, 4),
              "threshold": threshold, "rows": len(rows)})

@@ -156,27 +156,24 @@ def dithered(frames: Iterator[bytes], seed: int = DITHER_SEED) -> Iterator[bytes
     """
     rng = np.random.default_rng(seed)
     for frame in frames:
-        x = np.frombuffer(frame, dtype="<i2").astype(np.int32)
-        x += rng.integers(0, 2, len(x)) - rng.integers(0, 2, len(x))
+        x = np.frombuffer(frame, dtype="<i2").astype(np.int32) + tpdf_dither(len(frame) // 2, rng)
         yield np.clip(x, -32768, 32767).astype("<i2").tobytes()
 
 
+def tpdf_dither(n: int, rng: np.random.Generator) -> np.ndarray:
+    """n samples of triangular dither of +-1 LSB."""
+    return rng.integers(0, 2, n) - rng.integers(0, 2, n)
+
+
 class WavSource:
-    """One WAV answer, frame by frame, then the quiet a microphone would go on giving.
+    """One WAV answer, frame by frame, then the end of the stream."""
 
-    A person stops talking and the room goes on: the tail lets the
-    endpointer hear the end of a clip cut right after the word (raw TTS
-    output is), instead of meeting the end of the stream first.
-    """
-
-    def __init__(self, path: str | Path, lead_s: float = 0.3, tail_s: float = 1.0) -> None:
+    def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         self.pcm = read_wav(self.path)
-        self.lead = np.zeros(int(lead_s * SAMPLE_RATE), dtype=np.int16)
-        self.tail = np.zeros(int(tail_s * SAMPLE_RATE), dtype=np.int16)
 
     def frames(self) -> Iterator[bytes]:
-        return frames_of(np.concatenate([self.lead, self.pcm, self.tail]))
+        return frames_of(self.pcm)
 
 
 class MicrophoneSource:

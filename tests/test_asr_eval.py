@@ -56,6 +56,32 @@ def test_a_bad_clip_folder_is_one_line_and_exit_2(tmp_path, capsys, make):
     assert err.count("\n") == 1 and "yes/" in err
 
 
+@pytest.mark.parametrize("recogniser", ["embedding", "fused", "pocketsphinx"])
+def test_each_recogniser_is_chosen_by_name_and_named_in_the_figures(clip_dir, capsys, recogniser):
+    assert main(["asr", "eval", str(clip_dir), "--json", "--recogniser", recogniser]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["recogniser"] == recogniser and report["grammar"] == "rejecting"
+    assert report["accuracy"] >= 5 / 6 and report["false_accept"] <= 1 / 4
+
+
+def test_the_default_recogniser_is_named_in_the_figures(clip_dir, capsys):
+    assert main(["asr", "eval", str(clip_dir), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["recogniser"] == "embedding"
+
+
+def test_the_plain_grammar_with_the_embedding_recogniser_is_one_line_and_exit_2(capsys):
+    argv = ["asr", "decode", str(FIXTURES / "no_us_150.wav"), "--grammar", "plain", "--recogniser", "embedding"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--recogniser" in err and "plain" in err
+
+
+def test_decode_keeps_its_line_format_with_a_recogniser(capsys):
+    assert main(["asr", "decode", str(FIXTURES / "yes_gb_175.wav"), "--recogniser", "pocketsphinx"]) == 0
+    line = capsys.readouterr().out.strip()
+    assert line.startswith(f"{FIXTURES / 'yes_gb_175.wav'}: yes (confidence ") and line.endswith(" ms)")
+
+
 def test_decode_prints_each_file(capsys):
     assert main(["asr", "decode", str(FIXTURES / "no_us_150.wav")]) == 0
     assert "no_us_150.wav: no" in capsys.readouterr().out
@@ -117,6 +143,19 @@ def test_calibrate_writes_a_calibration_that_eval_can_use(clip_dir, tmp_path, ca
     assert main(["asr", "eval", str(clip_dir), "--json", "--calibration", str(out)]) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["clips"] == 10
+
+
+def test_calibrate_is_deterministic_and_learns_every_recogniser(clip_dir, tmp_path, capsys):
+    first, second = tmp_path / "a.yaml", tmp_path / "b.yaml"
+    for out in (first, second):
+        assert main(["asr", "calibrate", str(clip_dir), "--out", str(out), "--no-adapt"]) == 0
+    summary = json.loads(capsys.readouterr().out.split("\n}\n")[-2] + "\n}")
+    assert summary["embedding"]["rows"] > summary["clips"]          # noisy copies were learned from too
+    assert first.read_bytes() == second.read_bytes()
+    from speech.asr_params import Calibration
+    calibration = Calibration.load(first).check()
+    assert calibration.answer_model("embedding")[0].classes == ["yes", "no", "other"]
+    assert calibration.answer_model("fused")[0].mean.shape == (98,)
 
 
 def test_calibrate_refuses_to_adapt_on_too_few_words(clip_dir, tmp_path, capsys):

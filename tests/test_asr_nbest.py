@@ -4,7 +4,7 @@ from pathlib import Path
 
 import numpy as np
 
-from speech.asr import YesNoRecognizer
+from speech.asr import YesNoRecognizer, condition
 from speech.asr_decoder import COMPETITOR_PART, REJECTING, DecoderCore, nbest_features
 from speech.asr_params import Calibration
 from speech.audio_source import read_wav
@@ -44,5 +44,6 @@ def test_the_recogniser_decides_with_the_margin():
     with YesNoRecognizer(recogniser="pocketsphinx") as recognizer:
         answer = recognizer.decode(read_wav(FIXTURES / "no_us_150.wav"))
     assert answer.word == "no" and answer.timings["features"]["nbest_has"] == 1.0
-    in_process = DecoderCore(calibration).analyse(read_wav(FIXTURES / "no_us_150.wav").tobytes(), REJECTING)
+    conditioned = condition(read_wav(FIXTURES / "no_us_150.wav"))        # as the recogniser conditions what it hears
+    in_process = DecoderCore(calibration).analyse(conditioned.tobytes(), REJECTING)
     assert np.isclose(answer.timings["features"]["nbest_margin"], in_process["features"]["nbest_margin"], atol=1e-3)

@@ -25,9 +25,10 @@ def register(subparsers) -> None:
     calibrate = commands.add_parser("calibrate", help="learn the decision numbers from the calibration speakers")
     calibrate.add_argument("dir", help="folder with yes/ and no/ subfolders and folders of clips to reject")
     calibrate.add_argument("--out", default=None, help="where to write the calibration (default: the shipped file)")
-    calibrate.add_argument("--max-false-accept", type=float, default=0.01,
+    calibrate.add_argument("--max-false-accept", type=float, default=0.0075,
                            help="cap on out-of-fold false accepts of the embedding and fused recognisers; under it "
-                                "the threshold with the most accuracy less false accepts wins (default 0.01)")
+                                "the threshold with the most accuracy less false accepts wins (default 0.0075, "
+                                "a quarter under the 0.01 goal)")
     calibrate.add_argument("--pocketsphinx-max-false-accept", type=float, default=0.03,
                            help="the same cap for the PocketSphinx recogniser (default 0.03, under its 0.05 goal "
                                 "because unseen speakers ran 2-3 points higher)")
@@ -47,24 +48,32 @@ def register(subparsers) -> None:
     decode.set_defaults(func=run_decode)
 
 
-def _recogniser_options(parser) -> None:
+def add_recogniser_option(parser) -> None:
     parser.add_argument("--recogniser", choices=("embedding", "fused", "pocketsphinx"), default=None,
                         help="who decides: embedding (default: the speech-embedding model), fused (the embedding "
                              "model with PocketSphinx's scores) or pocketsphinx (PocketSphinx alone)")
+
+
+def _recogniser_options(parser) -> None:
+    add_recogniser_option(parser)
     parser.add_argument("--grammar", choices=("rejecting", "plain"), default="rejecting",
                         help="rejecting (default) or plain, the paper's 'yes | no' with no rejection "
                              "(PocketSphinx's own: goes with --recogniser pocketsphinx or none)")
 
 
-def _recognizer(args):
+def build_recognizer(recogniser: str | None, grammar: str = "rejecting", calibration_path: str | None = None):
     """The recogniser the options ask for; a combination that cannot be is one line."""
     from speech.asr import YesNoRecognizer
 
-    calibration = _calibration(args.calibration)
+    calibration = _calibration(calibration_path)
     try:
-        return YesNoRecognizer(grammar=args.grammar, calibration=calibration, recogniser=args.recogniser)
+        return YesNoRecognizer(grammar=grammar, calibration=calibration, recogniser=recogniser)
     except ValueError as err:
         raise InputError(f"--recogniser / --grammar: {err}") from None
+
+
+def _recognizer(args):
+    return build_recognizer(args.recogniser, args.grammar, args.calibration)
 
 
 def run_eval(args) -> int:

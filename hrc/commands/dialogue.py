@@ -11,6 +11,8 @@ from pathlib import Path
 from architecture.errors import InputError
 from hrc.commands import options
 
+from .asr import add_recogniser_option, build_recognizer
+
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser("dialogue", help="list, check, draw and run the spoken fault dialogues")
@@ -43,6 +45,7 @@ def register(subparsers) -> None:
     run.add_argument("--text-only", action="store_true", help="print the prompts instead of synthesising them")
     run.add_argument("--record", default=None, metavar="DIR", help="keep the robot's rendered prompts (WAVs) in DIR")
     run.add_argument("--json", action="store_true", help="print the result as JSON")
+    add_recogniser_option(run)
     _add_dialogues_option(run)
     run.set_defaults(func=run_command)
 
@@ -111,14 +114,14 @@ def _answer_paths(answers: str) -> list[str]:
     return paths
 
 
-def _listener(args):
+def _listener(args, recognizer):
     from speech.listener import MicrophoneListener, ReplayListener
 
     if args.mic:
         if args.answers:
             raise InputError("--answers and --mic both given; answer from WAV files or at the microphone, not both")
-        return MicrophoneListener(device=args.device).open()
-    return ReplayListener(_answer_paths(args.answers))
+        return MicrophoneListener(device=args.device, recognizer=recognizer).open()
+    return ReplayListener(_answer_paths(args.answers), recognizer=recognizer)
 
 
 def run_command(args) -> int:
@@ -134,7 +137,7 @@ def run_command(args) -> int:
         usable_folder(args.record, "--record")
     prompts_out = sys.stderr if args.json else sys.stdout
     with contextlib.ExitStack() as stack:
-        listener = stack.enter_context(_listener(args))
+        listener = stack.enter_context(_listener(args, stack.enter_context(build_recognizer(args.recogniser))))
         record = args.record or stack.enter_context(tempfile.TemporaryDirectory(prefix="hrc-prompts-"))
         speaker = TtsSpeaker(voice=args.voice, rate=args.rate, out_dir=record, live=args.mic, device=args.speaker_device,
                              text_only=args.text_only, mute=listener.muted if args.mic else None, stream=prompts_out)

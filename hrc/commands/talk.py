@@ -7,6 +7,8 @@ import json
 from architecture.errors import InputError
 from hrc.commands import options
 
+from .asr import add_recogniser_option, build_recognizer
+
 DEFAULT_QUESTION = "Should I do it? Please answer yes or no."
 
 
@@ -19,6 +21,7 @@ def register(subparsers) -> None:
     talk.add_argument("--text-only", action="store_true", help="print the question instead of speaking it")
     talk.add_argument("--wait", type=float, default=6.0, help="seconds to wait for speech to start (default 6)")
     talk.add_argument("--json", action="store_true", help="print the answer as JSON")
+    add_recogniser_option(talk)
     talk.set_defaults(func=run_talk)
 
 
@@ -51,7 +54,8 @@ def _ask(args) -> int:
     from speech.tts import TtsSpeaker
 
     device = args.device
-    with MicrophoneListener(device=device, endpointing=Endpointing(max_wait_s=args.wait)) as listener:
+    with build_recognizer(args.recogniser) as recognizer, \
+            MicrophoneListener(device=device, endpointing=Endpointing(max_wait_s=args.wait), recognizer=recognizer) as listener:
         listener.open()
         speaker = TtsSpeaker(live=not args.text_only, text_only=args.text_only, device=device, mute=listener.muted)
         speaker.say(args.question)
