@@ -1,7 +1,6 @@
 """The speech-embedding model, how audio is made ready for it, and the yes / no / other model."""
 
 import importlib.util
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -26,8 +25,9 @@ def model():
 def test_the_model_is_read_from_the_installed_package_not_the_repository():
     path = model_path()
     assert path.name == "speech-embedding.onnx" and "site-packages" in str(path) and path.stat().st_size > 2_000_000
-    tracked = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True).stdout.split()
-    assert not [f for f in tracked if f.endswith((".onnx", ".tflite", ".pb"))]
+    copies = [p for p in ROOT.rglob("*") if p.suffix in (".onnx", ".tflite", ".pb")
+              and not {".venv", ".git"} & set(p.relative_to(ROOT).parts)]
+    assert copies == []
 
 
 def test_torch_stays_out_of_the_environment():
