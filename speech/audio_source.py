@@ -185,11 +185,14 @@ class MicrophoneSource:
     hear its own voice.
     """
 
-    def __init__(self, device: str | int | None = None, frame_timeout_s: float = 2.0) -> None:
+    def __init__(self, device: str | int | None = None, frame_timeout_s: float = 2.0,
+                 start_timeout_s: float = 8.0) -> None:
         self.device = device
         self.frame_timeout_s = frame_timeout_s
+        self.start_timeout_s = start_timeout_s
         self._frames: queue.Queue[bytes] = queue.Queue()
         self._muted = threading.Event()
+        self._started = threading.Event()
         self._stream = None
         self.dropped_frames = 0
 
@@ -206,6 +209,16 @@ class MicrophoneSource:
         except (sounddevice.PortAudioError, ValueError) as err:
             self._stream = None
             raise AudioDeviceError(describe_missing_device(self.device, err)) from None
+        self._wait_for_first_audio()
+
+    def _wait_for_first_audio(self) -> None:
+        """A sound server can take seconds to deliver a new stream's first block (seen: 2.4 s
+        under load); the device is only ready, and a question only asked, once it has."""
+        if not self._started.wait(self.start_timeout_s):
+            self.close()
+            raise AudioDeviceError(
+                f"input device {self.device or 'default'}: opened but gave no audio for {self.start_timeout_s:g} s; "
+                "check the device with 'hrc talk --list-devices'")
 
     def close(self) -> None:
         if self._stream is not None:
@@ -214,6 +227,7 @@ class MicrophoneSource:
             self._stream = None
 
     def _on_audio(self, indata, frames, time_info, status) -> None:
+        self._started.set()
         if self._muted.is_set():
             self.dropped_frames += 1
             return
