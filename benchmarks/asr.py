@@ -217,7 +217,7 @@ def _table(title: str, figures: dict[str, dict]) -> str:
 def report(figures: dict) -> str:
     lines = [f"real recordings: {DEV}; targets {TARGETS}", _table("held-out speakers (report half):", figures["held_out"])]
     default = figures["held_out"]["embedding"]["ms_per_clip"]
-    lines.append(f"  time against the plain grammar, clip by clip: " + ", ".join(
+    lines.append("  time against the plain grammar, clip by clip: " + ", ".join(
         f"{n} {r['ms_per_clip'] / figures['held_out']['plain']['ms_per_clip']:.2f}x" for n, r in figures["held_out"].items()
         if n != "plain") + f" (embedding {default:.1f} ms/clip on one thread)")
     for name, cv in figures.get("cross_validation", {}).items():

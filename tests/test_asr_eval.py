@@ -149,7 +149,8 @@ def test_calibrate_is_deterministic_and_learns_every_recogniser(clip_dir, tmp_pa
     first, second = tmp_path / "a.yaml", tmp_path / "b.yaml"
     for out in (first, second):
         assert main(["asr", "calibrate", str(clip_dir), "--out", str(out), "--no-adapt"]) == 0
-    summary = json.loads(capsys.readouterr().out.split("\n}\n")[-2] + "\n}")
+    out = capsys.readouterr().out
+    summary, _ = json.JSONDecoder().raw_decode(out[out.rindex('{\n  "written"'):])    # the second run's summary
     assert summary["embedding"]["rows"] > summary["clips"]          # noisy copies were learned from too
     assert first.read_bytes() == second.read_bytes()
     from speech.asr_params import Calibration
