@@ -61,6 +61,7 @@ class NodeOptions:
     quiet: bool = False
     mic: bool = False
     device: str | None = None
+    recogniser: str | None = None
     realtime: bool = False
     dialogue_timeout_s: float = 60.0  # simulated seconds without a dialogue before an issue takes its fallback
     wait_s: float = JOIN_WAIT_S
@@ -190,7 +191,7 @@ def _run_follower(scenario, options: NodeOptions, session, found: dict) -> int:
     if options.role == ROBOT:
         part = RobotPart(scenario, bus, report)
     else:
-        part = DialoguePart(scenario, bus, report, mic=options.mic, device=options.device)
+        part = DialoguePart(scenario, bus, report, mic=options.mic, device=options.device, recogniser=options.recogniser)
     bus.clock = part.clock  # messages carry the time this part has been told
     bus.join()
     part.clock.advance_to(float(found.get("t", 0.0)))  # a node that joins late starts at the run's time
@@ -239,6 +240,8 @@ def run_distributed(scenario, options):
     extra = ["--realtime"] if options.paced else []
     if options.mic:
         extra += ["--mic"] + (["--device", str(options.device)] if options.device is not None else [])
+    if options.recogniser:
+        extra += ["--recogniser", options.recogniser]
     processes = {}
     try:
         endpoint = options.listen or f"tcp/127.0.0.1:{free_port()}"

@@ -279,7 +279,8 @@ class KeptAudio:
 class DialoguePart:
     """The dialogue manager, its recogniser, its voice and its ears; talks on the run's clock."""
 
-    def __init__(self, scenario: Scenario, bus, report, mic: bool = False, device=None, human_at_mic=None) -> None:
+    def __init__(self, scenario: Scenario, bus, report, mic: bool = False, device=None, human_at_mic=None,
+                 recogniser: str | None = None) -> None:
         from dialogue.config import DialogueLibrary
         from dialogue.manager import DialogueManager
         from speech.asr import YesNoRecognizer
@@ -288,7 +289,7 @@ class DialoguePart:
         self.closers = []
         self.microphone = None
         try:
-            self.recognizer = YesNoRecognizer()
+            self.recognizer = YesNoRecognizer(recogniser=recogniser)
             self.closers.append(self.recognizer.close)
             listener = self._listener(scenario, report, mic, device, human_at_mic)
             speaker = TtsSpeaker(voice=scenario.robot_voice, rate=scenario.robot_rate, out_dir=report.file("audio/prompts"),

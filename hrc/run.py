@@ -34,6 +34,8 @@ class RunOptions:
     gui: bool = False
     out: str | None = None
     device: str | int | None = None
+    #: which yes/no recogniser hears the answers (None: the default, see speech.asr)
+    recogniser: str | None = None
     quiet: bool = False
     runs_dir: str = "runs"
     #: stands in for the human at the microphone (tests play answers into the room with it);
@@ -118,7 +120,7 @@ class _InProcessParts:
             robot = RobotPart(scenario, self.bus, report, gui=options.gui)
             self.parts.append(robot)
             self.parts.append(DialoguePart(scenario, self.bus, report, mic=options.mic, device=options.device,
-                                           human_at_mic=options.human_at_mic))
+                                           human_at_mic=options.human_at_mic, recogniser=options.recogniser))
             if options.recording.enabled:
                 from .recording.run_recording import RunRecording
 

@@ -161,3 +161,17 @@ def test_bad_human_rules(tmp_path, capsys, rule, expected):
     path = write(tmp_path, tree_line() + f"human: [{rule}]\n")
     assert main(["run", str(path), "--out", str(tmp_path / "r")]) == 2
     assert expected in one_error_line(capsys)
+
+
+@pytest.mark.parametrize("recogniser", ["pocketsphinx", None])
+def test_the_run_s_dialogue_hears_with_the_chosen_recogniser(tmp_path, recogniser):
+    from architecture.bus import InProcessBus
+    from hrc.parts import DialoguePart
+    from hrc.report import Report
+    from speech.asr import DEFAULT_RECOGNISER
+
+    part = DialoguePart(load_scenario(), InProcessBus(), Report(tmp_path / "r"), recogniser=recogniser)
+    try:
+        assert part.recognizer.recogniser == (recogniser or DEFAULT_RECOGNISER)
+    finally:
+        part.close()

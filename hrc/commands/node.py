@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from architecture.zenoh_bus import ZenohEndpoints
+from hrc.commands.asr import add_recogniser_option
 
 
 def register(commands) -> None:
@@ -37,6 +38,7 @@ def register(commands) -> None:
                       help="tree: simulated seconds an issue waits for a lost dialogue before it takes its fallback (default 60)")
     node.add_argument("--mic", action="store_true", help="dialogue: answer at the microphone")
     node.add_argument("--device", help="dialogue: sound device for --mic")
+    add_recogniser_option(node)
     node.add_argument("--realtime", action="store_true", help="tree: simulated time no faster than the wall clock (on with --mic)")
     node.add_argument("--quiet", action="store_true", help="tree: no progress lines")
     node.set_defaults(func=node_command)
@@ -52,6 +54,6 @@ def node_command(args) -> int:
                                config_file=args.zenoh_config)
     options = NodeOptions(role=args.role, run_id=check_run_id(args.run), secret=read_secret(args.secret_file),
                           endpoints=endpoints, report_dir=args.report_dir, report_final=args.report_final, out=args.out,
-                          quiet=args.quiet, mic=args.mic, device=args.device, realtime=args.realtime or args.mic,
+                          quiet=args.quiet, mic=args.mic, device=args.device, recogniser=args.recogniser, realtime=args.realtime or args.mic,
                           dialogue_timeout_s=args.dialogue_timeout, wait_s=args.wait)
     return run_node(scenario, options)

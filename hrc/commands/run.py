@@ -8,6 +8,7 @@ import sys
 
 from architecture.errors import InputError
 from hrc.commands import options
+from hrc.commands.asr import add_recogniser_option
 from hrc.commands.view import add_viewer_ports
 from hrc.recording.run_recording import RecordingOptions
 from hrc.scenario import DEFAULT_SCENARIO, SCENARIOS, load_scenario
@@ -28,6 +29,7 @@ def register(commands) -> None:
     run.add_argument("--gui", action="store_true", help="open PyBullet's window (needs a display)")
     run.add_argument("--out", metavar="DIR", help="report folder (default runs/<time>/)")
     run.add_argument("--json", action="store_true", help="print only the summary as JSON")
+    add_recogniser_option(run)
     run.add_argument("--transport", choices=["inprocess", "zenoh"], default="inprocess",
                      help="inprocess: one process, one bus (default); zenoh: tree, robot and dialogue as three "
                      "processes over Zenoh on loopback, in lock-step, with the same report")
@@ -71,7 +73,8 @@ def run_command(args) -> int:
     viewer = _start_viewer(args) if args.view else None
     try:
         recording.live_url = viewer.grpc_url if viewer else None
-        options = RunOptions(mic=args.mic, gui=args.gui, out=args.out, device=args.device, quiet=args.json,
+        options = RunOptions(mic=args.mic, gui=args.gui, out=args.out, device=args.device, recogniser=args.recogniser,
+                             quiet=args.json,
                              transport=args.transport, listen=args.listen, recording=recording)
         summary = run_scenario(scenario, options).summary
         if args.json:
