@@ -22,6 +22,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from hrc.recording.sampler import IDLE_CAMERA_HZ
+
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
 RERUN = str(BIN / "rerun")
@@ -186,9 +188,9 @@ def test_the_recording_holds_the_runs_entities_in_the_summarys_numbers(viewed_ru
     recorded = summary["recording"]
     assert rows["/world/head_camera/image"] == recorded["images"]["head_camera"]
     assert rows["/world/forearm_camera/image"] == recorded["images"]["forearm_camera"]
-    # the default rate (2 per simulated second) while the robot looks, 1 while its camera is idle
+    # the default rate (2 per simulated second) while the robot looks, IDLE_CAMERA_HZ while its camera is idle
     for camera in ("head_camera", "forearm_camera"):
-        assert summary["sim_s"] * 1.0 - 2 <= recorded["images"][camera] <= summary["sim_s"] * 2.0 + 2
+        assert summary["sim_s"] * IDLE_CAMERA_HZ - 2 <= recorded["images"][camera] <= summary["sim_s"] * 2.0 + 2
 
 
 def test_faults_sit_on_the_simulated_timeline_where_the_summary_has_them(viewed_run):

@@ -25,7 +25,7 @@ from .recorder import BoxPose, NodeStatus, RunRecorder
 #: the PR2 gripper's rough extent (m), drawn as a box at the tool frame
 GRIPPER_SIZE = (0.06, 0.09, 0.03)
 #: frames per simulated second of a camera the robot is not using, rendered for the recording alone
-IDLE_CAMERA_HZ = 1.0
+IDLE_CAMERA_HZ = 0.5
 
 
 class WorldSampler:
