@@ -153,19 +153,14 @@ def _split_inputs(name: str, rows, vectors, train: list[int], test: list[int]):
 
 def _judge(train_rows, x_train, test_rows, x_test) -> tuple[float, float]:
     """(accuracy, false accepts) on the test rows of a model learned as calibration learns it."""
-    from speech.asr_calibration import answer_model
-    from speech.softmax import OTHER, SoftmaxModel
+    from speech.asr_calibration import answer_model, as_scored, rates
+    from speech.softmax import SoftmaxModel
 
     learned, _ = answer_model(train_rows, x_train)
-    model, threshold = SoftmaxModel.from_dict(learned["model"]), learned["threshold"]
+    model = SoftmaxModel.from_dict(learned["model"])
     p = model.probabilities(x_test)
-    words = [model.classes[j] for j in p.argmax(axis=1)]
-    accepted = [w != OTHER and p[k].max() >= threshold for k, w in enumerate(words)]
-    truth = [r["folder"] for r in test_rows]
-    answers = [k for k, f in enumerate(truth) if f in ("yes", "no")]
-    rejects = [k for k, f in enumerate(truth) if f not in ("yes", "no")]
-    return (float(np.mean([accepted[k] and words[k] == truth[k] for k in answers])),
-            float(np.mean([accepted[k] for k in rejects])))
+    verdicts = [(model.classes[j], float(row[j])) for row, j in zip(p, p.argmax(axis=1))]
+    return rates(*as_scored(test_rows, verdicts), learned["threshold"])
 
 
 def espeak_sweep(rates=(130, 175, 220)) -> dict[str, dict]:

@@ -88,8 +88,7 @@ def clip_features(root: str | Path, base: Calibration, progress: Callable[[int, 
     fused models learn from them.  Returns the rows, the calibration with
     the transform learned on all clips, and what adaptation did.
     """
-    clips = [(folder, path, condition(read_wav(path))) for folder, paths in labelled_clips(root, part).items()
-             for path in paths]
+    clips = conditioned_clips(root, part)
     copies = noisy_copies(clips) if augment else [[] for _ in clips]
     rows: list[dict] = []
     total = len(clips) + sum(len(c) for c in copies)
@@ -114,6 +113,12 @@ def clip_features(root: str | Path, base: Calibration, progress: Callable[[int, 
             _decode(core, clips, copies, held, rows, progress, total)
         adapted = replace(base, mllr_matrix=adapter.transform("all", ids))
     return rows, adapted, {"adapted": True, "adaptation_words": len(adapter.transcripts)}
+
+
+def conditioned_clips(root: str | Path, part: str) -> list[tuple[str, Path, np.ndarray]]:
+    """(folder, path, samples) of one part's clips, conditioned as the recogniser conditions what it hears."""
+    return [(folder, path, condition(read_wav(path))) for folder, paths in labelled_clips(root, part).items()
+            for path in paths]
 
 
 #: the noisy copies each calibration clip adds: (noise, lowest and highest SNR in dB)
@@ -330,8 +335,7 @@ def embedding_vectors(rows: list[dict], embedding: SpeechEmbedding,
 
 def embedding_rows(root: str | Path, part: str = "all") -> tuple[list[dict], np.ndarray]:
     """Rows of every clip and its noisy copies with their embeddings, no PocketSphinx (for the embedding model alone)."""
-    clips = [(folder, path, condition(read_wav(path))) for folder, paths in labelled_clips(root, part).items()
-             for path in paths]
+    clips = conditioned_clips(root, part)
     rows = [{"folder": folder, "path": path, "speaker": speaker_of(path), "noise": kind, "pcm": audio}
             for (folder, path, pcm), copies in zip(clips, noisy_copies(clips))
             for kind, audio in [(None, pcm)] + copies]
@@ -373,6 +377,13 @@ def answer_out_of_fold(rows: list[dict], x: np.ndarray, l2: float = ANSWER_L2) -
     return verdicts
 
 
+def as_scored(rows: list[dict], verdicts: list[tuple[str, float]]) -> tuple[list[dict], list[float | None]]:
+    """Three-way verdicts in the shape ``rates`` and ``choose_threshold`` read: an answer word and its
+    probability, or no word (and no score) where the verdict is "other"."""
+    decoded = [{"folder": r["folder"], "word": None if c == OTHER else c} for r, (c, _) in zip(rows, verdicts)]
+    return decoded, [None if c == OTHER else p for c, p in verdicts]
+
+
 def answer_model(rows: list[dict], x: np.ndarray, max_false_accept: float = ANSWER_MAX_FALSE_ACCEPT,
                  l2: float = ANSWER_L2) -> tuple[dict, dict]:
     """A yes / no / other model on all rows, and the threshold its out-of-fold verdicts on clean rows support.
@@ -382,8 +393,7 @@ def answer_model(rows: list[dict], x: np.ndarray, max_false_accept: float = ANSW
     """
     verdicts = answer_out_of_fold(rows, x, l2)
     kept = [(r, v) for r, v in zip(rows, verdicts) if r.get("noise") is None]
-    as_decoded = [{"folder": r["folder"], "word": None if c == OTHER else c} for r, (c, _) in kept]
-    scores = [None if c == OTHER else p for _, (c, p) in kept]
+    as_decoded, scores = as_scored([r for r, _ in kept], [v for _, v in kept])
     threshold = choose_threshold(as_decoded, scores, max_false_accept, grid=ANSWER_GRID)
     accuracy, false_accept = rates(as_decoded, scores, threshold)
     model = SoftmaxModel.fit(x, [answer_label(r) for r in rows], ANSWER_CLASSES, l2, row_weights(rows))
