@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from .errors import InputError
+from kit.errors import InputError
 from .loader import LEAF_TYPE, NodeSpec
 
 KIND_COLOURS = {"THEN": "#4e79a7", "AND": "#59a14f", "OR": "#f28e2b", LEAF_TYPE: "#e8e8e8"}

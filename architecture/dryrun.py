@@ -12,9 +12,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .behavior import Behavior, ReportIssue, Status
-from .bus import InProcessBus
+from transport.bus import InProcessBus
 from .checker import check_run, events_from_messages
-from .errors import InputError
+from kit.errors import InputError
 from .loader import TreeSpec, build_tree
 from .messages import COLLAB_FINISH, DIALOGUE_TOPIC, RESOLUTIONS, ROBOT_RETRY, Issue, IssuePublisher, resolution_topic
 from .tree import TaskTree

@@ -20,10 +20,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable
 
-from .errors import InputError
+from kit.errors import InputError
 from .nodes import And, Leaf, Node, Or, Then
-from .validation import unknown_field
-from .yaml_lines import fields, line_of, load_yaml_with_lines
+from kit.validation import unknown_field
+from kit.yaml_lines import fields, line_of, load_yaml_with_lines
 
 GOAL_TYPES = {"THEN": Then, "AND": And, "OR": Or}
 LEAF_TYPE = "leaf"

@@ -14,8 +14,8 @@ The fault interface (the paper's contribution) lives here:
 from __future__ import annotations
 
 from .behavior import Status
-from .bus import Bus
-from .clock import SimClock
+from transport.bus import Bus
+from transport.clock import SimClock
 from .messages import (
     COLLAB_FINISH,
     DIALOGUE_TOPIC,

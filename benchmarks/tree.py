@@ -12,7 +12,7 @@ import argparse
 import json
 import sys
 
-from architecture.bus import InProcessBus
+from transport.bus import InProcessBus
 from architecture.dryrun import FakeBehavior
 from architecture.nodes import And, Leaf, Or, Then
 from architecture.tree import TaskTree

@@ -22,8 +22,8 @@ import sys
 import tempfile
 import time
 
-from architecture.bus import InProcessBus
-from architecture.zenoh_bus import ZenohBus, ZenohEndpoints, open_session
+from transport.bus import InProcessBus
+from transport.zenoh_bus import ZenohBus, ZenohEndpoints, open_session
 from hrc.distributed import free_port
 
 PAYLOAD = {"pad": "x" * 181}  # 200 bytes as JSON with its topic's fields

@@ -15,10 +15,10 @@ import string
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from architecture.errors import InputError
+from kit.errors import InputError
 from architecture.messages import RESOLUTIONS
-from architecture.validation import number_problem
-from architecture.yaml_lines import parse_yaml, read_text
+from kit.validation import number_problem
+from kit.yaml_lines import parse_yaml, read_text
 from dialogue.answers import NO, NO_SPEECH, NOT_UNDERSTOOD, YES
 
 #: the answer triggers a question state listens for

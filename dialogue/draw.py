@@ -19,7 +19,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import FancyBboxPatch  # noqa: E402
 
-from architecture.errors import InputError  # noqa: E402
+from kit.errors import InputError  # noqa: E402
 from dialogue.config import NEXT, DialogueConfig  # noqa: E402
 
 FORMATS = (".png", ".svg")

@@ -20,7 +20,7 @@ from typing import Callable
 
 from transitions import Machine
 
-from architecture.clock import SimClock
+from transport.clock import SimClock
 from dialogue.answers import Answer, Listener, Speaker
 from dialogue.config import NEXT, RETRY_TRIGGERS, DialogueConfig, PromptFields
 

@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import logging
 
-from architecture.bus import Bus
-from architecture.clock import SimClock
-from architecture.errors import InputError
+from transport.bus import Bus
+from transport.clock import SimClock
+from kit.errors import InputError
 from architecture.messages import DIALOGUE_TOPIC, FAILURE_ISSUE, ROBOT_RETRY, Issue, resolution_payload, resolution_topic
 from dialogue.answers import Listener, Speaker
 from dialogue.config import DialogueLibrary

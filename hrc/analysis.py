@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from architecture.bus import REFUSED_TOPIC, Message
+from transport.bus import REFUSED_TOPIC, Message
 from architecture.checker import check_run, events_from_messages
 from architecture.loader import NodeSpec
 from architecture.messages import DIALOGUE_TOPIC

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from architecture.errors import InputError
+from kit.errors import InputError
 from architecture.messages import Issue
 from dialogue.answers import NO_SPEECH, Answer
 from speech.listener import ReplayListener

@@ -6,7 +6,7 @@ import argparse
 import importlib
 import sys
 
-from architecture.errors import InputError
+from kit.errors import InputError
 
 COMMAND_MODULES = ["tree", "dialogue", "asr", "talk", "perception", "sim", "bench", "run", "view", "campaign", "node"]
 

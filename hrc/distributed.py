@@ -31,10 +31,10 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from architecture.bus import NoAnswer
-from architecture.errors import InputError
-from architecture.lockstep import ClockOwner
-from architecture.zenoh_bus import JOIN_KEY, PROTOCOL_VERSION, ZenohBus, ZenohEndpoints, open_session
+from transport.bus import NoAnswer
+from kit.errors import InputError
+from transport.lockstep import ClockOwner
+from transport.zenoh_bus import JOIN_KEY, PROTOCOL_VERSION, ZenohBus, ZenohEndpoints, open_session
 
 from .parts import DIALOGUE, ROBOT, DialoguePart, RobotPart, TreePart
 from .report import Report

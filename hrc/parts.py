@@ -7,7 +7,7 @@
 - :class:`DialoguePart`: the dialogue manager with its recogniser,
   speaker and listener.
 
-In one process they share an :class:`~architecture.bus.InProcessBus`; over
+In one process they share an :class:`~transport.bus.InProcessBus`; over
 Zenoh each has its own bus in its own process.  They run the same code
 either way, so the run is the same either way.
 """
@@ -19,11 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from architecture.bus import JOINED_TOPIC, LOST_TOPIC
-from architecture.dialogue_timeline import DialogueTimeline
-from architecture.errors import InputError
+from transport.bus import JOINED_TOPIC, LOST_TOPIC
+from transport.dialogue_timeline import DialogueTimeline
+from kit.errors import InputError
 from architecture.loader import build_tree, load_tree_spec
-from architecture.lockstep import ClockFollower, ClockOwner
+from transport.lockstep import ClockFollower, ClockOwner
 from architecture.messages import DIALOGUE_TOPIC, FAILURE_ISSUE, ROBOT_RETRY, IssuePublisher, resolution_topic
 from architecture.remote import BehaviorHost, RemoteBehavior, RobotLink
 from architecture.tree import TaskTree

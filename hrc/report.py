@@ -13,7 +13,7 @@ import shutil
 import time
 from pathlib import Path
 
-from architecture.errors import InputError
+from kit.errors import InputError
 
 
 class Report:

@@ -16,8 +16,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from architecture.bus import InProcessBus, NoAnswer
-from architecture.lockstep import ClockOwner
+from transport.bus import InProcessBus, NoAnswer
+from transport.lockstep import ClockOwner
 
 from .analysis import compare_with_expectations, sessions_from, summarise
 from .parts import DialoguePart, RobotPart, TreePart

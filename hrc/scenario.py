@@ -22,11 +22,11 @@ import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from architecture.errors import InputError
+from kit.errors import InputError
 from architecture.loader import load_tree_spec
 from architecture.messages import RESOLUTIONS
-from architecture.validation import Checker
-from architecture.yaml_lines import fields, line_of, load_yaml_with_lines
+from kit.validation import Checker
+from kit.yaml_lines import fields, line_of, load_yaml_with_lines
 from speech.audio_source import read_wav
 
 REPO = Path(__file__).resolve().parents[1]

@@ -8,7 +8,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from architecture.errors import InputError
+from kit.errors import InputError
 
 from .histogram import HsvHistogramModel
 

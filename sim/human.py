@@ -30,9 +30,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import pybullet as pb
 
-from architecture.errors import InputError
+from kit.errors import InputError
 from architecture.messages import DIALOGUE_TOPIC, RESOLUTIONS
-from architecture.validation import number_problem, unknown_field
+from kit.validation import number_problem, unknown_field
 
 from .world import TOOL_LINK, World
 

@@ -36,9 +36,9 @@ from typing import Callable
 
 import numpy as np
 
-from architecture.errors import InputError
-from architecture.validation import Checker
-from architecture.yaml_lines import read_yaml
+from kit.errors import InputError
+from kit.validation import Checker
+from kit.yaml_lines import read_yaml
 from architecture.messages import Issue
 from perception.held import GraspWatch, HeldCheck
 

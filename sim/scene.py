@@ -16,9 +16,9 @@ from pathlib import Path
 from typing import Callable
 
 
-from architecture.errors import InputError
-from architecture.validation import Checker
-from architecture.yaml_lines import read_yaml
+from kit.errors import InputError
+from kit.validation import Checker
+from kit.yaml_lines import read_yaml
 from perception.colours import HSV_BANDS
 
 DEFAULT_SCENE = Path(__file__).with_name("scenes") / "eket.yaml"

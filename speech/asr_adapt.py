@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from architecture.errors import InputError
+from kit.errors import InputError
 
 from .asr_params import mllr_numbers
 from .audio_source import write_wav

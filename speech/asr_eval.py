@@ -18,7 +18,7 @@ from collections import Counter
 from pathlib import Path
 from typing import Callable
 
-from architecture.errors import InputError
+from kit.errors import InputError
 
 from dialogue.answers import ANSWER_WORDS, NO, YES
 from .audio_source import AudioFileError, read_wav

@@ -16,7 +16,7 @@ from typing import Iterator
 
 import numpy as np
 
-from architecture.errors import InputError
+from kit.errors import InputError
 
 SAMPLE_RATE = 16000
 FRAME_SAMPLES = 480                   # 30 ms: what pocketsphinx.Endpointer wants

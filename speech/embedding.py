@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from architecture.errors import InputError
+from kit.errors import InputError
 
 SAMPLE_RATE = 16000
 EMBEDDING_SIZE = 96

@@ -38,7 +38,7 @@ from typing import Callable, ContextManager, TextIO
 
 import numpy as np
 
-from architecture.errors import InputError
+from kit.errors import InputError
 from dialogue.answers import SpeechFailed, Utterance
 
 #: espeak-ng's default, words per minute

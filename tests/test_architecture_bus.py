@@ -2,8 +2,8 @@
 
 import pytest
 
-from architecture.bus import InProcessBus
-from architecture.clock import SimClock
+from transport.bus import InProcessBus
+from transport.clock import SimClock
 
 
 def test_delivery_is_queued_ordered_and_recorded():

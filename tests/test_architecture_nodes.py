@@ -3,7 +3,7 @@
 import pytest
 
 from architecture.behavior import Status
-from architecture.bus import InProcessBus
+from transport.bus import InProcessBus
 from architecture.checker import check_run, events_from_messages
 from architecture.dryrun import FakeBehavior, FakeDialogue, watch_fakes
 from architecture.loader import NodeSpec

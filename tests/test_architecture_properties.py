@@ -16,7 +16,7 @@ from collections import Counter
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from architecture.bus import InProcessBus
+from transport.bus import InProcessBus
 from architecture.checker import check_run, events_from_messages
 from architecture.dryrun import FAULT_STEPS, MINOR_ISSUES, FakeBehavior, watch_fakes
 from architecture.loader import NodeSpec, TreeSpec, build_tree

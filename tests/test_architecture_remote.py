@@ -1,7 +1,7 @@
 """A tree whose behaviours run elsewhere: the same run as with the behaviours in hand."""
 
-from architecture.bus import InProcessBus
-from architecture.clock import SimClock
+from transport.bus import InProcessBus
+from transport.clock import SimClock
 from architecture.dryrun import FakeBehavior, FakeDialogue, watch_fakes
 from architecture.nodes import And, Leaf, Or, Then
 from architecture.remote import BehaviorHost, RemoteBehavior, RobotLink

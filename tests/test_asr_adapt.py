@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
-from architecture.errors import InputError
+from kit.errors import InputError
 from speech import asr_adapt
 from speech.asr import PLAIN, REJECTING, Calibration, YesNoRecognizer
 from speech.asr_adapt import Adapter, mixture_weights_from_sendump

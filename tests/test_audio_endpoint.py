@@ -72,7 +72,7 @@ def test_replay_of_a_22050_hz_espeak_wav_is_resampled_and_heard(tmp_path, recogn
 
 
 def test_a_bad_answer_file_is_reported_before_the_dialogue_starts(tmp_path):
-    from architecture.errors import InputError
+    from kit.errors import InputError
 
     (tmp_path / "stereo.wav").write_bytes(b"RIFF0000WAVEjunk")
     with pytest.raises(InputError, match="stereo.wav"):

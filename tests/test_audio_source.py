@@ -5,7 +5,7 @@ import wave
 import numpy as np
 import pytest
 
-from architecture.errors import InputError
+from kit.errors import InputError
 from speech.audio_source import (FRAME_BYTES, MicrophoneSource, frames_of, read_wav, resample, write_wav)
 
 

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from architecture.errors import InputError
-from architecture.yaml_lines import MAX_DEPTH, parse_yaml
+from kit.errors import InputError
+from kit.yaml_lines import MAX_DEPTH, parse_yaml
 from hrc.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -17,12 +17,16 @@ FORBIDDEN = {
     "perception": {"dialogue", "speech", "sim", "hrc", "pybullet", "pocketsphinx", "pyttsx3", "sounddevice",
                    "onnxruntime"},
     "sim": {"dialogue", "speech", "hrc", "pocketsphinx", "pyttsx3", "sounddevice", "onnxruntime"},
+    "transport": {"architecture", "dialogue", "speech", "perception", "sim", "hrc", "pybullet", "cv2", "pocketsphinx",
+                  "pyttsx3", "sounddevice", "onnxruntime"},
+    "kit": {"architecture", "transport", "dialogue", "speech", "perception", "sim", "hrc", "pybullet", "cv2",
+            "pocketsphinx", "pyttsx3", "sounddevice", "onnxruntime", "zenoh"},
 }
 #: what dialogue/ may use of the architecture: its message interface and basic types
-DIALOGUE_MAY_USE = {"architecture.messages", "architecture.bus", "architecture.clock", "architecture.errors",
-                    "architecture.yaml_lines", "architecture.validation"}
+DIALOGUE_MAY_USE = {"architecture.messages", "transport.bus", "transport.clock", "kit.errors",
+                    "kit.yaml_lines", "kit.validation"}
 #: what speech/ may use of the rest: the Speaker / Listener ports and the shared error type
-SPEECH_MAY_USE = {"dialogue.answers", "architecture.errors"}
+SPEECH_MAY_USE = {"dialogue.answers", "kit.errors"}
 
 
 def imports(path: Path) -> set[str]:
@@ -42,7 +46,8 @@ def test_no_forbidden_imports(package):
         for name in imports(path):
             if name.split(".")[0] in FORBIDDEN[package]:
                 offenders.append(f"{path.relative_to(ROOT)} imports {name}")
-            if package == "dialogue" and name.startswith("architecture") and name not in DIALOGUE_MAY_USE:
+            if package == "dialogue" and name.split(".")[0] in {"architecture", "transport"} \
+                    and name not in DIALOGUE_MAY_USE:
                 offenders.append(f"{path.relative_to(ROOT)} imports {name}")
             if package == "speech" and name.split(".")[0] in {"architecture", "dialogue"} and name not in SPEECH_MAY_USE:
                 offenders.append(f"{path.relative_to(ROOT)} imports {name}")

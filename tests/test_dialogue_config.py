@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from architecture.errors import InputError
+from kit.errors import InputError
 from architecture.messages import RESOLUTIONS
 from dialogue.config import DialogueConfigError, DialogueLibrary, PromptFields, load_config, parse_config
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from architecture.clock import SimClock
+from transport.clock import SimClock
 from dialogue.answers import NOT_UNDERSTOOD
 from speech.asr import YesNoRecognizer
 from dialogue.config import DialogueLibrary

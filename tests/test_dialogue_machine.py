@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from architecture.clock import SimClock
+from transport.clock import SimClock
 from dialogue.answers import ANSWER_WORDS, NO, NO_SPEECH, NOT_UNDERSTOOD, YES, Answer, Utterance
 from dialogue.config import DialogueLibrary, parse_config
 from dialogue.machine import DialogueSession, machine_transitions, run_dialogue

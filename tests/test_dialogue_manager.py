@@ -4,8 +4,8 @@ from pathlib import Path
 
 import pytest
 
-from architecture.bus import InProcessBus
-from architecture.clock import SimClock
+from transport.bus import InProcessBus
+from transport.clock import SimClock
 from architecture.messages import DIALOGUE_TOPIC, Issue
 from dialogue.answers import NO_SPEECH, Answer
 from speech.asr import YesNoRecognizer

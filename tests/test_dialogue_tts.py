@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from architecture.errors import InputError
+from kit.errors import InputError
 from speech.asr import YesNoRecognizer
 from speech.listener import ReplayListener
 from dialogue.answers import SpeechFailed

@@ -105,7 +105,7 @@ def test_nobody_answering_ends_in_no_speech_within_the_wait(null_sink, microphon
 
 
 def test_a_missing_device_is_one_line_naming_it():
-    from architecture.errors import InputError
+    from kit.errors import InputError
 
     with pytest.raises(InputError, match="no-such-device") as err:
         MicrophoneListener(device="no-such-device").open()

@@ -207,7 +207,7 @@ def test_a_fault_fires_once_per_activation():
 def test_a_robot_retry_leaves_the_robot_idle_and_the_world_consistent_then_starts_afresh():
     """The tree's robot_retry on the real PR2: at the reset the behaviour is idle (not still running
     or paused), nothing is held, the part lies loose; the next attempt starts from the first step."""
-    from architecture.bus import InProcessBus
+    from transport.bus import InProcessBus
     from architecture.dryrun import FakeDialogue
     from architecture.messages import IssuePublisher
     from architecture.nodes import Leaf, Then

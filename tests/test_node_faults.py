@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from architecture.zenoh_bus import JOIN_KEY, ZenohEndpoints, open_session
+from transport.zenoh_bus import JOIN_KEY, ZenohEndpoints, open_session
 from hrc.distributed import SECRET_ENV, free_port
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from architecture.bus import Message
+from transport.bus import Message
 from hrc.cli import main
 from hrc.recording.recorder import NodeStatus, RunRecorder
 

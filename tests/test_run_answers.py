@@ -2,7 +2,7 @@
 
 import pytest
 
-from architecture.errors import InputError
+from kit.errors import InputError
 from hrc.answers import synthesise
 from hrc.scenario import SpokenAnswer
 from speech.tts import wav_duration

@@ -165,7 +165,7 @@ def test_bad_human_rules(tmp_path, capsys, rule, expected):
 
 @pytest.mark.parametrize("recogniser", ["pocketsphinx", None])
 def test_the_run_s_dialogue_hears_with_the_chosen_recogniser(tmp_path, recogniser):
-    from architecture.bus import InProcessBus
+    from transport.bus import InProcessBus
     from hrc.parts import DialoguePart
     from hrc.report import Report
     from speech.asr import DEFAULT_RECOGNISER

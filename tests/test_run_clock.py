@@ -5,8 +5,8 @@ import time
 
 import pytest
 
-from architecture.bus import InProcessBus
-from architecture.lockstep import CLOCK_TOPIC, ClockFollower, ClockOwner
+from transport.bus import InProcessBus
+from transport.lockstep import CLOCK_TOPIC, ClockFollower, ClockOwner
 from hrc.commands.run import resolve_scenario
 from hrc.parts import ROBOT, RobotPart, TreePart
 from hrc.report import Report

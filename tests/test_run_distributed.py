@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from architecture.zenoh_bus import JOIN_KEY, PREFIX, ZenohEndpoints, open_session
+from transport.zenoh_bus import JOIN_KEY, PREFIX, ZenohEndpoints, open_session
 from hrc.commands.run import resolve_scenario
 from hrc.distributed import free_port
 from hrc.run import RunOptions, run_scenario

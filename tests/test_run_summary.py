@@ -1,6 +1,6 @@
 """The summary's independent checks, on made-up message lists and worlds."""
 
-from architecture.bus import Message
+from transport.bus import Message
 from architecture.loader import NodeSpec
 from hrc.report import Report
 from hrc.analysis import compare_with_expectations, faults_from, world_violations

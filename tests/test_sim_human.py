@@ -6,8 +6,8 @@ import numpy as np
 import pybullet as pb
 import pytest
 
-from architecture.bus import InProcessBus
-from architecture.errors import InputError
+from transport.bus import InProcessBus
+from kit.errors import InputError
 from architecture.messages import DIALOGUE_TOPIC, resolution_payload, resolution_topic
 from sim.human import AWAY_X, HumanScript, ScriptError, SimulatedHuman
 from sim.pick_and_place import PickAndPlace

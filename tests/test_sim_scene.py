@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import yaml
 
-from architecture.errors import InputError
+from kit.errors import InputError
 from sim.scene import COLOR_BANDS, DEFAULT_SCENE, KNOWN_PARTS, SceneError, load_scene
 
 NEUTRAL_TOOL = np.array((0.35, -0.65, 0.80))

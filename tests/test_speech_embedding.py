@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from architecture.errors import InputError
+from kit.errors import InputError
 from speech import embedding
 from speech.asr_params import Calibration
 from speech.audio_source import read_wav

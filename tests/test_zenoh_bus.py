@@ -4,10 +4,10 @@ import json
 
 import pytest
 
-from architecture.bus import NoAnswer
-from architecture.clock import SimClock
-from architecture.errors import InputError
-from architecture.zenoh_bus import PREFIX, ZenohBus, ZenohEndpoints, open_session
+from transport.bus import NoAnswer
+from transport.clock import SimClock
+from kit.errors import InputError
+from transport.zenoh_bus import PREFIX, ZenohBus, ZenohEndpoints, open_session
 from hrc.distributed import free_port
 
 KEY = b"test-key"

@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from architecture.errors import InputError
+from kit.errors import InputError
 
 
 def register(subparsers) -> None:

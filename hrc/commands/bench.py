@@ -8,7 +8,7 @@ import inspect
 import json
 import pkgutil
 
-from architecture.errors import InputError
+from kit.errors import InputError
 
 
 def available() -> list[str]:

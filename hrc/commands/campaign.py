@@ -7,7 +7,7 @@ import sys
 import time
 from pathlib import Path
 
-from architecture.errors import InputError
+from kit.errors import InputError
 
 
 def register(commands) -> None:

@@ -8,7 +8,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from architecture.errors import InputError
+from kit.errors import InputError
 from hrc.commands import options
 
 from .asr import add_recogniser_option, build_recognizer
@@ -90,7 +90,7 @@ def check_command(args) -> int:
 def draw_command(args) -> int:
     from dialogue.draw import draw_dialogue
 
-    from architecture.outputs import new_file
+    from kit.outputs import new_file
 
     out = draw_dialogue(_config(args.issue, args.dialogues), new_file(args.out, (".png", ".svg")))
     print(f"wrote {out}")
@@ -125,14 +125,14 @@ def _listener(args, recognizer):
 
 
 def run_command(args) -> int:
-    from architecture.clock import SimClock
+    from transport.clock import SimClock
     from dialogue.answers import SpeechFailed
     from dialogue.machine import run_dialogue
     from speech.tts import TtsSpeaker
 
     config = _config(args.issue, args.dialogues)
     if args.record:
-        from architecture.outputs import usable_folder
+        from kit.outputs import usable_folder
 
         usable_folder(args.record, "--record")
     prompts_out = sys.stderr if args.json else sys.stdout

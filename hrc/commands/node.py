@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from architecture.zenoh_bus import ZenohEndpoints
+from transport.zenoh_bus import ZenohEndpoints
 from hrc.commands.asr import add_recogniser_option
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from architecture.outputs import new_file
+from kit.outputs import new_file
 from perception.blobs import BlobDetector
 from perception.draw import annotate
 from perception.imageio import DEFAULT_MODEL, ImageFileError, read_model, read_rgb, save_model, write_rgb

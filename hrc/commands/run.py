@@ -6,7 +6,7 @@ import json
 import os
 import sys
 
-from architecture.errors import InputError
+from kit.errors import InputError
 from hrc.commands import options
 from hrc.commands.asr import add_recogniser_option
 from hrc.commands.view import add_viewer_ports

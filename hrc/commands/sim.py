@@ -8,8 +8,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from architecture.errors import InputError
-from architecture.validation import number_problem
+from kit.errors import InputError
+from kit.validation import number_problem
 from perception.draw import annotate
 from perception.imageio import write_rgb
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from architecture.errors import InputError
+from kit.errors import InputError
 from hrc.commands import options
 
 from .asr import add_recogniser_option, build_recognizer

@@ -7,7 +7,7 @@ import json
 from architecture.display import ascii_tree, draw_tree
 from architecture.dryrun import dry_run, parse_faults, parse_potentials
 from architecture.loader import load_tree_spec
-from architecture.outputs import new_file
+from kit.outputs import new_file
 
 
 def register(commands) -> None:

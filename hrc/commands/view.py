@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import subprocess
 
-from architecture.errors import InputError
+from kit.errors import InputError
 
 
 def register(commands) -> None:

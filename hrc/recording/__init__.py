@@ -17,7 +17,7 @@ import shutil
 import sys
 from pathlib import Path
 
-from architecture.errors import InputError
+from kit.errors import InputError
 
 RECORDING_FILE = "run.rrd"
 

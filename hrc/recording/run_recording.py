@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from architecture.errors import InputError
+from kit.errors import InputError
 
 #: simulated frames per second a camera may be recorded at
 MAX_CAMERA_HZ = 30.0

@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 from urllib.parse import quote
 
-from architecture.errors import InputError
+from kit.errors import InputError
 
 from . import RECORDING_FILE, rerun_program
 

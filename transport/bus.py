@@ -1,7 +1,7 @@
 """A small publish/subscribe bus that records every message.
 
 ``Bus`` is the interface; :class:`InProcessBus` is the embedded transport
-and :class:`architecture.zenoh_bus.ZenohBus` the networked one: nodes see
+and :class:`transport.zenoh_bus.ZenohBus` the networked one: nodes see
 only these four methods and the ``messages`` record.
 
 Delivery is queued, not immediate: ``publish`` appends, ``spin`` delivers

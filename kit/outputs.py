@@ -18,7 +18,7 @@ import tempfile
 from pathlib import Path
 from typing import Callable
 
-from .errors import InputError
+from kit.errors import InputError
 
 
 def _writable(folder: Path) -> str | None:

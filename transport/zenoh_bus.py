@@ -1,4 +1,4 @@
-"""The bus over Zenoh: the same :class:`~architecture.bus.Bus` between processes.
+"""The bus over Zenoh: the same :class:`~transport.bus.Bus` between processes.
 
 Topics map to key expressions under the run's prefix (``pink_bar/issue``
 is ``hrc/<run_id>/pink_bar/issue``), payloads are JSON envelopes that carry
@@ -14,15 +14,15 @@ its handlers pick their topics).  Zenoh delivers on its own threads; every
 sample goes through one queue and
 ``spin`` hands them to the handlers on the owning thread, in arrival order,
 interleaved with this node's own publications as they were made, just as
-:class:`~architecture.bus.InProcessBus` does.  The run's determinism comes
-from lock-step time (:mod:`architecture.lockstep`), never from callback
+:class:`~transport.bus.InProcessBus` does.  The run's determinism comes
+from lock-step time (:mod:`transport.lockstep`), never from callback
 order.
 
 Peers: every node declares a liveliness token ``hrc/<run_id>/alive/<role>``;
 a token that goes (the process died, its link broke) becomes a local
 ``peer/lost`` message, one that comes a ``peer/joined`` message, and a
 ``spin_until`` waiting on a lost peer stops at once with
-:class:`~architecture.bus.NoAnswer` instead of waiting out its timeout.
+:class:`~transport.bus.NoAnswer` instead of waiting out its timeout.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 
 from .bus import JOINED_TOPIC, LOST_TOPIC, REFUSED_TOPIC, Message, NoAnswer, describe
 from .clock import SimClock
-from .errors import InputError
+from kit.errors import InputError
 
 PROTOCOL_VERSION = 1
 PREFIX = "hrc"

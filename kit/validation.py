@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from typing import Iterable
 
-from .errors import InputError
+from kit.errors import InputError
 
 
 def unknown_field(mapping: dict, allowed: Iterable[str], ignore: Iterable[str] = ()) -> str | None:

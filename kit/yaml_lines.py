@@ -22,7 +22,7 @@ from pathlib import Path
 
 import yaml
 
-from .errors import InputError
+from kit.errors import InputError
 
 LINE_KEY = "__line__"
 MAX_DEPTH = 64
