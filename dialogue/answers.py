@@ -1,24 +1,56 @@
-"""What one spoken answer came to, and the two speech ports a dialogue uses.
+"""What one spoken answer came to, what a question understands, and the two speech ports a dialogue uses.
 
-The dialogue machines see only :class:`Answer` values, so the same machine
-runs on a live microphone, on replayed WAV files or on a text fake.
+An answer is an *intent*: a name such as ``yes``, ``no``, ``repeat`` or a
+dialogue's own ``pink``, which many phrases can say ("sure", "go ahead").
+A :class:`Context` is what the current question understands: each intent's
+phrases.  The dialogue machines see only :class:`Answer` values, so the
+same machine runs on a live microphone, on replayed WAV files or on a text
+fake; a listener is told the context and may use it to restrict what it
+hears (speech outside the context is ``not_understood``).
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
-from typing import Protocol
+from pathlib import Path
+from types import MappingProxyType
+from typing import Mapping, Protocol
+
+from kit.errors import InputError
+from kit.yaml_lines import read_yaml
 
 YES = "yes"
 NO = "no"
+#: understood by every question: say the question again (not counted as a try)
+REPEAT = "repeat"
+#: understood by every question: wait a bounded time, then ask again
+WAIT = "wait"
 NOT_UNDERSTOOD = "not_understood"
 NO_SPEECH = "no_speech"
+#: what the machine generates for every question; a config never writes these
+COMMON_INTENTS = (REPEAT, WAIT)
+#: answers that are no intent: the retry policy handles them
+NON_ANSWERS = (NOT_UNDERSTOOD, NO_SPEECH)
+#: kept for callers of the yes/no era
 ANSWER_WORDS = (YES, NO, NOT_UNDERSTOOD, NO_SPEECH)
+
+INTENT_NAME = re.compile(r"^[a-z][a-z0-9_]*$")
+SHIPPED_INTENTS_FILE = Path(__file__).with_name("intents.yaml")
+
+
+def is_intent_name(name: object) -> bool:
+    return isinstance(name, str) and bool(INTENT_NAME.match(name))
+
+
+def normal_phrase(text: str) -> str:
+    """A phrase as compared and spoken: lower case, single spaces."""
+    return " ".join(str(text).lower().split())
 
 
 @dataclass
 class Answer:
-    word: str                     # one of ANSWER_WORDS
+    intent: str                   # an intent name, or not_understood / no_speech
     confidence: float = 0.0       # 0..1
     heard: str = ""               # the decoder's raw hypothesis, if any
     latency_ms: float = 0.0       # wall ms from end of speech to decision
@@ -27,8 +59,78 @@ class Answer:
     timings: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if self.word not in ANSWER_WORDS:
-            raise ValueError(f"answer word {self.word!r} is not one of {ANSWER_WORDS}")
+        if not is_intent_name(self.intent):
+            raise ValueError(f"answer intent {self.intent!r} is not an intent name (lower-case letters, digits, _)")
+
+    @property
+    def word(self) -> str:
+        """The yes/no era's name for :attr:`intent`; read-only, to be removed."""
+        return self.intent
+
+
+@dataclass(frozen=True)
+class Context:
+    """The intents one question understands: intent name -> its phrases.
+
+    Always includes ``repeat`` and ``wait``; build one with :func:`context`
+    to have them added from the shipped intents.
+    """
+
+    name: str
+    intents: Mapping[str, tuple[str, ...]]
+
+    def __post_init__(self) -> None:
+        frozen = {}
+        for intent, phrases in self.intents.items():
+            if not is_intent_name(intent) or intent in NON_ANSWERS:
+                raise ValueError(f"context {self.name!r}: {intent!r} is not an intent name")
+            frozen[intent] = tuple(normal_phrase(p) for p in phrases)
+            if not frozen[intent]:
+                raise ValueError(f"context {self.name!r}: intent {intent!r} has no phrases")
+        missing = [intent for intent in COMMON_INTENTS if intent not in frozen]
+        if missing:
+            raise ValueError(f"context {self.name!r}: lacks {', '.join(missing)}; every question understands them")
+        object.__setattr__(self, "intents", MappingProxyType(frozen))
+
+    def __hash__(self) -> int:
+        return hash((self.name, tuple(sorted(self.intents.items()))))
+
+    @property
+    def answers(self) -> tuple[str, ...]:
+        """The intents that move the dialogue on: all but repeat and wait."""
+        return tuple(i for i in self.intents if i not in COMMON_INTENTS)
+
+    def intent_of(self, phrase: str) -> str | None:
+        """The intent a phrase says in this context, if it is one of its phrases."""
+        wanted = normal_phrase(phrase)
+        return next((intent for intent, phrases in self.intents.items() if wanted in phrases), None)
+
+
+def read_intents(path: str | Path) -> dict[str, tuple[str, ...]]:
+    """An intents file (``intents: {name: [phrase, ...]}``) as intent -> phrases; shape checks only."""
+    data = read_yaml(path, "intents file", InputError, yes_no_words=True)
+    raw = data.get("intents") if isinstance(data, dict) else None
+    if not isinstance(raw, dict) or not raw:
+        raise InputError(f"{path}: needs 'intents:' mapping each intent name to a list of phrases")
+    intents = {}
+    for name, phrases in raw.items():
+        if not is_intent_name(name) or not isinstance(phrases, list) or not all(isinstance(p, str) for p in phrases):
+            raise InputError(f"{path}: intent {name!r} needs a lower-case name and a list of phrases")
+        intents[name] = tuple(normal_phrase(p) for p in phrases)
+    return intents
+
+
+#: the shipped intents (yes, no, repeat, wait), read once
+SHIPPED_INTENTS: Mapping[str, tuple[str, ...]] = MappingProxyType(read_intents(SHIPPED_INTENTS_FILE))
+
+
+def context(name: str, intents: Mapping[str, tuple[str, ...]]) -> Context:
+    """A context of ``intents`` plus the shipped repeat and wait."""
+    return Context(name, {**intents, **{i: SHIPPED_INTENTS[i] for i in COMMON_INTENTS if i not in intents}})
+
+
+#: what a question understands when nobody says otherwise: yes, no, repeat, wait
+YES_NO = context("yes_no", {YES: SHIPPED_INTENTS[YES], NO: SHIPPED_INTENTS[NO]})
 
 
 @dataclass
@@ -53,4 +155,6 @@ class Speaker(Protocol):
 
 
 class Listener(Protocol):
-    def listen(self) -> Answer: ...
+    def listen(self, context: Context | None = None) -> Answer:
+        """One answer, restricted to ``context`` (None: :data:`YES_NO`)."""
+        ...

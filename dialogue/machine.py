@@ -21,7 +21,7 @@ from typing import Callable
 from transitions import Machine
 
 from transport.clock import SimClock
-from dialogue.answers import Answer, Listener, Speaker
+from dialogue.answers import YES_NO, Answer, Context, Listener, Speaker
 from dialogue.config import NEXT, RETRY_TRIGGERS, DialogueConfig, PromptFields
 
 BEGIN = "begin"
@@ -149,12 +149,12 @@ class DialogueSession:
             self.warnings.append(f"gave up after {self.config.max_turns} answers (max_turns)")
             self.trigger(GIVE_UP)
             return
-        answer = self.listener.listen()
+        answer = self.listener.listen(self.context())
         self._advance(answer.audio_s)
         self._record(answer)
-        if answer.word in RETRY_TRIGGERS:
+        if answer.intent in RETRY_TRIGGERS:
             self.failures[self.state] = self.failures.get(self.state, 0) + 1
-        self.trigger(answer.word)
+        self.trigger(answer.intent)
 
     def proceed(self, event=None) -> None:
         self.trigger(NEXT)
@@ -164,6 +164,10 @@ class DialogueSession:
 
     def tries_left(self, event=None) -> bool:
         return self.failures.get(self.state, 0) < self.config.retry.max_tries
+
+    def context(self) -> Context:
+        """What the current question understands."""
+        return YES_NO
 
     # -- running -------------------------------------------------------------
 
@@ -192,7 +196,7 @@ class DialogueSession:
     def _record(self, answer: Answer | None) -> None:
         turn = Turn(
             robot=" ".join(self._spoken),
-            heard=answer.word if answer else None,
+            heard=answer.intent if answer else None,
             confidence=answer.confidence if answer else 0.0,
             latency_ms=answer.latency_ms if answer else 0.0,
             text=answer.heard if answer else "",

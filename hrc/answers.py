@@ -12,7 +12,7 @@ from pathlib import Path
 
 from kit.errors import InputError
 from architecture.messages import Issue
-from dialogue.answers import NO_SPEECH, Answer
+from dialogue.answers import NO_SPEECH, Answer, Context
 from speech.listener import ReplayListener
 from speech.tts import PromptFailed, render_wav
 
@@ -61,5 +61,5 @@ class ScriptedAnswers:
 class NoAnswerScripted:
     """The human of a scenario that gives no answers for this fault: silence."""
 
-    def listen(self) -> Answer:
-        return Answer(word=NO_SPEECH, confidence=1.0, timings={"rejected_by": "no_answer_scripted"})
+    def listen(self, context: Context | None = None) -> Answer:
+        return Answer(intent=NO_SPEECH, confidence=1.0, timings={"rejected_by": "no_answer_scripted"})

@@ -217,4 +217,4 @@ class YesNoRecognizer:
         timings["recognise_ms"] = round(1000 * (time.perf_counter() - t0), 2)
         if gate:
             timings["rejected_by"] = gate
-        return Answer(word=word, confidence=float(confidence), heard=heard or "", audio_s=audio_s, timings=timings)
+        return Answer(intent=word, confidence=float(confidence), heard=heard or "", audio_s=audio_s, timings=timings)

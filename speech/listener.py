@@ -13,7 +13,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterable, Iterator
 
-from dialogue.answers import NO_SPEECH, Answer
+from dialogue.answers import NO_SPEECH, Answer, Context
 from .asr import YesNoRecognizer
 from .audio_source import MicrophoneSource, WavSource, dithered, read_wav, write_wav
 from .endpoint import Endpointing
@@ -30,11 +30,12 @@ class FrameListener:
         self._owns_recognizer = recognizer is None
         self._heard = 0
 
-    def hear(self, frames: Iterable[bytes]) -> Answer:
+    def hear(self, frames: Iterable[bytes], context: Context | None = None) -> Answer:
+        """One answer out of ``frames``; ``context`` is what the question understands (None: yes/no)."""
         self.recognizer.warm_up()              # decoder start-up is not answer latency
         segment, consumed = self.endpointing.capture(dithered(frames))
         if segment is None:
-            return Answer(word=NO_SPEECH, confidence=1.0, audio_s=consumed,
+            return Answer(intent=NO_SPEECH, confidence=1.0, audio_s=consumed,
                           timings={"rejected_by": "no_speech_in_time", "waited_s": round(consumed, 3)})
         answer = self.recognizer.decode(segment.pcm)
         answer.latency_ms = 1000 * (time.perf_counter() - segment.end_wall)
@@ -88,12 +89,12 @@ class ReplayListener(FrameListener):
     def remaining(self) -> int:
         return len(self.wav_paths) - self._next
 
-    def listen(self) -> Answer:
+    def listen(self, context: Context | None = None) -> Answer:
         if self._next >= len(self.wav_paths):
-            return Answer(word=NO_SPEECH, confidence=1.0, timings={"rejected_by": "no_more_answers"})
+            return Answer(intent=NO_SPEECH, confidence=1.0, timings={"rejected_by": "no_more_answers"})
         path = self.wav_paths[self._next]
         self._next += 1
-        answer = self.hear(WavSource(path).frames())
+        answer = self.hear(WavSource(path).frames(), context)
         answer.wav_path = str(path)
         return answer
 
@@ -113,8 +114,8 @@ class MicrophoneListener(FrameListener):
         self.recognizer.warm_up()
         return self
 
-    def listen(self) -> Answer:
-        return self.hear(self.source.frames())
+    def listen(self, context: Context | None = None) -> Answer:
+        return self.hear(self.source.frames(), context)
 
     def muted(self):
         return self.source.muted()

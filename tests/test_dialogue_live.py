@@ -27,10 +27,10 @@ class AnswersPlayedIntoTheRoom:
         self.microphone = microphone
         self.wavs = list(wavs)
 
-    def listen(self):
+    def listen(self, context=None):
         player = subprocess.Popen(["paplay", str(FIXTURES / self.wavs.pop(0))]) if self.wavs else None
         try:
-            return self.microphone.listen()
+            return self.microphone.listen(context)
         finally:
             if player:
                 player.wait(timeout=10)

@@ -36,7 +36,7 @@ class FakeAnswers:
         self.words = list(words)
         self.asked = 0
 
-    def listen(self):
+    def listen(self, context=None):
         self.asked += 1
         word = self.words.pop(0) if self.words else NO_SPEECH
         return Answer(word, confidence=0.9, heard=word, latency_ms=12.0, audio_s=0.5)

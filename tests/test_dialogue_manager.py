@@ -29,12 +29,12 @@ SCENARIO = [
 
 
 class FakeSilence:
-    def listen(self):
+    def listen(self, context=None):
         return Answer(NO_SPEECH, 1.0, audio_s=6.0)
 
 
 class FakeBrokenMicrophone:
-    def listen(self):
+    def listen(self, context=None):
         raise OSError("input device vanished")
 
 

@@ -32,7 +32,7 @@ class HumanSpeakingIntoTheRoom:
         self.issue = issue  # the dialogue manager says which fault it is asking about
         return self
 
-    def listen(self):
+    def listen(self, context=None):
         queue = self.answers.get((self.issue.object, self.issue.issue), [])
         player = None
         if queue:
@@ -40,7 +40,7 @@ class HumanSpeakingIntoTheRoom:
             self.played.append(wav.name)
             player = subprocess.Popen(["paplay", "--device=robot_ear", str(wav)])
         try:
-            return self.microphone.listen()
+            return self.microphone.listen(context)
         finally:
             if player:
                 player.wait(timeout=10)

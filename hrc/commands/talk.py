@@ -61,9 +61,9 @@ def _ask(args) -> int:
         speaker.say(args.question)
         answer = listener.listen()
     if args.json:
-        print(json.dumps({"question": args.question, "heard": answer.word, "decoded": answer.heard,
+        print(json.dumps({"question": args.question, "heard": answer.intent, "decoded": answer.heard,
                           "confidence": round(answer.confidence, 3), "latency_ms": round(answer.latency_ms, 1)}))
     else:
-        print(f"heard: {answer.word} (confidence {answer.confidence:.2f}, decoder said {answer.heard!r}, "
+        print(f"heard: {answer.intent} (confidence {answer.confidence:.2f}, decoder said {answer.heard!r}, "
               f"{answer.latency_ms:.0f} ms after the end of speech)")
     return 0
