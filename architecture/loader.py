@@ -18,17 +18,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterable
+from typing import Annotated, Callable, Iterable, Literal, Union
+
+from pydantic import Field, ValidationInfo, field_validator, model_validator
+from pydantic_core import PydanticCustomError
 
 from kit.errors import InputError
+from kit.schema import Name, Schema, Text, load
 from .nodes import And, Leaf, Node, Or, Then
-from kit.validation import unknown_field
-from kit.yaml_lines import fields, line_of, load_yaml_with_lines
 
 GOAL_TYPES = {"THEN": Then, "AND": And, "OR": Or}
 LEAF_TYPE = "leaf"
-NODE_FIELDS = {"type", "name", "children", "behavior", "object"}
-TOP_FIELDS = {"name", "description", "root"}
 
 BehaviorFactory = Callable[[str], object]
 
@@ -36,6 +36,74 @@ BehaviorFactory = Callable[[str], object]
 class TreeError(InputError):
     """A tree file that cannot be used; the message says where and why."""
 
+
+# -- the schema -------------------------------------------------------------------
+
+class _Named(Schema):
+    name: Name = Field(description="the node's name, unique in the tree; also part of its topics on the bus")
+
+    @field_validator("name")
+    @classmethod
+    def _unique(cls, name: str, info: ValidationInfo) -> str:
+        seen = (info.context or {}).get("names")
+        if seen is not None:
+            if name in seen:
+                raise ValueError(f"{name!r} is used twice; names must be unique in a tree")
+            seen.add(name)
+        return name
+
+
+class LeafFile(_Named):
+    """A behaviour node: the robot does ``behavior`` with ``object``."""
+
+    type: Literal["leaf"] = Field(description="`leaf`")
+    behavior: str = Field(description="the behaviour the world supplies for this leaf (`PickAndPlace`)")
+    object: Name = Field(description="the part of the scene the behaviour acts on")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_children(cls, data):
+        if isinstance(data, dict) and "children" in data:
+            raise PydanticCustomError("leaf_children", "a leaf has no children; make it a THEN, AND or OR node instead")
+        return data
+
+    @field_validator("behavior")
+    @classmethod
+    def _known_behaviour(cls, behavior: str, info: ValidationInfo) -> str:
+        known = (info.context or {}).get("behaviors")
+        if known is not None and behavior not in known:
+            raise ValueError(f"unknown behaviour {behavior!r}; known: {', '.join(sorted(known))}")
+        return behavior
+
+    @field_validator("object")
+    @classmethod
+    def _in_scene(cls, obj: str, info: ValidationInfo) -> str:
+        objects = (info.context or {}).get("objects")
+        if objects is not None and obj not in objects:
+            raise ValueError(f"{obj!r} is not a part of the scene; use one of {', '.join(sorted(objects))}")
+        return obj
+
+
+class GoalFile(_Named):
+    """A goal node: THEN runs its children in order, AND all of them in any order, OR exactly one."""
+
+    type: Literal["THEN", "AND", "OR"] = Field(description="`THEN`, `AND` or `OR`")
+    children: list["NodeFile"] = Field(min_length=1, max_length=10_000, description="the child nodes (at least one)")
+
+
+NodeFile = Annotated[Union[LeafFile, GoalFile], Field(discriminator="type")]
+GoalFile.model_rebuild()
+
+
+class TreeFile(Schema):
+    """A task tree (`data/trees/eket.yaml`): THEN / AND / OR goal nodes over behaviour leaves."""
+
+    name: Text | None = Field(None, description="the tree's name (default: the file's name)")
+    description: Text = Field("", description="what the task is, for people")
+    root: NodeFile = Field(description="the top node")
+
+
+# -- what the rest of the code uses ----------------------------------------------------
 
 @dataclass
 class NodeSpec:
@@ -65,81 +133,17 @@ class TreeSpec:
 
 
 def load_tree_spec(path: str | Path, behaviors: Iterable[str] = ("PickAndPlace",), objects: Iterable[str] | None = None) -> TreeSpec:
+    """A tree file checked against :class:`TreeFile` (and, given them, the scene's ``objects``)."""
     path = Path(path)
-    data = load_yaml_with_lines(path, "tree file")
-    return parse_tree_spec(data, path, set(behaviors), None if objects is None else set(objects))
+    context = {"behaviors": set(behaviors), "objects": None if objects is None else set(objects), "names": set()}
+    tree = load(TreeFile, path, "tree file", TreeError, context)
+    return TreeSpec(name=tree.name or path.stem, root=_spec(tree.root), path=path)
 
 
-def parse_tree_spec(data: object, path: Path, behaviors: set[str], objects: set[str] | None = None) -> TreeSpec:
-    if not isinstance(data, dict) or "root" not in data:
-        raise TreeError(f"{path}: a tree file is a mapping with a 'root' node (and an optional 'name'); see data/trees/eket.yaml")
-    unknown = unknown_field(fields(data), TOP_FIELDS)
-    if unknown is not None:
-        raise TreeError(f"{path}: unknown top-level field {unknown!r}; allowed: {', '.join(sorted(TOP_FIELDS))}")
-    parser = _SpecParser(path, behaviors, objects)
-    root = parser.node(data["root"], where="root")
-    return TreeSpec(name=str(data.get("name", path.stem)), root=root, path=path)
-
-
-class _SpecParser:
-    def __init__(self, path: Path, behaviors: set[str], objects: set[str] | None) -> None:
-        self.path = path
-        self.behaviors = behaviors
-        self.objects = objects
-        self.seen: dict[str, int | None] = {}
-
-    def fail(self, line: int | None, node: str, message: str) -> TreeError:
-        where = f"{self.path}:{line}" if line else str(self.path)
-        return TreeError(f"{where}: node {node!r}: {message}")
-
-    def node(self, data: object, where: str) -> NodeSpec:
-        if not isinstance(data, dict):
-            raise TreeError(f"{self.path}: {where}: a node is a mapping with 'type' and 'name', got {type(data).__name__}")
-        line = line_of(data)
-        values = fields(data)
-        name = values.get("name")
-        if name is None or name == "":
-            raise self.fail(line, where, "missing 'name'; give every node a unique name")
-        if not isinstance(name, str):
-            raise self.fail(line, where, f"'name' must be a string, not {name!r}")
-        unknown = unknown_field(values, NODE_FIELDS)
-        if unknown is not None:
-            raise self.fail(line, name, f"unknown field {unknown!r}; allowed: {', '.join(sorted(NODE_FIELDS))}")
-        if name in self.seen:
-            raise self.fail(line, name, f"duplicate name (first used on line {self.seen[name]}); names must be unique")
-        self.seen[name] = line
-        kind = values.get("type")
-        if not isinstance(kind, str):
-            raise self.fail(line, name, f"'type' must be one of THEN, AND, OR, leaf, not {kind!r}")
-        if kind in GOAL_TYPES:
-            return self.goal(values, name, line)
-        if kind == LEAF_TYPE:
-            return self.leaf(values, name, line)
-        raise self.fail(line, name, f"unknown node type {kind!r}; use one of THEN, AND, OR, leaf")
-
-    def goal(self, values: dict, name: str, line: int | None) -> NodeSpec:
-        children = values.get("children")
-        if not isinstance(children, list) or not children:
-            raise self.fail(line, name, f"{values['type']} node without children; give it a non-empty 'children' list")
-        for extra in ("behavior", "object"):
-            if extra in values:
-                raise self.fail(line, name, f"a {values['type']} goal node takes no {extra!r}; only leaves have one")
-        spec = NodeSpec(values["type"], name, line)
-        spec.children = [self.node(child, where=f"{name}.children[{i}]") for i, child in enumerate(children)]
-        return spec
-
-    def leaf(self, values: dict, name: str, line: int | None) -> NodeSpec:
-        if values.get("children"):
-            raise self.fail(line, name, "a leaf has no children; make it a THEN, AND or OR node instead")
-        behavior = values.get("behavior")
-        if not isinstance(behavior, str) or behavior not in self.behaviors:
-            raise self.fail(line, name, f"unknown behaviour {behavior!r}; known: {', '.join(sorted(self.behaviors))}")
-        obj = values.get("object")
-        if not isinstance(obj, str) or not obj:
-            raise self.fail(line, name, "missing 'object'; name the part this leaf acts on")
-        if self.objects is not None and obj not in self.objects:
-            raise self.fail(line, name, f"object {obj!r} is not in the scene; known: {', '.join(sorted(self.objects))}")
-        return NodeSpec(LEAF_TYPE, name, line, behavior=behavior, object=obj)
+def _spec(node: LeafFile | GoalFile) -> NodeSpec:
+    if isinstance(node, LeafFile):
+        return NodeSpec(LEAF_TYPE, node.name, behavior=node.behavior, object=node.object)
+    return NodeSpec(node.type, node.name, children=[_spec(child) for child in node.children])
 
 
 def build_tree(spec: TreeSpec | NodeSpec, factories: dict[str, BehaviorFactory] | None = None,

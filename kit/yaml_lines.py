@@ -101,14 +101,57 @@ def parse_yaml(text: str, source: str, error: type[InputError] = InputError, lin
     try:
         return yaml.load(text, Loader=loader)
     except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None) or getattr(err, "context_mark", None)
-        where = f":{mark.line + 1}" if mark else ""
-        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
-        if isinstance(err, (yaml.constructor.ConstructorError, yaml.composer.ComposerError)):
-            raise error(f"{source}{where}: {problem}") from None
-        raise error(f"{source}{where}: YAML syntax error: {problem}; fix the YAML") from None
+        raise _yaml_error(err, source, error) from None
     except RecursionError:  # a bound above should make this unreachable; never a traceback all the same
         raise error(f"{source}: nested too deeply; flatten the YAML") from None
+
+
+def parse_located(text: str, source: str, error: type[InputError] = InputError,
+                  yes_no_words: bool = False) -> tuple[object, dict[tuple, int]]:
+    """``text`` as YAML (through the same checks as :func:`parse_yaml`) and the line of every value.
+
+    The second result maps a path of keys and list indices, e.g.
+    ``("parts", "green_leg", "size", 1)``, to the line its key or item
+    starts on (the whole document is ``()``), so a schema's error can name
+    the line of the field it is about.
+    """
+    if len(text) > MAX_BYTES:
+        raise error(f"{source}: {len(text)} characters; a file here is at most {MAX_BYTES} (is it the right file?)")
+    loader = (_WordLoader if yes_no_words else _SafeLoader)(text)
+    try:
+        node = loader.get_single_node()
+        data = None if node is None else loader.construct_document(node)
+        lines: dict[tuple, int] = {}
+        if node is not None:
+            _note_lines(loader, node, (), node.start_mark.line + 1, lines)
+        return data, lines
+    except yaml.YAMLError as err:
+        raise _yaml_error(err, source, error) from None
+    except RecursionError:  # a bound above should make this unreachable; never a traceback all the same
+        raise error(f"{source}: nested too deeply; flatten the YAML") from None
+    finally:
+        loader.dispose()
+
+
+def _note_lines(loader, node, path: tuple, line: int, lines: dict[tuple, int]) -> None:
+    lines[path] = line
+    if isinstance(node, yaml.MappingNode):
+        for key_node, value_node in node.value:
+            if isinstance(key_node, yaml.ScalarNode):
+                key = loader.construct_object(key_node, deep=True)
+                _note_lines(loader, value_node, path + (key,), key_node.start_mark.line + 1, lines)
+    elif isinstance(node, yaml.SequenceNode):
+        for index, item in enumerate(node.value):
+            _note_lines(loader, item, path + (index,), item.start_mark.line + 1, lines)
+
+
+def _yaml_error(err: yaml.YAMLError, source: str, error: type[InputError]) -> InputError:
+    mark = getattr(err, "problem_mark", None) or getattr(err, "context_mark", None)
+    where = f":{mark.line + 1}" if mark else ""
+    problem = getattr(err, "problem", None) or str(err).splitlines()[0]
+    if isinstance(err, (yaml.constructor.ConstructorError, yaml.composer.ComposerError)):
+        return error(f"{source}{where}: {problem}")
+    return error(f"{source}{where}: YAML syntax error: {problem}; fix the YAML")
 
 
 def read_text(path: str | Path, what: str = "file", error: type[InputError] = InputError) -> str:

@@ -13,12 +13,13 @@ import colorsys
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
+from typing import Annotated, Callable, Literal
 
+
+from pydantic import Field, field_validator, model_validator
 
 from kit.errors import InputError
-from kit.validation import Checker
-from kit.yaml_lines import read_yaml
+from kit.schema import Bounds, Problem, Schema, load, number
 from perception.colours import HSV_BANDS
 
 DEFAULT_SCENE = Path(__file__).with_name("scenes") / "eket.yaml"
@@ -29,13 +30,6 @@ COLOR_BANDS: dict[str, tuple[int, int, int]] = {part.split("_", 1)[0]: band[:3] 
 KNOWN_PARTS = tuple(HSV_BANDS)
 MAX_GRASP_WIDTH = 0.08  # the PR2 gripper opens to 0.09 m
 PLACE_CLEARANCE = 0.01  # free space required between two place targets
-SECTION_FIELDS = {
-    "top level": ("table", "robot", "parts"),
-    "table": ("position", "yaw_deg", "size", "top_z"),
-    "robot": ("torso_lift", "head_pan", "head_tilt", "reach_radius"),
-    "part": ("size", "color", "mass", "start", "place"),
-    "pose": ("x", "y", "yaw_deg"),
-}
 
 
 class SceneError(InputError):
@@ -97,142 +91,136 @@ class Scene:
                 raise SceneError(f"{self.path}: parts.{name}.place {list(self.place_xyz(name)[:2])} is beyond the arm's reach; move it closer to the robot")
 
 
+# -- the schema -------------------------------------------------------------------
+
+POSITION = Bounds(-5.0, 5.0)     # m from the robot
+YAW_DEG = Bounds(-360.0, 360.0)
+TOP_Z = Bounds(0.1, 2.0)
+TABLE_SIZE = Bounds(0.1, 5.0)
+TORSO_LIFT = Bounds(0.0, 0.31)
+HEAD_PAN = Bounds(-3.0, 3.0)
+HEAD_TILT = Bounds(-0.47, 1.39)
+REACH_RADIUS = Bounds(0.1, 1.5)
+PART_SIZE = Bounds(0.005, 0.5)
+COLOUR = Bounds(0.0, 1.0)
+MASS = Bounds(0.01, 2.0)
+PART_YAW_DEG = Bounds(-180.0, 180.0)
+PartName = Literal[KNOWN_PARTS]
+
+
+def _triple(bounds: Bounds, what: str):
+    return Annotated[list[number(bounds)], Field(min_length=3, max_length=3, description=what)]
+
+
+class TableFile(Schema):
+    position: list[number(POSITION)] = Field(min_length=3, max_length=3,
+                                             description="x, y, z of the table's centre on the floor, m")
+    yaw_deg: number(YAW_DEG) = YAW_DEG.field(default=90.0, description="the table's turn about z, degrees")
+    size: list[number(TABLE_SIZE)] = Field([1.0, 1.5], min_length=2, max_length=2,
+                                           description="length and width of the top, m")
+    top_z: number(TOP_Z) = TOP_Z.field(description="height of the table top, m")
+
+
+class RobotFile(Schema):
+    torso_lift: number(TORSO_LIFT) = TORSO_LIFT.field(default=0.30, description="the PR2's torso lift joint, m")
+    head_pan: number(HEAD_PAN) = HEAD_PAN.field(default=0.0, description="head pan joint, rad")
+    head_tilt: number(HEAD_TILT) = HEAD_TILT.field(default=0.75, description="head tilt joint, rad (down is positive)")
+    reach_radius: number(REACH_RADIUS) = REACH_RADIUS.field(
+        default=0.88, description="how far from r_shoulder_pan_link the arm reaches, m; farther is `unreachable`")
+
+
+class PoseFile(Schema):
+    x: number(POSITION) = POSITION.field(description="m forward of the robot")
+    y: number(POSITION) = POSITION.field(description="m to the robot's left")
+    yaw_deg: number(PART_YAW_DEG) = PART_YAW_DEG.field(default=0.0, description="the part's turn about z, degrees")
+
+
+class PartFile(Schema):
+    size: _triple(PART_SIZE, f"length, width across the fingers (at most {MAX_GRASP_WIDTH} m), height, m")
+    color: _triple(COLOUR, "red, green, blue in 0..1; must fall in the part's own colour band (perception)")
+    mass: number(MASS) = MASS.field(default=0.1, description="kg")
+    start: PoseFile = Field(description="where the part lies at the beginning")
+    place: PoseFile = Field(description="where the robot must put it")
+
+    @field_validator("size")
+    @classmethod
+    def _fits_the_gripper(cls, size: list[float]) -> list[float]:
+        if size[1] > MAX_GRASP_WIDTH:
+            raise Problem((1,), f"width {size[1]} m does not fit the gripper (at most {MAX_GRASP_WIDTH} m)")
+        return size
+
+
+class SceneFile(Schema):
+    """A scene (`sim/scenes/eket.yaml`): the table, the robot's posture and the parts with their targets."""
+
+    table: TableFile = Field(description="the table the parts lie on")
+    robot: RobotFile = Field(default_factory=RobotFile, description="the robot's posture")
+    parts: dict[PartName, PartFile] = Field(min_length=1, description="each part by name: its box, colour, start and place")
+
+    @model_validator(mode="after")
+    def _physically_sound(self) -> "SceneFile":
+        for name, part in self.parts.items():
+            _check_colour(name, part.color)
+        scene = _scene(Path(), self)
+        for name, part in scene.parts.items():
+            for which in ("start", "place"):
+                _check_on_table(part, which, scene.table_extent)
+        for first, second in (("place", "place"), ("start", "start"), ("start", "place")):
+            _check_overlaps(scene, first, second)
+        return self
+
+
 def load_scene(path: str | Path | None = None) -> Scene:
     """Read and validate a scene YAML file (the EKET scene by default)."""
     path = Path(path) if path else DEFAULT_SCENE
-    data = read_yaml(path, "scene file", SceneError)
-    return _SceneReader(path, data).scene()
+    return _scene(path, load(SceneFile, path, "scene file", SceneError))
 
 
-class _SceneReader:
-    """Field-by-field reading with the file and field named in every error."""
+def _scene(path: Path, data: SceneFile) -> Scene:
+    table, robot = data.table, data.robot
+    position, size = tuple(table.position), table.size
+    extent = (position[0] - size[0] / 2, position[0] + size[0] / 2, position[1] - size[1] / 2, position[1] + size[1] / 2)
+    return Scene(path=path, table_position=position, table_yaw=math.radians(table.yaw_deg), table_top_z=table.top_z,
+                 table_extent=extent, torso_lift=robot.torso_lift, head_pan=robot.head_pan, head_tilt=robot.head_tilt,
+                 reach_radius=robot.reach_radius,
+                 parts={name: PartSpec(name=name, size=tuple(part.size), rgb=tuple(part.color), mass=part.mass,
+                                       start=_pose(part.start), place=_pose(part.place))
+                        for name, part in data.parts.items()})
 
-    def __init__(self, path: Path, data) -> None:
-        self.path = path
-        self.data = data
-        self.check = Checker(path, SceneError)
-        self.fail = self.check.fail
 
-    def section(self, data, where: str, kind: str | None = None) -> dict:
-        if not isinstance(data, dict):
-            raise self.fail(where, "expected a mapping of fields")
-        if kind:
-            self.check.known_fields(data, SECTION_FIELDS[kind], "" if where == "top level" else where)
-        return data
+def _pose(pose: PoseFile) -> Pose2D:
+    return Pose2D(pose.x, pose.y, math.radians(pose.yaw_deg))
 
-    def get(self, data: dict, key: str, where: str, default=...):
-        if key not in data:
-            if default is ...:
-                raise self.fail(f"{where}.{key}" if where else key, "missing field")
-            return default
-        return data[key]
 
-    def number(self, data: dict, key: str, where: str, default=..., low=-math.inf, high=math.inf) -> float:
-        value = self.get(data, key, where, default)
-        field_name = f"{where}.{key}" if where else key
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise self.fail(field_name, f"expected a number, got {value!r}")
-        if not low <= value <= high:
-            raise self.fail(field_name, f"{value} is outside {low}..{high}")
-        return float(value)
+def _check_colour(name: str, rgb: list[float]) -> None:
+    band_name = name.split("_", 1)[0]
+    low, high, min_sat = COLOR_BANDS[band_name]
+    h, s, _ = colorsys.rgb_to_hsv(*rgb)
+    hue, sat = h * 180, s * 255
+    if not (low <= hue <= high and sat >= min_sat):
+        raise Problem(("parts", name, "color"), f"{list(rgb)} is not {band_name} (hue {hue:.0f}, saturation {sat:.0f}; "
+                      f"needs hue {low}-{high} and saturation >= {min_sat} on the OpenCV scale)")
 
-    def vector(self, data: dict, key: str, where: str, n: int, default=..., low=-math.inf, high=math.inf) -> tuple[float, ...]:
-        value = self.get(data, key, where, default)
-        field_name = f"{where}.{key}"
-        if not isinstance(value, (list, tuple)) or len(value) != n:
-            raise self.fail(field_name, f"expected a list of {n} numbers, got {value!r}")
-        for v in value:
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise self.fail(field_name, f"expected numbers, got {v!r}")
-            if not low <= v <= high:
-                raise self.fail(field_name, f"{v} is outside {low}..{high}")
-        return tuple(float(v) for v in value)
 
-    def scene(self) -> Scene:
-        root = self.section(self.data, "top level", "top level")
-        table = self.section(self.get(root, "table", ""), "table", "table")
-        robot = self.section(self.get(root, "robot", "", {}), "robot", "robot")
-        parts_data = self.section(self.get(root, "parts", ""), "parts")
-        if not parts_data:
-            raise self.fail("parts", "no parts listed")
-        position = self.vector(table, "position", "table", 3)
-        top_z = self.number(table, "top_z", "table", low=0.1, high=2.0)
-        size = self.vector(table, "size", "table", 2, default=[1.0, 1.5], low=0.1, high=5.0)
-        extent = (position[0] - size[0] / 2, position[0] + size[0] / 2, position[1] - size[1] / 2, position[1] + size[1] / 2)
-        scene = Scene(
-            path=self.path,
-            table_position=position,
-            table_yaw=math.radians(self.number(table, "yaw_deg", "table", default=90.0)),
-            table_top_z=top_z,
-            table_extent=extent,
-            torso_lift=self.number(robot, "torso_lift", "robot", default=0.30, low=0.0, high=0.31),
-            head_pan=self.number(robot, "head_pan", "robot", default=0.0, low=-3.0, high=3.0),
-            head_tilt=self.number(robot, "head_tilt", "robot", default=0.75, low=-0.47, high=1.39),
-            reach_radius=self.number(robot, "reach_radius", "robot", default=0.88, low=0.1, high=1.5),
-            parts={name: self.part(name, spec, extent) for name, spec in parts_data.items()},
-        )
-        self.check_overlaps(scene, "place", "place")
-        self.check_overlaps(scene, "start", "start")
-        self.check_overlaps(scene, "start", "place")
-        return scene
+def _check_on_table(part: PartSpec, which: str, extent) -> None:
+    box = footprint(part, getattr(part, which))
+    if box[0] < extent[0] or box[1] > extent[1] or box[2] < extent[2] or box[3] > extent[3]:
+        raise Problem(("parts", part.name, which), f"the part would not lie wholly on the table top "
+                      f"(x {extent[0]:.2f}..{extent[1]:.2f}, y {extent[2]:.2f}..{extent[3]:.2f})")
 
-    def part(self, name, spec, extent) -> PartSpec:
-        where = f"parts.{name}"
-        if name not in KNOWN_PARTS:
-            raise self.fail(where, f"unknown part; expected one of {', '.join(KNOWN_PARTS)}")
-        spec = self.section(spec, where, "part")
-        size = self.vector(spec, "size", where, 3, low=0.005, high=0.5)
-        if size[1] > MAX_GRASP_WIDTH:
-            raise self.fail(f"{where}.size", f"width {size[1]} m does not fit the gripper (at most {MAX_GRASP_WIDTH} m)")
-        part = PartSpec(
-            name=name,
-            size=size,
-            rgb=self.color(spec, name, where),
-            mass=self.number(spec, "mass", where, default=0.1, low=0.01, high=2.0),
-            start=self.pose(spec, "start", where),
-            place=self.pose(spec, "place", where),
-        )
-        self.check_on_table(part, "start", extent)
-        self.check_on_table(part, "place", extent)
-        return part
 
-    def color(self, spec: dict, name: str, where: str) -> tuple[float, float, float]:
-        rgb = self.vector(spec, "color", where, 3, low=0.0, high=1.0)
-        band_name = name.split("_", 1)[0]
-        low, high, min_sat = COLOR_BANDS[band_name]
-        h, s, _ = colorsys.rgb_to_hsv(*rgb)
-        hue, sat = h * 180, s * 255
-        if not (low <= hue <= high and sat >= min_sat):
-            raise self.fail(f"{where}.color", f"{list(rgb)} is not {band_name} (hue {hue:.0f}, saturation {sat:.0f}; "
-                            f"needs hue {low}-{high} and saturation >= {min_sat} on the OpenCV scale)")
-        return rgb
-
-    def pose(self, spec: dict, key: str, where: str) -> Pose2D:
-        field_name = f"{where}.{key}"
-        data = self.section(self.get(spec, key, where), field_name, "pose")
-        x = self.number(data, "x", field_name)
-        y = self.number(data, "y", field_name)
-        yaw = math.radians(self.number(data, "yaw_deg", field_name, default=0.0, low=-180, high=180))
-        return Pose2D(x, y, yaw)
-
-    def check_on_table(self, part: PartSpec, which: str, extent) -> None:
-        box = footprint(part, getattr(part, which))
-        if box[0] < extent[0] or box[1] > extent[1] or box[2] < extent[2] or box[3] > extent[3]:
-            raise self.fail(f"parts.{part.name}.{which}", f"the part would not lie wholly on the table top "
-                            f"(x {extent[0]:.2f}..{extent[1]:.2f}, y {extent[2]:.2f}..{extent[3]:.2f})")
-
-    def check_overlaps(self, scene: Scene, first: str, second: str) -> None:
-        """No two parts may lie in the same spot, nor a part where another is to be placed."""
-        clearance = PLACE_CLEARANCE if "place" in (first, second) else 0.0
-        names = list(scene.parts)
-        for i, a in enumerate(names):
-            for b in names if first != second else names[i + 1:]:
-                if a == b:
-                    continue
-                box_a = footprint(scene.parts[a], getattr(scene.parts[a], first))
-                box_b = footprint(scene.parts[b], getattr(scene.parts[b], second))
-                if _boxes_overlap(box_a, box_b, clearance):
-                    raise self.fail(f"parts.{b}.{second}", f"overlaps parts.{a}.{first}; keep {clearance * 100:.0f} cm between them")
+def _check_overlaps(scene: Scene, first: str, second: str) -> None:
+    """No two parts may lie in the same spot, nor a part where another is to be placed."""
+    clearance = PLACE_CLEARANCE if "place" in (first, second) else 0.0
+    names = list(scene.parts)
+    for i, a in enumerate(names):
+        for b in names if first != second else names[i + 1:]:
+            if a == b:
+                continue
+            box_a = footprint(scene.parts[a], getattr(scene.parts[a], first))
+            box_b = footprint(scene.parts[b], getattr(scene.parts[b], second))
+            if _boxes_overlap(box_a, box_b, clearance):
+                raise Problem(("parts", b, second), f"overlaps parts.{a}.{first}; keep {clearance * 100:.0f} cm between them")
 
 
 def footprint(part: PartSpec, pose: Pose2D) -> tuple[float, float, float, float]:

@@ -13,18 +13,18 @@ ROOT = Path(__file__).resolve().parents[1]
 EKET = ROOT / "data" / "trees" / "eket.yaml"
 
 BAD_TREES = {
-    "unknown_type": ("root:\n  type: XOR\n  name: r\n  children: []\n", "unknown node type 'XOR'"),
+    "unknown_type": ("root:\n  type: XOR\n  name: r\n  children: []\n", "root.type: 'XOR' is not one of"),
     "duplicate": ("root:\n  type: AND\n  name: r\n  children:\n    - {type: leaf, name: a, behavior: PickAndPlace, object: a}\n"
-                  "    - {type: leaf, name: a, behavior: PickAndPlace, object: b}\n", "duplicate name"),
-    "no_children": ("root:\n  type: THEN\n  name: r\n  children: []\n", "without children"),
+                  "    - {type: leaf, name: a, behavior: PickAndPlace, object: b}\n", "root.children[1].name: 'a' is used twice"),
+    "no_children": ("root:\n  type: THEN\n  name: r\n  children: []\n", "root.children: [] has too few items; give at least 1"),
     "leaf_children": ("root:\n  type: leaf\n  name: r\n  behavior: PickAndPlace\n  object: a\n  children:\n"
                       "    - {type: leaf, name: b, behavior: PickAndPlace, object: b}\n", "a leaf has no children"),
     "unknown_behavior": ("root:\n  type: THEN\n  name: r\n  children:\n    - {type: leaf, name: a, behavior: Juggle, object: a}\n",
                          "unknown behaviour 'Juggle'"),
     "missing_object": ("root:\n  type: THEN\n  name: r\n  children:\n    - {type: leaf, name: a, behavior: PickAndPlace}\n",
-                       "missing 'object'"),
+                       "root.children[0].object: missing; add it"),
     "yaml_syntax": ("root:\n  type: THEN\n  name: [r\n", "YAML syntax error"),
-    "no_root": ("name: x\n", "'root'"),
+    "no_root": ("name: x\n", "root: missing; add it"),
 }
 
 
@@ -96,10 +96,10 @@ def test_bad_run_options(args, expected, capsys):
 
 
 @pytest.mark.parametrize("text, expected", [
-    ("root: {type: [THEN], name: a}\n", "'type' must be one of"),
-    ("root: {type: leaf, name: a, behavior: [1], object: o}\n", "unknown behaviour"),
-    ("root: {type: THEN, name: 5, children: [{type: leaf, name: b, behavior: PickAndPlace, object: b}]}\n", "'name' must be a string"),
-    ("- just\n- a list\n", "'root'"),
+    ("root: {type: [THEN], name: a}\n", "root.type: "),
+    ("root: {type: leaf, name: a, behavior: [1], object: o}\n", "root.behavior: expected text"),
+    ("root: {type: THEN, name: 5, children: [{type: leaf, name: b, behavior: PickAndPlace, object: b}]}\n", "root.name: 5 is not a name"),
+    ("- just\n- a list\n", "expected a mapping of fields (name, description, root), got a list"),
 ])
 def test_wrong_types_get_one_line_not_a_traceback(tmp_path, capsys, text, expected):
     path = tmp_path / "t.yaml"
@@ -115,7 +115,7 @@ def test_check_names_a_leaf_whose_object_is_not_in_the_scene(tmp_path, capsys):
                     "    - {type: leaf, name: y, behavior: PickAndPlace, object: red_chair}\n")
     assert main(["tree", "check", str(path)]) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and f"{path}:6: node 'y': object 'red_chair' is not in the scene" in err
+    assert len(err.splitlines()) == 1 and f"{path}:6: root.children[1].object: 'red_chair' is not a part of the scene" in err
     assert main(["tree", "check", str(path), "--any-objects"]) == 0      # shape only: for another world
 
 

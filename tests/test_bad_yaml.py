@@ -53,7 +53,7 @@ MIXED_KEYS_TREE = ("root:\n  type: THEN\n  name: r\n  1: one\n  zz: two\n  child
 @pytest.mark.parametrize("kind, text, expected", [
     ("tree", TREE.read_text().replace("name: eket\n", "name: eket\nname: other\n"), ":4: key 'name' is given twice; keep one"),
     ("scenario", f"tree: {TREE}\ncycle_s: 0.05\ncycle_s: 0.02\n", ":3: key 'cycle_s' is given twice"),
-    ("tree", MIXED_KEYS_TREE, "node 'r': unknown field '1'"),
+    ("tree", MIXED_KEYS_TREE, ":4: root.1: unknown field; allowed: children, name, type"),
     ("scenario", f"tree: {TREE}\n1: one\nzz: two\n", ".yaml: 1: unknown field"),
     ("dialogue", "issue: missed\n? [a, b]\n: 1\n", ":2: a key must be a plain word or number"),
 ])

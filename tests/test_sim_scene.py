@@ -66,7 +66,7 @@ def test_unknown_part_is_named(tmp_path):
     path = write(tmp_path, data)
     with pytest.raises(SceneError) as err:
         load_scene(path)
-    assert_one_line(err, path, "parts.red_door", "unknown part")
+    assert_one_line(err, path, "parts.red_door", "is not one of")
 
 
 def test_overlapping_place_targets_are_refused(tmp_path):
