@@ -6,11 +6,21 @@ is queued: ``listen`` fires the trigger named by the answer from inside a
 callback, and the machine takes it once the current transition is over, so
 a whole conversation runs from one ``begin()`` call without recursion.
 
-Answers that do not count (not understood, no speech) get generated
-transitions: re-prompt while the question has tries left, then go to the
-config's fallback state.  A cap on turns and ``ignore_invalid_triggers``
-mean a conversation always ends, and one that ends without a resolution
-takes the fallback's.  Nothing waits forever.
+Every question listens in its own context (:meth:`DialogueConfig.context`:
+the intents it has transitions for, with repeat and wait), and gets
+generated transitions:
+
+* ``repeat``: say the question again; not a try, up to ``repeat.max``
+  times a question, after that it counts as not understood;
+* ``wait``: say so, let ``wait.seconds`` pass (the simulated clock, and
+  the listener's ``pause`` if it has one), ask again; not a try, up to
+  ``wait.max`` times a question, after that it counts as not understood;
+* answers that do not count (not understood, no speech): re-prompt while
+  the question has tries left, then go to the config's fallback state.
+
+A cap on turns and ``ignore_invalid_triggers`` mean a conversation always
+ends, and one that ends without a resolution takes the fallback's.
+Nothing waits forever.
 """
 
 from __future__ import annotations
@@ -21,7 +31,7 @@ from typing import Callable
 from transitions import Machine
 
 from transport.clock import SimClock
-from dialogue.answers import YES_NO, Answer, Context, Listener, Speaker
+from dialogue.answers import NOT_UNDERSTOOD, REPEAT, WAIT, Answer, Context, Listener, Speaker
 from dialogue.config import NEXT, RETRY_TRIGGERS, DialogueConfig, PromptFields
 
 BEGIN = "begin"
@@ -42,12 +52,14 @@ class Turn:
     robot_wavs: list[str] = field(default_factory=list)
     answer_wav: str | None = None
     sim_t: float = 0.0
+    waited_s: float = 0.0                # the robot waited this long (a 'wait') before it spoke
 
     def to_json(self) -> dict:
         data = asdict(self)
         data["confidence"] = round(self.confidence, 4)
         data["latency_ms"] = round(self.latency_ms, 2)
         data["sim_t"] = round(self.sim_t, 4)
+        data["waited_s"] = round(self.waited_s, 4)
         return data
 
 
@@ -81,7 +93,7 @@ def default_on_enter(config: DialogueConfig, state: str) -> list[str]:
 
 
 def machine_transitions(config: DialogueConfig) -> list[dict]:
-    """The config's transitions plus the generated retry, give-up and begin ones, in priority order."""
+    """The config's transitions plus the generated repeat, wait, retry, give-up and begin ones, in priority order."""
     rows = [
         {key: list(value) if isinstance(value, tuple) else value for key, value in asdict(t).items() if value != ()}
         for t in config.transitions
@@ -89,6 +101,12 @@ def machine_transitions(config: DialogueConfig) -> list[dict]:
     for state in config.states:
         if not config.listens(state):
             continue
+        rows.append({"trigger": REPEAT, "source": state, "dest": None, "conditions": ["repeats_left"],
+                     "after": ["repeat_question", "listen"]})
+        rows.append({"trigger": WAIT, "source": state, "dest": None, "conditions": ["waits_left"],
+                     "after": ["wait_then_ask", "listen"]})
+        for trigger in (REPEAT, WAIT):
+            rows.append({"trigger": trigger, "source": state, "dest": None, "after": ["count_as_not_understood"]})
         for trigger in RETRY_TRIGGERS:
             rows.append({"trigger": trigger, "source": state, "dest": None, "conditions": ["tries_left"], "after": ["reprompt", "listen"]})
             rows.append({"trigger": trigger, "source": state, "dest": config.retry.fallback})
@@ -118,7 +136,10 @@ class DialogueSession:
         self.turns: list[Turn] = []
         self.resolution: str | None = None
         self.failures: dict[str, int] = {}
+        self.repeats: dict[str, int] = {}
+        self.waits: dict[str, int] = {}
         self.warnings: list[str] = []
+        self._waited_s = 0.0
         self._spoken: list[str] = []
         self._spoken_wavs: list[str] = []
         states = [IDLE] + [{"name": name, "on_enter": default_on_enter(config, name)} for name in config.states]
@@ -139,10 +160,28 @@ class DialogueSession:
         self._speak(self.prompt(self.state))
 
     def reprompt(self, event) -> None:
-        template = self.config.retry.prompts[event.event.name]
-        spec = self.config.states[self.state]
-        question = (spec.question or spec.say).format(**self.fields)
-        self._speak(template.format(question=question, **self.fields))
+        self._speak(self._asked_again(self.config.retry.prompts[event.event.name]))
+
+    def repeat_question(self, event=None) -> None:
+        self.repeats[self.state] = self.repeats.get(self.state, 0) + 1
+        self._speak(self._asked_again(self.config.repeat.say))
+
+    def wait_then_ask(self, event=None) -> None:
+        self.waits[self.state] = self.waits.get(self.state, 0) + 1
+        self._speak(self._asked_again(self.config.wait.say))
+        seconds = self.config.wait.seconds
+        self._advance(seconds)
+        pause = getattr(self.listener, "pause", None)   # a live listener lets the time pass for real
+        if pause:
+            pause(seconds)
+        self._waited_s += seconds
+        self._speak(self._asked_again(self.config.wait.again))
+
+    def count_as_not_understood(self, event) -> None:
+        """A repeat or wait beyond its bound: the question is not getting through, so it costs a try."""
+        self.warnings.append(f"{event.event.name!r} more than its bound in state {self.state!r}; counted as not understood")
+        self._count_try()
+        self.trigger(NOT_UNDERSTOOD)
 
     def listen(self, event=None) -> None:
         if len(self.turns) >= self.config.max_turns:
@@ -153,7 +192,7 @@ class DialogueSession:
         self._advance(answer.audio_s)
         self._record(answer)
         if answer.intent in RETRY_TRIGGERS:
-            self.failures[self.state] = self.failures.get(self.state, 0) + 1
+            self._count_try()
         self.trigger(answer.intent)
 
     def proceed(self, event=None) -> None:
@@ -165,9 +204,15 @@ class DialogueSession:
     def tries_left(self, event=None) -> bool:
         return self.failures.get(self.state, 0) < self.config.retry.max_tries
 
+    def repeats_left(self, event=None) -> bool:
+        return self.repeats.get(self.state, 0) < self.config.repeat.max
+
+    def waits_left(self, event=None) -> bool:
+        return self.waits.get(self.state, 0) < self.config.wait.max
+
     def context(self) -> Context:
         """What the current question understands."""
-        return YES_NO
+        return self.config.context(self.state)
 
     # -- running -------------------------------------------------------------
 
@@ -181,6 +226,14 @@ class DialogueSession:
             self.warnings.append(f"ended in state {self.state!r} without a resolution; used the fallback")
             self.resolution = self.config.fallback_resolution
         return DialogueResult(self.config.issue, self.fields["object"], self.resolution, self.turns, self.state, self.warnings)
+
+    def _count_try(self) -> None:
+        self.failures[self.state] = self.failures.get(self.state, 0) + 1
+
+    def _asked_again(self, template: str) -> str:
+        spec = self.config.states[self.state]
+        question = (spec.question or spec.say).format(**self.fields)
+        return template.format(question=question, prompt=spec.say.format(**self.fields), **self.fields)
 
     def _speak(self, text: str) -> None:
         utterance = self.speaker.say(text)
@@ -204,7 +257,9 @@ class DialogueSession:
             robot_wavs=list(self._spoken_wavs),
             answer_wav=answer.wav_path if answer else None,
             sim_t=self.clock.now if self.clock else 0.0,
+            waited_s=self._waited_s,
         )
+        self._waited_s = 0.0
         self._spoken.clear()
         self._spoken_wavs.clear()
         self.turns.append(turn)

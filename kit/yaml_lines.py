@@ -186,3 +186,31 @@ def line_of(mapping: object) -> int | None:
 
 def fields(mapping: dict) -> dict:
     return {key: value for key, value in mapping.items() if key != LINE_KEY}
+
+
+def value_lines(text: str, yes_no_words: bool = False) -> dict[tuple, int]:
+    """The 1-based line of every value in a YAML text, by its path of keys and list indexes.
+
+    ``("transitions", 0)`` is the first transition, ``("intents", "pink", 1)``
+    the second phrase of intent ``pink``; a key's line is where the key is
+    written.  Empty for a text that does not parse (:func:`parse_yaml` says why).
+    """
+    loader = _WordLoader if yes_no_words else _SafeLoader
+    try:
+        root = yaml.compose(text, Loader=loader)
+    except (yaml.YAMLError, RecursionError):
+        return {}
+    lines: dict[tuple, int] = {}
+    stack = [((), root)] if root is not None else []
+    while stack:
+        path, node = stack.pop()
+        if isinstance(node, yaml.MappingNode):
+            for key, value in node.value:
+                if isinstance(key, yaml.ScalarNode):
+                    lines[path + (key.value,)] = key.start_mark.line + 1
+                    stack.append((path + (key.value,), value))
+        elif isinstance(node, yaml.SequenceNode):
+            for index, item in enumerate(node.value):
+                lines[path + (index,)] = item.start_mark.line + 1
+                stack.append((path + (index,), item))
+    return lines

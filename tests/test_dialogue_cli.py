@@ -40,7 +40,18 @@ def test_check_passes_a_good_file_and_fails_a_bad_one_in_one_line(capsys, tmp_pa
     bad.write_text((ROOT / "dialogue/configs/missed.yaml").read_text().replace("dest: thank", "dest: thnak"))
     code, out, err = hrc(capsys, "dialogue", "check", bad)
     assert code == 2 and out == ""
-    assert err.count("\n") == 1 and f"{bad}: transition 3 dest: unknown state 'thnak'" in err
+    assert err.count("\n") == 1 and f"{bad}:41: transition 3 dest: unknown state 'thnak'" in err
+
+
+def test_check_refuses_a_phrase_espeak_cannot_say_naming_its_line(capsys, tmp_path):
+    example = ROOT / "data/dialogues_examples/which_part.yaml"
+    code, out, _ = hrc(capsys, "dialogue", "check", example)
+    assert code == 0 and "own intents pink, yellow, either" in out
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(example.read_text().replace('"you choose"', '"you choose", "shh"'))
+    code, out, err = hrc(capsys, "dialogue", "check", bad)
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert f"{bad}:17: intent 'either': phrase 'shh': espeak-ng (en-us) would spell 'shh' letter by letter" in err
 
 
 def test_draw_png_is_a_readable_picture(capsys, tmp_path):

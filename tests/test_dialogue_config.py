@@ -1,6 +1,7 @@
 """Dialogue configs: the shipped ones load, every kind of mistake is one precise line."""
 
 import textwrap
+from pathlib import Path
 
 import pytest
 from hypothesis import given, settings
@@ -9,6 +10,8 @@ from hypothesis import strategies as st
 from kit.errors import InputError
 from architecture.messages import RESOLUTIONS
 from dialogue.config import DialogueConfigError, DialogueLibrary, PromptFields, load_config, parse_config
+
+ROOT = Path(__file__).resolve().parents[1]
 
 GOOD = textwrap.dedent("""\
     issue: wrong_part
@@ -66,7 +69,9 @@ def test_yaml_syntax_error_names_the_line():
 @pytest.mark.parametrize("old, new, expected", [
     ("dest: thanks", "dest: thankz", "transition 1 dest: unknown state 'thankz'"),
     ("initial: ask", "initial: asking", "field 'initial': unknown state 'asking'"),
-    ("trigger: no,", "trigger: maybe,", "transition 2: unknown trigger 'maybe'"),
+    ("trigger: no,", "trigger: maybe,", ":18: transition 2: trigger 'maybe' has no phrases (no intent declares it)"),
+    ("trigger: no,", "trigger: 'Maybe',", ":18: transition 2: unknown trigger 'Maybe'"),
+    ("trigger: no,", "trigger: repeat,", ":18: transition 2: trigger 'repeat' is understood by every question"),
     ("{colour} one", "{shape} one", "state 'ask' say: prompt names unknown field {shape}"),
     ("resolution: robot_finish", "resolution: robot_done", "state 'thanks': resolution 'robot_done' is not one of"),
     ("    resolution: robot_retry\n", "", "state 'later': is a final state (no transitions out) without a resolution"),
@@ -176,3 +181,107 @@ def test_any_damaged_config_is_accepted_or_refused_in_one_line_never_a_crash(lin
         parse_config("\n".join(lines), "fuzz.yaml")
     except DialogueConfigError as err:
         assert "\n" not in str(err) and str(err).startswith("fuzz.yaml:")
+
+
+# -- a dialogue's own intents ----------------------------------------------------
+
+OWN = GOOD.replace("retry:\n", 'intents:\n  done: ["done", "it is there", "finished"]\n  '
+                               'later_on: ["later", "not yet"]\nretry:\n').replace(
+    "  - {trigger: no, source: ask, dest: later}\n",
+    "  - {trigger: no, source: ask, dest: later}\n  - {trigger: done, source: placed, dest: thanks}\n"
+    "  - {trigger: later_on, source: placed, dest: later}\n").replace(
+    "  - {trigger: yes, source: ask, dest: thanks}", "  - {trigger: yes, source: ask, dest: placed}").replace(
+    "  later:\n", '  placed:\n    say: "Put it in place and say done."\n  later:\n')
+
+
+def test_own_intents_load_and_give_each_question_its_context():
+    config = parse_config(OWN)
+    assert config.own_intents == {"done": ("done", "it is there", "finished"), "later_on": ("later", "not yet")}
+    assert set(config.context("placed").intents) == {"done", "later_on", "repeat", "wait"}
+    assert set(config.context("ask").intents) == {"yes", "no", "repeat", "wait"}
+
+
+@pytest.mark.parametrize("old, new, expected", [
+    ('"finished"]', '"finished", "sure"]', ":5: intent 'done': phrase 'sure' is also a phrase of the shipped intent 'yes'"),
+    ('"not yet"]', '"not yet", "Finished"]', ":6: intent 'later_on': phrase 'finished' is also a phrase of intent 'done'"),
+    ('"finished"]', '"finished", "done"]', ":5: intent 'done': phrase 'done' is listed twice"),
+    ('"finished"]', '"finished", "4 ever"]', ":5: intent 'done': phrase '4 ever' has the digit '4'; write numbers as words"),
+    ('"finished"]', '"finished", "done & dusted"]', ":5: intent 'done': phrase 'done & dusted' has '&', which is not a letter"),
+    ('"finished"]', '"finished", "готово"]', ":5: intent 'done': phrase 'готово' has 'г', which is not a Latin letter"),
+    ('"finished"]', '"finished", "..."]', ":5: intent 'done': phrase '...' has '.', which is not a letter"),
+    ('"finished"]', '"finished", 3]', ":5: intent 'done': phrase 3 is not text"),
+    ('  done: ["done",', '  yes: ["done",', ":5: intent 'yes': is a shipped intent"),
+    ('  done: ["done",', '  next: ["done",', ":5: intent 'next': is reserved for the machine"),
+    ('  done: ["done", "it is there", "finished"]', '  done: []', ":5: intent 'done': needs a list of phrases"),
+    ("  - {trigger: later_on, source: placed, dest: later}\n", "", ":6: intent 'later_on': is declared but no transition triggers on it"),
+    ("trigger: done,", "trigger: ready,", ":24: transition 3: trigger 'ready' has no phrases"),
+    ("  - {trigger: no, source: ask, dest: later}\n", "", ":11: state 'ask': is a question with no transition for 'no'"),
+])
+def test_own_intent_mistakes_are_one_line_naming_the_line(old, new, expected):
+    assert old in OWN
+    assert expected in error_for(OWN.replace(old, new))
+
+
+def test_a_question_of_own_intents_needs_no_yes_or_no():
+    """Red if _check_question demands yes and no of every question again."""
+    assert "yes" not in parse_config(OWN).answers("placed")
+
+
+@pytest.mark.parametrize("section, expected", [
+    ("wait: {seconds: 0.5}", ":1: wait seconds: 0.5 is outside 1..60"),
+    ("wait: {seconds: 61}", ":1: wait seconds: 61 is outside 1..60"),
+    ("wait: {max: 11}", ":1: wait max: 11 is outside 0..10"),
+    ("repeat: {max: -1}", ":1: repeat max: -1 is outside 0..10"),
+    ("repeat: {say: \"{nonsense}\"}", ":1: repeat say: prompt names unknown field {nonsense}"),
+    ("wait: {sleep: 3}", ":1: wait: unknown field 'sleep'"),
+    ("repeat: 3", ":1: field 'repeat': needs {max: N, say: PROMPT}"),
+])
+def test_repeat_and_wait_bounds_are_checked(section, expected):
+    assert expected in error_for(section + "\n" + GOOD)
+
+
+def test_repeat_and_wait_have_sane_defaults_and_can_be_tuned():
+    default = parse_config(GOOD)
+    assert (default.repeat.max, default.wait.seconds, default.wait.max) == (3, 5.0, 2)
+    tuned = parse_config("wait: {seconds: 12, max: 1, say: Sure.}\n" + GOOD)
+    assert (tuned.wait.seconds, tuned.wait.max, tuned.wait.say) == (12.0, 1, "Sure.")
+
+
+def test_the_library_gives_every_intent_its_dialogues_use(tmp_path):
+    (tmp_path / "placing.yaml").write_text(OWN)
+    intents = DialogueLibrary([tmp_path]).intents()
+    assert {"yes", "no", "repeat", "wait", "done", "later_on"} == set(intents)
+    assert intents["done"] == ("done", "it is there", "finished") and "go ahead" in intents["yes"]
+    assert {c.name for c in DialogueLibrary([tmp_path]).contexts()} >= {"wrong_part.placed", "missed.should_i"}
+
+
+def test_a_phrase_two_dialogues_give_two_intents_is_refused(tmp_path):
+    (tmp_path / "a.yaml").write_text(OWN)
+    (tmp_path / "b.yaml").write_text(OWN.replace("issue: wrong_part", "issue: other").replace("done", "ready")
+                                     .replace('"it is there", ', ""))
+    with pytest.raises(DialogueConfigError, match=r"a.yaml: intent 'done': phrase 'finished' is also a phrase of intent 'ready' in .*b.yaml"):
+        DialogueLibrary([tmp_path])
+
+
+def test_the_example_dialogue_with_its_own_intents_loads():
+    config = load_config(ROOT / "data/dialogues_examples/which_part.yaml", sayable=True)
+    assert set(config.context("which").answers) == {"pink", "yellow", "either"}
+
+
+# -- phrases espeak-ng can say (real espeak-ng) ------------------------------------
+
+def test_espeak_refuses_words_it_would_spell_and_says_the_shipped_phrases():
+    """Red if unsayable() stops telling a word espeak-ng doubts and then reads ("thanks") from one it spells ("tv")."""
+    from dialogue.answers import SHIPPED_INTENTS
+    from dialogue.intents import unsayable
+
+    shipped = [p for phrases in SHIPPED_INTENTS.values() for p in phrases]
+    problems = unsayable(shipped + ["tv", "shh now", "zzz", "okay then", "no thanks"])
+    assert sorted(problems) == ["shh now", "tv", "zzz"]
+    assert "would spell 'shh' letter by letter" in problems["shh now"]
+
+
+def test_check_asks_espeak_and_names_the_phrase_s_line():
+    with pytest.raises(DialogueConfigError, match=r"bad.yaml:5: intent 'done': phrase 'tv': espeak-ng \(en-us\) would spell 'tv'"):
+        parse_config(OWN.replace('"finished"]', '"finished", "tv"]'), "bad.yaml", sayable=True)
+    parse_config(OWN.replace('"finished"]', '"finished", "tv"]'), "bad.yaml")  # loading for a run does not ask espeak-ng

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from transport.clock import SimClock
-from dialogue.answers import ANSWER_WORDS, NO, NO_SPEECH, NOT_UNDERSTOOD, YES, Answer, Utterance
+from dialogue.answers import ANSWER_WORDS, NO, NO_SPEECH, NOT_UNDERSTOOD, REPEAT, WAIT, YES, Answer, Utterance
 from dialogue.config import DialogueLibrary, parse_config
 from dialogue.machine import DialogueSession, machine_transitions, run_dialogue
 
@@ -35,9 +35,11 @@ class FakeAnswers:
     def __init__(self, *words):
         self.words = list(words)
         self.asked = 0
+        self.contexts = []
 
     def listen(self, context=None):
         self.asked += 1
+        self.contexts.append(context)
         word = self.words.pop(0) if self.words else NO_SPEECH
         return Answer(word, confidence=0.9, heard=word, latency_ms=12.0, audio_s=0.5)
 
@@ -159,7 +161,7 @@ def test_session_implements_every_callback_a_config_may_name():
 
 
 @settings(max_examples=60, deadline=None)
-@given(issue=st.sampled_from(LIBRARY.issues()), words=st.lists(st.sampled_from(ANSWER_WORDS), max_size=15))
+@given(issue=st.sampled_from(LIBRARY.issues()), words=st.lists(st.sampled_from(ANSWER_WORDS + (REPEAT, WAIT)), max_size=30))
 def test_any_answers_end_in_a_declared_resolution(issue, words):
     config = LIBRARY.require(issue)
     answers = FakeAnswers(*words)
@@ -167,3 +169,105 @@ def test_any_answers_end_in_a_declared_resolution(issue, words):
     assert result.final_state in config.final_states
     assert result.resolution == config.states[result.final_state].resolution
     assert answers.asked <= config.max_turns
+
+
+# -- repeat and wait: generated for every question, not counted as tries ------
+
+def test_repeat_says_the_question_again_and_is_not_a_try():
+    """Three not-understood answers exhaust missed's 3 tries; two repeats among them must not.
+
+    Red if DialogueSession.listen counts repeat as a try (``if answer.intent in RETRY_TRIGGERS``
+    widened), or if the generated repeat transition in machine_transitions is removed.
+    """
+    result, said = run("missed", REPEAT, NOT_UNDERSTOOD, REPEAT, NOT_UNDERSTOOD, YES)
+    assert result.resolution == "robot_retry" and result.final_state == "put_back"
+    assert said[1] == said[0] == "I missed the pink bar. Should I try to pick it up again?"
+    assert [t.heard for t in result.turns if t.heard] == [REPEAT, NOT_UNDERSTOOD, REPEAT, NOT_UNDERSTOOD, YES]
+
+
+def test_wait_advances_the_clock_by_the_bound_then_asks_again():
+    """Red if wait_then_ask stops advancing the clock by config.wait.seconds, or stops asking again."""
+    clock = SimClock()
+    config = LIBRARY.require("missed")
+    result, said = run("missed", WAIT, YES, clock=clock)
+    # prompts 1 s each: question, "I will wait", question again, final; two answers of 0.5 s; and the wait
+    assert clock.now == pytest.approx(len(said) * 1.0 + 2 * 0.5 + config.wait.seconds)
+    assert said[1:3] == ["All right, I will wait.", "Should I try to pick up the pink bar again?"]
+    assert result.turns[1].waited_s == config.wait.seconds and result.turns[1].robot == " ".join(said[1:3])
+    assert result.resolution == "robot_retry"
+
+
+def test_a_live_listener_is_asked_to_let_the_wait_pass():
+    class Pausing(FakeAnswers):
+        paused = []
+
+        def pause(self, seconds):
+            self.paused.append(seconds)
+
+    answers = Pausing(WAIT, NO, YES)
+    run_dialogue(LIBRARY.require("missed"), "pink_bar", FakeSpeaker(), answers)
+    assert answers.paused == [LIBRARY.require("missed").wait.seconds]
+
+
+def test_a_repeat_loop_still_ends():
+    """Someone who only ever says "what?": repeats run out, then tries, then the fallback.
+
+    Red if the repeats_left condition goes (the repeat transition would fire forever, up to max_turns only).
+    """
+    answers = FakeAnswers(*[REPEAT] * 100)
+    config = LIBRARY.require("missed")
+    result = run_dialogue(config, "pink_bar", FakeSpeaker(), answers)
+    assert result.final_state == "gave_up" and result.resolution == "robot_retry"
+    assert answers.asked == config.repeat.max + config.retry.max_tries < config.max_turns
+    assert any("counted as not understood" in w for w in result.warnings)
+
+
+def test_a_wait_loop_still_ends():
+    answers = FakeAnswers(*[WAIT] * 100)
+    config = LIBRARY.require("missed")
+    clock = SimClock()
+    result = run_dialogue(config, "pink_bar", FakeSpeaker(), answers, clock)
+    assert result.resolution == "robot_retry" and answers.asked == config.wait.max + config.retry.max_tries
+    assert clock.now < config.max_turns * (config.wait.seconds + 2)
+
+
+def test_repeat_and_wait_bounds_are_per_question():
+    result, _ = run("missed", REPEAT, REPEAT, REPEAT, NO, REPEAT, REPEAT, REPEAT, YES)
+    assert result.resolution == "human_finish" and not result.warnings
+
+
+def test_each_question_listens_in_its_own_context():
+    answers = FakeAnswers(NO, YES)
+    run_dialogue(LIBRARY.require("missed"), "pink_bar", FakeSpeaker(), answers)
+    assert [c.name for c in answers.contexts] == ["missed.should_i", "missed.will_you"]
+    assert set(answers.contexts[0].intents) == {YES, NO, REPEAT, WAIT}
+
+
+OWN = textwrap.dedent("""\
+    issue: which_part
+    initial: which
+    intents:
+      pink: ["the pink one", "pink"]
+      yellow: ["the yellow one"]
+    wait: {seconds: 2, max: 1}
+    retry: {max_tries: 2, fallback: later}
+    states:
+      which: {say: "Which one, the pink bar or the yellow bar?"}
+      pink_it: {say: "The pink bar.", resolution: robot_finish}
+      yellow_it: {say: "The yellow bar.", resolution: robot_finish}
+      later: {say: "Later.", resolution: robot_retry}
+    transitions:
+      - {trigger: pink, source: which, dest: pink_it}
+      - {trigger: yellow, source: which, dest: yellow_it}
+    """)
+
+
+def test_a_dialogue_s_own_intents_drive_it_with_no_code():
+    clock = SimClock()
+    answers = FakeAnswers(WAIT, WAIT, "yellow")
+    result = run_dialogue(parse_config(OWN), "x", FakeSpeaker(), answers, clock)
+    assert set(answers.contexts[0].intents) == {"pink", "yellow", REPEAT, WAIT}
+    assert answers.contexts[0].intents["pink"] == ("the pink one", "pink")
+    # the second wait is beyond wait.max = 1: one try of two gone, then yellow
+    assert result.final_state == "yellow_it" and len(result.warnings) == 1
+    assert sum(t.waited_s for t in result.turns) == 2

@@ -22,7 +22,8 @@ def register(subparsers) -> None:
     _add_dialogues_option(listing)
     listing.set_defaults(func=list_command)
 
-    check = commands.add_parser("check", help="validate one dialogue config: exit 0, or one line and exit 2")
+    check = commands.add_parser("check", help="validate one dialogue config (its intents' phrases too, with espeak-ng): "
+                                              "exit 0, or one line FILE:LINE: ... and exit 2")
     check.add_argument("file", help="a dialogue .yaml file")
     check.set_defaults(func=check_command)
 
@@ -81,9 +82,10 @@ def list_command(args) -> int:
 def check_command(args) -> int:
     from dialogue.config import load_config
 
-    config = load_config(args.file)
+    config = load_config(args.file, sayable=True)
+    own = f", own intents {', '.join(config.own_intents)}" if config.own_intents else ""
     print(f"{args.file}: ok: dialogue '{config.issue}', {len(config.states)} states, "
-          f"{len(config.transitions)} transitions, fallback {config.retry.fallback} ({config.fallback_resolution})")
+          f"{len(config.transitions)} transitions{own}, fallback {config.retry.fallback} ({config.fallback_resolution})")
     return 0
 
 
