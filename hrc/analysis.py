@@ -123,6 +123,28 @@ def sessions_from(messages) -> list[dict]:
     return sessions
 
 
+def misheard(sessions: list[dict], fault_answers) -> list[str]:
+    """Each scripted answer with a ``means`` that its dialogue heard as another intent.
+
+    The dialogues take the scenario's answer lists in order, per object and
+    issue (as ``ScriptedAnswers`` hands them out), and each turn that
+    listened took the list's next answer.
+    """
+    unused = list(fault_answers)
+    found = []
+    for session in sessions:
+        match = next((f for f in unused if (f.object, f.issue) == (session["object"], session["issue"])), None)
+        if match is None:
+            continue
+        unused.remove(match)
+        heard = [turn.get("heard") for turn in session["turns"] if turn.get("heard") is not None]
+        for answer, intent in zip(match.answers, heard):
+            if answer.means is not None and intent != answer.means:
+                found.append(f"{session['object']} {session['issue']}: {answer.text!r} ({answer.voice}, {answer.rate} wpm) "
+                             f"means {answer.means}, heard {intent}")
+    return found
+
+
 def compare_with_expectations(summary: dict, expect: dict) -> dict:
     """How the run differs from what its scenario says a correct run shows."""
     differences = []
@@ -135,6 +157,8 @@ def compare_with_expectations(summary: dict, expect: dict) -> dict:
             differences.append(f"{key}: expected {sorted(expect[key])}, got {sorted(summary[key])}")
     if "not_understood" in expect and expect["not_understood"] != summary["not_understood"]:
         differences.append(f"not_understood: expected {expect['not_understood']}, got {summary['not_understood']}")
+    if expect:
+        differences += [f"answer {answer}" for answer in summary.get("misheard", [])]
     return {"checked": bool(expect), "met": not differences, "differences": differences}
 
 

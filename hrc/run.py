@@ -19,7 +19,7 @@ from pathlib import Path
 from transport.bus import InProcessBus, NoAnswer
 from transport.lockstep import ClockOwner
 
-from .analysis import compare_with_expectations, sessions_from, summarise
+from .analysis import compare_with_expectations, misheard, sessions_from, summarise
 from .parts import DialoguePart, RobotPart, TreePart
 from .progress import Progress
 from .recording import RECORDING_FILE
@@ -142,7 +142,9 @@ def write_report(report: Report, scenario: Scenario, tree: TreePart, messages, w
 
     summary = {**summarise(messages, scenario.name, tree.spec.root, wall_s), **(extra or {})}
     report.write_events(messages)
-    report.write_transcript(sessions_from(messages))
+    sessions = sessions_from(messages)
+    report.write_transcript(sessions)
+    summary["misheard"] = misheard(sessions, scenario.answers)
     draw_timeline(messages, [leaf.name for leaf in tree.spec.root.leaves()], report.file("timeline.png"),
                   title=f"{scenario.name}: {'completed' if summary['completed'] else 'not completed'}", end_t=tree.clock.now)
     summary["report"] = str(report.final)

@@ -9,11 +9,17 @@ and what the human answers.  Validated with errors naming file and field.
       - {when: {object: pink_bar, step: 5}, do: take_from_gripper}
     answers:                              # spoken answers, per fault, in order
       - {object: pink_bar, issue: dropped, say: [no, yes], voice: en-us+f3}
+      - {object: yellow_bar, issue: dropped, say: [{say: "sure, go ahead", voice: en-gb-scotland, rate: 140, means: yes}]}
       - {object: blue_leg, issue: missed, wav: [../../audio_fixtures/yes_us_150.wav]}
       - {object: purple_top, issue: unreachable, say: [no, no], times: 4}   # each of 4 attempts
     expect:                               # optional: what a correct run shows
       faults: [[pink_bar, dropped, human_finish], ...]
       placed: [green_leg, pink_bar]
+
+An answer's ``means`` is the intent it should be heard as; a run with
+``expect`` lists every answer heard as another intent as a difference.
+A plain text answer that is one of an intent's phrases ("no thanks")
+means that intent without saying so.
 """
 
 from __future__ import annotations
@@ -27,6 +33,7 @@ from architecture.loader import load_tree_spec
 from architecture.messages import RESOLUTIONS
 from kit.validation import Checker
 from kit.yaml_lines import fields, line_of, load_yaml_with_lines
+from dialogue.answers import SHIPPED_INTENTS, is_intent_name, normal_phrase
 from speech.audio_source import read_wav
 
 REPO = Path(__file__).resolve().parents[1]
@@ -44,6 +51,8 @@ RANGES = {
     "times": (1, 20, True),             # attempts of one fault these answers cover (a leaf has 4)
 }
 ANSWER_FIELDS = {"object", "issue", "say", "wav", "voice", "rate", "times"}
+#: one spoken answer written out: what is said, by which voice, at what rate, meaning which intent
+SPOKEN_FIELDS = {"say", "voice", "rate", "means"}
 EXPECT_FIELDS = {"faults", "placed", "given_up", "not_understood"}
 
 
@@ -85,6 +94,7 @@ class SpokenAnswer:
     text: str | None = None
     voice: str = "en-us"
     rate: int = 150
+    means: str | None = None   # the intent it should be heard as; None: not checked
 
 
 @dataclass
@@ -216,7 +226,7 @@ class _Parser:
                             f"would never be used; use one of {', '.join(issues)}", line)
         voice = str(values.get("voice", "en-us"))
         if "say" in values:
-            check_voice(voice, self.fail(f"{where}.voice", f"espeak-ng has no voice {voice!r}; list them with 'espeak-ng --voices'", line))
+            self.voice(voice, f"{where}.voice", line)
         rate = self.number(values, "rate", int, 150, f"{where}.rate", line)
         answers: list[SpokenAnswer] = []
         for wav in self.strings(values.get("wav", []), f"{where}.wav", line):
@@ -228,12 +238,44 @@ class _Parser:
             except InputError as err:
                 raise self.fail(f"{where}.wav", str(err), line) from None
             answers.append(SpokenAnswer(wav=path))
-        for text in self.strings(values.get("say", []), f"{where}.say", line):
-            answers.append(SpokenAnswer(text=text, voice=voice, rate=rate))
+        for index, item in enumerate(values.get("say", []) if isinstance(values.get("say"), list) else [values.get("say")]
+                                     if "say" in values else []):
+            answers.append(self.spoken(item, f"{where}.say[{index}]", line, voice, rate))
         if "wav" in values and "say" in values:
             raise self.fail(where, "give either wav or say, not both", line)
         times = self.number(values, "times", int, 1, f"{where}.times", line)
         return [FaultAnswers(values["object"], values["issue"], answers) for _ in range(times)]
+
+    def voice(self, voice: str, where: str, line) -> str:
+        check_voice(voice, self.fail(where, f"espeak-ng has no voice {voice!r}; list them with 'espeak-ng --voices'", line))
+        return voice
+
+    def spoken(self, item, where: str, line, voice: str, rate: int) -> SpokenAnswer:
+        """A text answer: a string, or {say, voice, rate, means} overriding the fault's voice and rate."""
+        if isinstance(item, dict):
+            line = line_of(item) or line
+            values = fields(item)
+            self.check.known_fields(values, SPOKEN_FIELDS, where, line)
+            if "voice" in values:
+                voice = self.voice(str(values["voice"]), f"{where}.voice", line)
+            rate = self.number(values, "rate", int, rate, f"{where}.rate", line)
+            text, means = values.get("say"), values.get("means")
+        else:
+            text, means = item, None
+        if isinstance(text, bool):  # YAML reads a bare yes/no as a boolean: take it back as the word
+            text = "yes" if text else "no"
+        if not isinstance(text, str) or not text.strip():
+            raise self.fail(where, "must be the words the human says, e.g. \"sure, go ahead\"", line)
+        if isinstance(means, bool):
+            means = "yes" if means else "no"
+        if means is not None and not is_intent_name(means):
+            raise self.fail(f"{where}.means", f"{means!r} is not an intent name, e.g. yes, no, repeat", line)
+        return SpokenAnswer(text=text, voice=voice, rate=rate, means=means or self.intents.get(normal_phrase(text)))
+
+    @property
+    def intents(self) -> dict[str, str]:
+        """Phrase -> intent, of the shipped intents: what a plain text answer means."""
+        return {phrase: intent for intent, phrases in SHIPPED_INTENTS.items() for phrase in phrases}
 
     def strings(self, value, where: str, line) -> list[str]:
         items = value if isinstance(value, list) else [value]
