@@ -8,7 +8,6 @@ timed in the same run on the same machine.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 
@@ -17,8 +16,11 @@ from architecture.dryrun import FakeBehavior
 from architecture.nodes import And, Leaf, Or, Then
 from architecture.tree import TaskTree
 from benchmarks._timing import median_ms
+from hrc.commands.options import OneLineParser, whole
 
 OURS = {0: Then, 1: And, 2: Or}
+#: a million nodes take about a minute to build in each library; more is a typing slip
+NODES_RANGE = (1, 1_000_000)
 BRANCHING = 10
 
 
@@ -82,8 +84,9 @@ def bench_tree(nodes: int, repeats: int | None = None) -> dict:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--nodes", type=int, nargs="*", default=[1000, 10_000, 100_000])
+    parser = OneLineParser(prog="hrc bench tree", description=__doc__)
+    parser.add_argument("--nodes", type=whole(*NODES_RANGE), nargs="*", default=[1000, 10_000, 100_000],
+                        help=f"tree sizes to time, each {NODES_RANGE[0]}-{NODES_RANGE[1]:,} nodes")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv if argv is not None else [])
     for nodes in args.nodes:

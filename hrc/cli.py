@@ -2,17 +2,19 @@
 
 from __future__ import annotations
 
-import argparse
+import errno
 import importlib
+import os
 import sys
 
 from kit.errors import InputError
+from hrc.commands.options import OneLineParser
 
 COMMAND_MODULES = ["tree", "dialogue", "asr", "talk", "perception", "sim", "bench", "run", "view", "campaign", "node"]
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+def build_parser() -> OneLineParser:
+    parser = OneLineParser(
         prog="hrc",
         description="A PR2 that recovers from faults on a hierarchical task by talking them through with a human.",
         epilog="Run 'hrc COMMAND --help' for the options of each command.",
@@ -36,7 +38,9 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        return int(args.func(args) or 0)
+        code = int(args.func(args) or 0)
+        sys.stdout.flush()  # a full device shows itself here, not in the interpreter's last flush
+        return code
     except InputError as err:
         print(f"hrc: {err}", file=sys.stderr)
         return err.exit_code
@@ -44,8 +48,25 @@ def main(argv: list[str] | None = None) -> int:
         print("hrc: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:  # e.g. 'hrc tree show x | head': the reader has gone, not an error of ours
-        sys.stdout = None
+        _drop_stdout()
         return 0
+    except OSError as err:
+        if err.errno not in (errno.ENOSPC, errno.EIO, errno.EFBIG, errno.EDQUOT):
+            raise
+        _drop_stdout()
+        print(f"hrc: cannot write the output ({err.strerror}); free space on that device or write elsewhere",
+              file=sys.stderr)
+        return 2
+
+
+def _drop_stdout() -> None:
+    """Nothing more goes to stdout, not even the interpreter's last flush of what is still buffered."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
+    sys.stdout = None
 
 
 if __name__ == "__main__":

@@ -59,10 +59,12 @@ def test_view_without_a_recording_is_one_line(tmp_path, capsys):
     assert err.count("\n") == 0 and "no recording (run.rrd)" in err
 
 
-@pytest.mark.parametrize("damage", ["garbage", "truncated", "empty"])
+@pytest.mark.parametrize("damage", ["garbage", "eight bytes", "truncated", "empty"])
 def test_view_of_a_corrupt_recording_is_one_line(small_recording, tmp_path, capsys, damage):
+    """'eight bytes': 'rerun rrd verify' skips a file without the .rrd header and says all is well (seen: served)."""
     good = (small_recording / "run.rrd").read_bytes()
-    bad = {"garbage": b"not a recording at all", "truncated": good[: len(good) // 2], "empty": b""}[damage]
+    bad = {"garbage": b"not a recording at all", "eight bytes": bytes.fromhex("264735d9147db402"),
+           "truncated": good[: len(good) // 2], "empty": b""}[damage]
     (tmp_path / "run.rrd").write_bytes(bad)
     assert main(["view", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip()

@@ -9,12 +9,16 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from hrc.commands import options
 from kit.outputs import new_file
 from perception.blobs import BlobDetector
 from perception.draw import annotate
 from perception.imageio import DEFAULT_MODEL, ImageFileError, read_model, read_rgb, save_model, write_rgb
 
 DEFAULT_SAMPLES = 48
+#: a frame takes about a second to render and its pixels stay in memory until the model is fitted
+SAMPLES_RANGE = (1, 2000)
+VARIATIONS_RANGE = (0, 20)
 
 
 def register(commands) -> None:
@@ -28,9 +32,11 @@ def register(commands) -> None:
                                "HSV histogram model (.npz).")
     train.add_argument("--out", required=True, metavar="MODEL.npz", help="where to write the model")
     train.add_argument("--scene", metavar="FILE", help="scene YAML (default: the EKET scene)")
-    train.add_argument("--samples", type=int, default=DEFAULT_SAMPLES, help=f"rendered frames (default {DEFAULT_SAMPLES})")
-    train.add_argument("--variations", type=int, default=3, help="light/noise variations counted per frame (default 3)")
-    train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--samples", type=options.whole(*SAMPLES_RANGE), default=DEFAULT_SAMPLES,
+                       help=f"rendered frames, {SAMPLES_RANGE[0]}-{SAMPLES_RANGE[1]} (default {DEFAULT_SAMPLES})")
+    train.add_argument("--variations", type=options.whole(*VARIATIONS_RANGE), default=3,
+                       help=f"light/noise variations counted per frame, {VARIATIONS_RANGE[0]}-{VARIATIONS_RANGE[1]} (default 3)")
+    train.add_argument("--seed", type=options.seed, default=0, help="the seed of the scattering and the variations (default 0)")
     train.set_defaults(func=train_command)
 
     detect = actions.add_parser("detect", help="print the largest blob of each part colour in an image",
@@ -45,8 +51,6 @@ def register(commands) -> None:
 
 def train_command(args) -> int:
     out = new_file(args.out, (".npz",), error=ImageFileError)
-    if args.samples < 1 or args.variations < 0:
-        raise ImageFileError("--samples must be at least 1 and --variations at least 0")
     from perception.training import train_model
     from sim.cameras import training_frames
     from sim.world import World

@@ -61,6 +61,9 @@ def run_command(args) -> int:
         raise InputError("--gui: no display here (DISPLAY is not set); run headless without --gui, or under a desktop / xvfb-run")
     if args.gui and args.transport == "zenoh":
         raise InputError("--gui: not with --transport zenoh (the robot runs in its own process); run 'hrc node robot' by hand")
+    if args.listen and args.transport != "zenoh":
+        raise InputError("--listen: only with --transport zenoh (an in-process run listens nowhere); add --transport zenoh "
+                         "or leave out --listen")
     if args.view and args.transport == "zenoh":
         raise InputError("--view: not with --transport zenoh yet (the recording is made in-process); leave out --transport")
     recording = RecordingOptions(enabled=not args.no_record and args.transport != "zenoh", camera_hz=args.camera_hz).check()

@@ -27,6 +27,8 @@ DEFAULT_GRPC_PORT = 9876
 #: how long the viewer may take to open its ports (it starts in well under a second here)
 READY_TIMEOUT_S = 30.0
 VERIFY_TIMEOUT_S = 120.0
+#: how every .rrd file of the pinned Rerun SDK starts (its stream header's FourCC)
+RRD_MAGIC = b"RRF2"
 
 
 def check_port(flag: str, port: int) -> None:
@@ -145,6 +147,10 @@ def verify_recording(path: Path) -> None:
     """Rerun's own check (``rerun rrd verify``): a truncated or foreign file is refused in one line."""
     if path.stat().st_size == 0:
         raise InputError(f"{path}: the recording is empty (the run was cut short?); run the scenario again")
+    with path.open("rb") as head:
+        if head.read(len(RRD_MAGIC)) != RRD_MAGIC:  # 'rerun rrd verify' skips such a file and says it is fine
+            raise InputError(f"{path}: not a readable Rerun recording (it does not start as an .rrd file does); "
+                             "give the run.rrd of a report folder")
     try:
         done = subprocess.run([rerun_program(), "rrd", "verify", str(path)], capture_output=True, text=True,
                               timeout=VERIFY_TIMEOUT_S)
