@@ -7,9 +7,13 @@ is the hub the others connect to, so every message between two parts
 passes one Zenoh router in the order it was sent.
 
 Joining: a node connects, asks ``hrc/join`` which run and protocol version
-the tree serves, and stops with one line (exit 2) if it is not the run it
-was told or not its version.  The tree waits until the robot and the
-dialogue have joined (their liveliness tokens), then runs in lock-step.
+the tree serves (with a fresh nonce), and stops with one line (exit 2) if
+it is not the run it was told or not its version.  The tree's answer is
+signed with the run's key over the nonce too, so an answer that is not
+signed (a neighbour's, or a replayed one) is ignored and logged, never
+believed: a stranger who answers "protocol version 99" first cannot make
+a starting node exit.  The tree waits until the robot and the dialogue
+have joined (their liveliness tokens), then runs in lock-step.
 
 Trust: every message is signed with the run's key (``HRC_RUN_SECRET`` or
 ``--secret-file``), so a session that has not got the key cannot speak for
@@ -21,10 +25,13 @@ use Zenoh's TLS and user/password or access control as well
 from __future__ import annotations
 
 import json
+import logging
 import os
+import re
 import secrets
 import signal
 import socket
+import stat
 import subprocess
 import sys
 import time
@@ -34,7 +41,8 @@ from pathlib import Path
 from transport.bus import NoAnswer
 from kit.errors import InputError
 from transport.lockstep import ClockOwner
-from transport.zenoh_bus import JOIN_KEY, PROTOCOL_VERSION, ZenohBus, ZenohEndpoints, open_session
+from transport.zenoh_bus import (JOIN_KEY, PROTOCOL_VERSION, RefusalLog, ZenohBus, ZenohEndpoints, open_session,
+                                  read_envelope, sign, signed)
 
 from .parts import DIALOGUE, ROBOT, DialoguePart, RobotPart, TreePart
 from .report import Report
@@ -42,6 +50,8 @@ from .report import Report
 TREE = "tree"
 ROLES = (TREE, ROBOT, DIALOGUE)
 SECRET_ENV = "HRC_RUN_SECRET"
+log = logging.getLogger(__name__)
+_KEY_WORD = re.compile(r"[A-Za-z0-9_-]+")
 DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
 #: wall seconds a node waits to join (or the tree for the others) before it gives up
 JOIN_WAIT_S = 30.0
@@ -68,11 +78,9 @@ class NodeOptions:
 
 
 def read_secret(secret_file: str | None) -> bytes:
+    """The run's key: a line of text in a file only its owner can read (mode 0600), or ``$HRC_RUN_SECRET``."""
     if secret_file:
-        try:
-            text = Path(secret_file).read_text().strip()
-        except OSError as err:
-            raise InputError(f"--secret-file {secret_file}: cannot read it ({err.strerror}); give the file with this run's key") from None
+        text = _read_key_file(Path(secret_file))
     else:
         text = os.environ.get(SECRET_ENV, "").strip()
     if not text:
@@ -80,8 +88,32 @@ def read_secret(secret_file: str | None) -> bytes:
     return text.encode()
 
 
+def _read_key_file(path: Path) -> str:
+    flag = f"--secret-file {path}"
+    try:
+        mode = path.stat().st_mode
+        data = path.read_bytes()
+    except OSError as err:
+        raise InputError(f"{flag}: cannot read it ({err.strerror}); give the file with this run's key") from None
+    if not stat.S_ISREG(mode):
+        raise InputError(f"{flag}: not a file; give the file with this run's key")
+    if mode & 0o077:
+        raise InputError(f"{flag}: others can read or change it (mode {stat.S_IMODE(mode):04o}); "
+                         f"make it yours alone with 'chmod 600 {path}'")
+    try:
+        return data.decode("utf-8").strip()
+    except UnicodeDecodeError:
+        raise InputError(f"{flag}: not text; a key is one line of text, e.g. made with "
+                         f"'python3 -c \"import secrets; print(secrets.token_hex(16))\" > {path}'") from None
+
+
+def is_key_word(text: str) -> bool:
+    """Whether ``text`` can be one chunk of a Zenoh key expression as a run's name: letters, digits, '-', '_'."""
+    return bool(_KEY_WORD.fullmatch(text))
+
+
 def check_run_id(run_id: str) -> str:
-    if not run_id or any(c in run_id for c in "/*?#$ "):
+    if not is_key_word(run_id):
         raise InputError(f"--run {run_id!r}: a run id is one word of letters, digits, '-' or '_'")
     return run_id
 
@@ -100,36 +132,64 @@ def connect(options: NodeOptions):
             time.sleep(0.2)  # a retry pace, not a correctness wait
 
 
-def serve_join(session, run_id: str, clock):
-    """The tree answers joining nodes: which run this is, which protocol, what time it is."""
+def serve_join(session, run_id: str, clock, secret: bytes):
+    """The tree answers joining nodes: which run this is, which protocol, what time it is; signed over their nonce."""
     def answer(query) -> None:
-        query.reply(JOIN_KEY, json.dumps({"run": run_id, "version": PROTOCOL_VERSION, "t": clock.now}))
+        nonce = query.payload.to_bytes().decode(errors="replace")[:64] if query.payload is not None else ""
+        reply = sign(secret, {"run": run_id, "version": PROTOCOL_VERSION, "t": clock.now, "nonce": nonce})
+        query.reply(JOIN_KEY, json.dumps(reply))
 
     return session.declare_queryable(JOIN_KEY, answer)
 
 
 def join(session, options: NodeOptions) -> dict:
-    """Ask the tree which run it serves; one line and exit 2 if it is not ours."""
+    """Ask the tree which run it serves; one line and exit 2 if it is not ours.  Unsigned answers are ignored."""
+    import zenoh
+
     deadline = time.monotonic() + options.wait_s
     where = ", ".join(options.endpoints.listen + options.endpoints.connect)
+    ignored = RefusalLog(log)
+    strangers = 0
     while time.monotonic() < deadline:
-        for reply in session.get(JOIN_KEY, timeout=min(2.0, options.wait_s)):
+        nonce = secrets.token_hex(16)
+        # every answer, not only one per key: a stranger's must not hide the tree's
+        replies = session.get(JOIN_KEY, payload=nonce, consolidation=zenoh.ConsolidationMode.NONE,
+                              timeout=min(2.0, options.wait_s))
+        for reply in replies:
             if reply.ok is None:
                 continue
-            try:
-                found = json.loads(reply.ok.payload.to_bytes())
-            except ValueError:
-                raise InputError(f"{where}: the node there answered the join with something that is not JSON; is it an hrc tree?") from None
+            found = _join_answer(reply.ok.payload.to_bytes(), options.secret, nonce)
+            if isinstance(found, str):
+                strangers += 1
+                ignored.refused("unknown sender", f"ignored an answer to the join from {reply.replier_id}: {found}")
+                continue
             if found.get("version") != PROTOCOL_VERSION:
                 raise InputError(f"{where}: the tree speaks protocol version {found.get('version')!r}, this node "
                                  f"{PROTOCOL_VERSION}; run the same version of hrc on every node")
             if found.get("run") != options.run_id:
                 raise InputError(f"--run {options.run_id}: the tree at {where} runs {found.get('run')!r}; "
                                  f"give this node --run {found.get('run')}")
+            ignored.close()
             return found
         time.sleep(0.2)
-    raise InputError(f"{where}: no tree answered within {options.wait_s:.0f} s; start 'hrc node tree' first, "
+    ignored.close()
+    unsigned = (f" ({strangers} answers were ignored: not signed with this run's key, so another run's tree "
+                f"or a stranger; give every node the same key)") if strangers else ""
+    raise InputError(f"{where}: no tree answered within {options.wait_s:.0f} s{unsigned}; start 'hrc node tree' first, "
                      f"or check the endpoint")
+
+
+def _join_answer(data: bytes, secret: bytes, nonce: str) -> dict | str:
+    """The tree's answer to our join, or why it is not one to believe."""
+    try:
+        found = read_envelope(data)
+    except ValueError as err:
+        return str(err)
+    if not signed(secret, found):
+        return "not signed with this run's key"
+    if found.get("nonce") != nonce:
+        return "signed, but for another join (a replay)"
+    return found
 
 
 def node_report(options: NodeOptions) -> Report:
@@ -144,7 +204,7 @@ def run_node(scenario, options: NodeOptions) -> int:
     try:
         clock = ClockOwner(realtime=options.realtime)
         if options.role == TREE:
-            queryable = serve_join(session, options.run_id, clock)
+            queryable = serve_join(session, options.run_id, clock, options.secret)
             try:
                 return _run_tree(scenario, options, session, clock)
             finally:
@@ -234,6 +294,9 @@ def run_distributed(scenario, options):
     """``hrc run --transport zenoh``: tree, robot and dialogue as three processes on loopback."""
     from .run import RunResult
 
+    if not is_key_word(scenario.name):  # the run's id is made from it: say so here, not as a --run the user never gave
+        raise InputError(f"{scenario.path}: name {scenario.name!r}: over Zenoh the name is part of every key of the "
+                         "run; give a name of letters, digits, '-' or '_'")
     report = Report(options.out, options.runs_dir)
     run_id = f"{scenario.name}-{secrets.token_hex(3)}"
     env = {**os.environ, SECRET_ENV: secrets.token_hex(16), "PYTHONPATH": str(Path(__file__).resolve().parents[1])}

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from transport.zenoh_bus import JOIN_KEY, ZenohEndpoints, open_session
+from transport.zenoh_bus import JOIN_KEY, ZenohEndpoints, open_session, sign
 from hrc.distributed import SECRET_ENV, free_port
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -151,9 +151,11 @@ def test_a_port_in_use_is_one_line_and_exit_2(run_env):
 
 def test_a_node_of_another_run_or_version_is_one_line_and_exit_2(run_env):
     run_id, env, endpoint, nodes = run_env
-    hub = open_session(ZenohEndpoints(listen=[endpoint]))  # stands in for a tree: answers the join only
+    hub = open_session(ZenohEndpoints(listen=[endpoint]))  # stands in for a tree: answers the join only, signed
     answers = {"run": run_id, "version": 1}
-    queryable = hub.declare_queryable(JOIN_KEY, lambda query: query.reply(JOIN_KEY, json.dumps(answers)))
+    key = env[SECRET_ENV].encode()
+    queryable = hub.declare_queryable(JOIN_KEY, lambda query: query.reply(JOIN_KEY, json.dumps(
+        sign(key, {**answers, "nonce": query.payload.to_bytes().decode()}))))
     try:
         line = one_line_exit_2(start(nodes, "dialogue", "paper", "--run", "other", "--connect", endpoint, env=env))
         assert f"--run other: the tree at {endpoint} runs '{run_id}'; give this node --run {run_id}" in line

@@ -104,3 +104,104 @@ def test_bad_endpoints_are_one_line_errors():
             open_session(ZenohEndpoints(listen=[endpoint]))
     finally:
         holder.close()
+
+
+# -- a hostile peer that has the key, or none: replays, other runs, floods, bombs (#16) ---------------------------
+
+def signed_by(bus, topic, payload, **fields):
+    """An envelope as ``bus`` would send it, with ``fields`` changed, signed with the run's key."""
+    from transport.zenoh_bus import PROTOCOL_VERSION, sign
+
+    envelope = {"v": PROTOCOL_VERSION, "run": bus.run_id, "role": bus.role, "origin": bus.origin, "seq": 1,
+                "sim_t": 1.0, "topic": topic, "payload": payload, **fields}
+    return sign(bus.secret, envelope)
+
+
+def test_a_replayed_signed_envelope_is_refused_by_its_sequence_number(pair):
+    """Red if the replay check (seq <= last) goes: the replayed robot_retry would be delivered a second time."""
+    _, tree, dialogue = pair
+    got = []
+    tree.subscribe("*/resolution", lambda topic, payload: got.append(payload["n"]))
+    key = f"{PREFIX}/r1/pink_bar/resolution"
+    first = signed_by(dialogue, "pink_bar/resolution", {"node": "pink_bar", "resolution": "robot_retry", "n": 1}, seq=7)
+    dialogue.session.put(key, json.dumps(first))
+    dialogue.session.put(key, json.dumps(first))  # the same bytes again, as a recorder would replay them
+    older = signed_by(dialogue, "pink_bar/resolution", {"node": "pink_bar", "resolution": "robot_retry", "n": 2}, seq=6)
+    dialogue.session.put(key, json.dumps(older))
+    tree.spin_until(lambda: len(tree.refused) >= 2, 10.0)
+    tree.spin()
+    assert got == [1]
+    assert [r["why"] for r in tree.refused] == ["sequence number 7 already seen (a replay)",
+                                                "sequence number 6 already seen (a replay)"]
+
+
+def test_an_envelope_signed_for_another_run_is_refused(pair):
+    """Red if the foreign-run check goes (``if False:``): a human_finish of run r2 would finish r1's part."""
+    _, tree, dialogue = pair
+    got = []
+    tree.subscribe("*/resolution", lambda topic, payload: got.append(payload))
+    foreign = signed_by(dialogue, "pink_bar/resolution", {"node": "pink_bar", "resolution": "human_finish"}, run="r2")
+    dialogue.session.put(f"{PREFIX}/r1/pink_bar/resolution", json.dumps(foreign))
+    dialogue.publish("pink_bar/resolution", {"node": "pink_bar", "resolution": "robot_retry"})
+    tree.spin_until(lambda: got and tree.refused, 10.0)
+    assert got == [{"node": "pink_bar", "resolution": "robot_retry"}]
+    assert tree.refused[0]["why"] == "signed for run 'r2'"
+
+
+@pytest.mark.parametrize("data, why", [
+    (b"[" * 100_000 + b"]" * 100_000, "nested deeper than 16"),
+    (b"[" * 200_000 + b"]" * 200_000, "400000 bytes, over the 262144 a message may have"),
+    (b'{"a": "' + b"x" * 300_000 + b'"}', "300009 bytes, over"),
+])
+def test_a_deep_or_huge_message_is_refused_before_it_is_parsed_and_the_bus_goes_on(pair, data, why):
+    """A 200,000-deep list raised RecursionError in Zenoh's callback: neither refused nor recorded."""
+    _, tree, dialogue = pair
+    got = []
+    tree.subscribe("*/resolution", lambda topic, payload: got.append(payload))
+    dialogue.session.put(f"{PREFIX}/r1/pink_bar/resolution", data)
+    dialogue.publish("pink_bar/resolution", {"node": "pink_bar", "resolution": "robot_retry"})
+    tree.spin_until(lambda: got and tree.refused, 20.0)
+    assert got == [{"node": "pink_bar", "resolution": "robot_retry"}]
+    assert why in tree.refused[0]["why"] and tree.on("bus/refused")
+
+
+def test_nesting_is_counted_outside_strings_only():
+    from transport.zenoh_bus import MAX_NESTING, nesting_too_deep, read_envelope
+
+    assert not nesting_too_deep(json.dumps({"s": "[" * 1000}).encode())
+    assert not nesting_too_deep(json.dumps({"s": "\\\"[" * 100, "l": [[1]] * 50}).encode())
+    deep = "[" * MAX_NESTING + "]" * MAX_NESTING
+    assert not nesting_too_deep(deep.encode()) and nesting_too_deep(f"[{deep}]".encode())
+    with pytest.raises(ValueError, match="not a JSON object"):
+        read_envelope(b"[1, 2]")
+
+
+def test_refusals_are_logged_at_most_once_a_second_per_sender_with_the_count_held_back(caplog):
+    """10,000 refused messages added about 1 MB to each node's log; red if the limit or the count goes."""
+    import logging
+    from transport.zenoh_bus import RefusalLog
+
+    now = [0.0]
+    refusals = RefusalLog(logging.getLogger("test.refusals"), clock=lambda: now[0])
+    with caplog.at_level(logging.WARNING, logger="test.refusals"):
+        for i in range(1000):
+            now[0] = i * 0.01  # 100 a second for 10 s
+            refusals.refused("dialogue", "refused x")
+            refusals.refused(f"made-up-role-{i}", "refused y")  # any role claimed is one unknown sender
+        refusals.close()
+    lines = [r.getMessage() for r in caplog.records]
+    assert len(lines) == 2 * 10 + 2, lines[:5]
+    assert lines[0] == "refused x" and lines[2] == "refused x (and 99 more refused from the dialogue since the last line)"
+    assert lines[-2:] == ["refused 99 more messages from the dialogue (not logged one by one)",
+                          "refused 99 more messages from the unknown sender (not logged one by one)"]
+
+
+def test_a_flood_is_recorded_up_to_a_bound_and_counted(pair):
+    from transport.zenoh_bus import MAX_RECORDED_REFUSALS
+
+    endpoint, tree, dialogue = pair
+    for _ in range(MAX_RECORDED_REFUSALS + 50):
+        dialogue.session.put(f"{PREFIX}/r1/pink_bar/resolution", b"not json")
+    tree.spin_until(lambda: tree.refusals >= MAX_RECORDED_REFUSALS + 50, 30.0)
+    tree.spin()
+    assert len(tree.refused) == MAX_RECORDED_REFUSALS == len(tree.on("bus/refused"))

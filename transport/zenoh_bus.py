@@ -6,7 +6,13 @@ the sender's role, a sequence number, its simulated time, and an HMAC of
 all of it keyed by the run's secret.  A message is delivered only when it
 is signed with this run's key and its role may publish on that topic
 (:data:`MAY_PUBLISH`); anything else is refused, logged, and recorded as a
-``bus/refused`` entry, never delivered.
+``bus/refused`` entry, never delivered.  A payload longer than
+:data:`MAX_MESSAGE_BYTES` or nested deeper than :data:`MAX_NESTING` is
+refused before it is parsed (a 200,000-deep list would otherwise blow
+Python's recursion limit inside Zenoh's callback).  Refusals are logged at
+most once a second per claimed sender (:class:`RefusalLog`), with the
+count of those held back, so a flood cannot fill the log; the record
+keeps the first :data:`MAX_RECORDED_REFUSALS` in full and counts the rest.
 
 A node takes everything under its run's prefix through one Zenoh
 subscriber (one subscriber keeps the samples in the order they arrived;
@@ -33,7 +39,9 @@ import hmac
 import json
 import logging
 import queue
+import re
 import secrets
+import threading
 import time
 from dataclasses import dataclass, field
 
@@ -51,6 +59,93 @@ MAY_PUBLISH = {
     "dialogue": ("*/resolution", "dialogue/*"),
 }
 log = logging.getLogger(__name__)
+#: the largest message a node reads (the longest of a real run, a dialogue turn, is under 2 kB)
+MAX_MESSAGE_BYTES = 256 * 1024
+#: the deepest nesting of lists and objects a node parses (a real message nests 3 deep)
+MAX_NESTING = 16
+#: seconds between two log lines about refusals from one claimed sender
+REFUSAL_LOG_INTERVAL_S = 1.0
+#: refusals recorded in full (bus/refused) per bus; beyond, they are counted
+MAX_RECORDED_REFUSALS = 200
+_JSON_STRING = re.compile(rb'"(?:[^"\\]|\\.)*"')
+_JSON_BRACKET = re.compile(rb"[\[\]{}]")
+
+
+def nesting_too_deep(data: bytes, limit: int = MAX_NESTING) -> bool:
+    """Whether the JSON text ``data`` nests lists and objects deeper than ``limit`` (strings do not count)."""
+    if data.count(b"[") + data.count(b"{") <= limit:
+        return False
+    depth = 0
+    for bracket in _JSON_BRACKET.findall(_JSON_STRING.sub(b'""', data)):
+        depth += 1 if bracket in (b"[", b"{") else -1
+        if depth > limit:
+            return True
+    return False
+
+
+def read_envelope(data: bytes) -> dict:
+    """A message's JSON object, or ValueError saying why it is not one; bounded before it is parsed."""
+    if len(data) > MAX_MESSAGE_BYTES:
+        raise ValueError(f"{len(data)} bytes, over the {MAX_MESSAGE_BYTES} a message may have")
+    if nesting_too_deep(data):
+        raise ValueError(f"nested deeper than {MAX_NESTING}")
+    try:
+        envelope = json.loads(data)
+    except RecursionError:
+        raise ValueError("nested too deep") from None
+    except ValueError as err:
+        raise ValueError(f"not a JSON message ({err})") from None
+    if not isinstance(envelope, dict):
+        raise ValueError("not a JSON object")
+    return envelope
+
+
+def mac_of(secret: bytes, envelope: dict) -> str:
+    """The HMAC-SHA256 of everything in ``envelope`` but its ``mac``, keyed by the run's secret."""
+    body = json.dumps({k: v for k, v in envelope.items() if k != "mac"}, sort_keys=True, separators=(",", ":"))
+    return hmac.new(secret, body.encode(), hashlib.sha256).hexdigest()
+
+
+def signed(secret: bytes, envelope: dict) -> bool:
+    mac = envelope.get("mac")
+    return isinstance(mac, str) and hmac.compare_digest(mac, mac_of(secret, envelope))
+
+
+def sign(secret: bytes, envelope: dict) -> dict:
+    return {**envelope, "mac": mac_of(secret, envelope)}
+
+
+class RefusalLog:
+    """Log lines about refused messages, at most one per sender per ``interval_s``, counting those held back.
+
+    The sender is the role a message claims (anything else is one "unknown sender"), so the number of
+    counters is bounded whatever a hostile peer claims.
+    """
+
+    def __init__(self, logger: logging.Logger, interval_s: float = REFUSAL_LOG_INTERVAL_S, clock=time.monotonic) -> None:
+        self.logger = logger
+        self.interval_s = interval_s
+        self.clock = clock
+        self.held_back: dict[str, int] = {}
+        self._last: dict[str, float] = {}
+        self._lock = threading.Lock()  # refusals come from Zenoh's threads
+
+    def refused(self, sender: str, line: str) -> None:
+        sender = sender if sender in MAY_PUBLISH else "unknown sender"
+        with self._lock:
+            now = self.clock()
+            if now - self._last.get(sender, -float("inf")) < self.interval_s:
+                self.held_back[sender] = self.held_back.get(sender, 0) + 1
+                return
+            self._last[sender] = now
+            held = self.held_back.pop(sender, 0)
+        self.logger.warning("%s%s", line, f" (and {held} more refused from the {sender} since the last line)" if held else "")
+
+    def close(self) -> None:
+        with self._lock:
+            held, self.held_back = self.held_back, {}
+        for sender, count in held.items():
+            self.logger.warning("refused %d more messages from the %s (not logged one by one)", count, sender)
 
 
 @dataclass
@@ -113,6 +208,8 @@ class ZenohBus:
         self.clock = clock or SimClock()
         self.messages: list[Message] = []
         self.refused: list[dict] = []
+        self.refusals = 0  # every refusal, also those past MAX_RECORDED_REFUSALS
+        self._refusal_log = RefusalLog(log)
         self.lost: set[str] = set()
         self.peers: set[str] = set()
         self._handlers: list[tuple[str, object]] = []
@@ -139,9 +236,8 @@ class ZenohBus:
     def publish(self, topic: str, payload: dict) -> None:
         self._seq += 1
         message = Message(self.clock.now, time.perf_counter() - self._wall0, topic, dict(payload))
-        envelope = {"v": PROTOCOL_VERSION, "run": self.run_id, "role": self.role, "origin": self.origin, "seq": self._seq,
-                    "sim_t": message.sim_t, "topic": topic, "payload": message.payload}
-        envelope["mac"] = self._mac(envelope)
+        envelope = sign(self.secret, {"v": PROTOCOL_VERSION, "run": self.run_id, "role": self.role, "origin": self.origin,
+                                      "seq": self._seq, "sim_t": message.sim_t, "topic": topic, "payload": message.payload})
         self.session.put(f"{PREFIX}/{self.run_id}/{topic}", json.dumps(envelope), congestion_control=self._block)
         self.messages.append(message)
         self._inbox.put((message, True))
@@ -182,6 +278,7 @@ class ZenohBus:
         if self._closed:
             return
         self._closed = True
+        self._refusal_log.close()
         for entity in (self._token, self._alive, self._subscriber):
             if entity is None:
                 continue
@@ -212,17 +309,21 @@ class ZenohBus:
                 handler(item.topic, item.payload)
 
     def _on_sample(self, sample) -> None:
-        """On a Zenoh thread: check the sample and queue it, or refuse it."""
+        """On a Zenoh thread: check the sample and queue it, or refuse it (nothing may escape into Zenoh)."""
         key = str(sample.key_expr)
         if key.startswith(f"{PREFIX}/{self.run_id}/alive/"):
             return
         try:
-            envelope = json.loads(sample.payload.to_bytes())
-            if not isinstance(envelope, dict):
-                raise ValueError("not a JSON object")
+            self._check(key, sample.payload.to_bytes())
+        except Exception as err:  # a bug of ours in checking: refused and said, never lost in Zenoh's thread
+            self._refuse(key, "?", f"could not be checked ({type(err).__name__}: {err})")
+
+    def _check(self, key: str, data: bytes) -> None:
+        try:
+            envelope = read_envelope(data)
         except ValueError as err:
-            return self._refuse(key, "?", f"not a JSON message ({err})")
-        role = str(envelope.get("role", "?"))
+            return self._refuse(key, "?", str(err))
+        role = str(envelope.get("role", "?"))[:40]
         if envelope.get("origin") == self.origin and self._signed(envelope):
             return  # our own publication, already delivered locally
         if not self._signed(envelope):
@@ -261,9 +362,11 @@ class ZenohBus:
         self._local(LOST_TOPIC if sample.kind == zenoh.SampleKind.DELETE else JOINED_TOPIC, {"role": role})
 
     def _refuse(self, key: str, role: str, why: str) -> None:
-        entry = {"key": key, "role": role, "why": why}
-        log.warning("refused %s (claims to be the %s): %s", key, role, why)
-        self._local(REFUSED_TOPIC, entry)
+        key = key[:200]
+        self._refusal_log.refused(role, f"refused {key} (claims to be the {role}): {why}")
+        self.refusals += 1
+        if self.refusals <= MAX_RECORDED_REFUSALS:
+            self._local(REFUSED_TOPIC, {"key": key, "role": role, "why": why})
 
     def _local(self, topic: str, payload: dict) -> None:
         """A message about the bus itself, for this node only (recorded, never sent)."""
@@ -272,9 +375,7 @@ class ZenohBus:
     # -- signatures ------------------------------------------------------
 
     def _mac(self, envelope: dict) -> str:
-        body = json.dumps({k: v for k, v in envelope.items() if k != "mac"}, sort_keys=True, separators=(",", ":"))
-        return hmac.new(self.secret, body.encode(), hashlib.sha256).hexdigest()
+        return mac_of(self.secret, envelope)
 
     def _signed(self, envelope: dict) -> bool:
-        mac = envelope.get("mac")
-        return isinstance(mac, str) and hmac.compare_digest(mac, self._mac(envelope))
+        return signed(self.secret, envelope)
