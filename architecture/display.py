@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 from kit.errors import InputError
+from kit.outputs import write_atomically
 from .loader import LEAF_TYPE, NodeSpec
 
 KIND_COLOURS = {"THEN": "#4e79a7", "AND": "#59a14f", "OR": "#f28e2b", LEAF_TYPE: "#e8e8e8"}
@@ -92,11 +92,8 @@ def _layout(spec: NodeSpec) -> dict[str, tuple[float, int]]:
 def save_figure(fig, out: Path, dpi: int = 120) -> None:
     """Write a matplotlib figure under a temporary name, then rename it:
     never a half-written picture, and one clear line if it cannot be written."""
-    partial = out.with_name(f".{out.name}.partial{out.suffix}")
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(partial, dpi=dpi)
-        os.replace(partial, out)
+        write_atomically(out, lambda temporary: fig.savefig(temporary, dpi=dpi))
     except OSError as err:
-        partial.unlink(missing_ok=True)
         raise InputError(f"{out}: cannot write the picture ({err.strerror or err}); choose another --out") from None

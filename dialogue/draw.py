@@ -9,7 +9,6 @@ there), so the picture is the whole machine without a tangle of arrows.
 
 from __future__ import annotations
 
-import os
 import textwrap
 from pathlib import Path
 
@@ -20,6 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import FancyBboxPatch  # noqa: E402
 
 from kit.errors import InputError  # noqa: E402
+from kit.outputs import write_atomically  # noqa: E402
 from dialogue.config import NEXT, DialogueConfig  # noqa: E402
 
 FORMATS = (".png", ".svg")
@@ -115,13 +115,13 @@ def draw_dialogue(config: DialogueConfig, out_path: str | Path) -> Path:
     if not out_path.parent.is_dir():
         raise InputError(f"{out_path}: folder {out_path.parent} does not exist; create it or choose another --out")
     fig = _figure(config, layout(config))
-    partial = out_path.with_name(f".{out_path.stem}.part{out_path.suffix}")
-    try:
+    def save(temporary: Path) -> None:
         with plt.rc_context({"svg.fonttype": "none"}):  # SVG text stays text: searchable, selectable
-            fig.savefig(partial, dpi=110, bbox_inches="tight", format=out_path.suffix[1:].lower())
-        os.replace(partial, out_path)
+            fig.savefig(temporary, dpi=110, bbox_inches="tight", format=out_path.suffix[1:].lower())
+
+    try:
+        write_atomically(out_path, save)
     except OSError as err:
-        partial.unlink(missing_ok=True)
         raise InputError(f"{out_path}: cannot write the picture ({err.strerror or err}); choose another --out") from None
     finally:
         plt.close(fig)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from kit.outputs import write_atomically
+
 #: outcome -> (label, colour); the two goal outcomes first, the findings in warm colours
 SEGMENTS = {
     "completed": ("completed", "#59a14f"),
@@ -43,9 +45,7 @@ def draw_outcomes(by_fault: dict, path: Path, title: str = "") -> Path:
     ax.legend(fontsize=7, loc="upper right", frameon=False)
     ax.spines[["top", "right"]].set_visible(False)
     fig.tight_layout()
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.part.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
-    return path
+    try:
+        return write_atomically(Path(path), lambda temporary: fig.savefig(temporary, dpi=110))
+    finally:
+        plt.close(fig)

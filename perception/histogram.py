@@ -22,6 +22,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from kit.outputs import write_atomically
 from .colours import PART_COLOURS
 
 H_BINS, S_BINS, V_BINS = 45, 16, 8
@@ -118,16 +119,13 @@ class HsvHistogramModel:
     # -- files ----------------------------------------------------------------
     def save(self, path: str | os.PathLike) -> None:
         """Write an .npz atomically (temp name, then rename)."""
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez_compressed(
-            tmp,
+        write_atomically(Path(path), lambda temporary: np.savez_compressed(
+            temporary,
             counts=self.counts.astype(np.float32),
             colours=np.array(self.colours),
             smoothing_passes=self.smoothing_passes,
             min_density=self.min_density,
-        )
-        os.replace(tmp, path)
+        ))
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "HsvHistogramModel":

@@ -9,6 +9,7 @@ import cv2
 import numpy as np
 
 from kit.errors import InputError
+from kit.outputs import write_atomically
 
 from .histogram import HsvHistogramModel
 
@@ -30,8 +31,8 @@ def read_rgb(path: str | os.PathLike) -> np.ndarray:
     return cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
 
 
-def write_rgb(path: str | os.PathLike, rgb: np.ndarray) -> None:
-    """Write an RGB array as PNG (or the suffix's format), atomically."""
+def write_rgb(path: str | os.PathLike, rgb: np.ndarray, overwrite: bool = True) -> None:
+    """Write an RGB array as PNG (or the suffix's format), atomically; ``overwrite=False``: only as a new file."""
     path = Path(path)
     suffix = path.suffix or ".png"
     try:
@@ -42,14 +43,12 @@ def write_rgb(path: str | os.PathLike, rgb: np.ndarray) -> None:
         raise ImageFileError(f"output {path}: cannot encode an image as {suffix}; use .png")
     if not path.parent.is_dir():
         raise ImageFileError(f"output {path}: folder {path.parent} does not exist; create it or choose another path")
-    tmp = path.with_name(f".{path.name}.tmp")
     try:
-        tmp.write_bytes(encoded.tobytes())
-        os.replace(tmp, path)
+        write_atomically(path, lambda temporary: temporary.write_bytes(encoded.tobytes()), overwrite=overwrite)
+    except FileExistsError:
+        raise ImageFileError(f"output {path}: already exists; nothing is overwritten, choose a new folder or name") from None
     except OSError as err:
         raise ImageFileError(f"output {path}: cannot write it ({err.strerror or err}); choose another path") from None
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def read_model(path: str | os.PathLike | None = None) -> HsvHistogramModel:

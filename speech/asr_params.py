@@ -12,6 +12,7 @@ from pathlib import Path
 
 import yaml
 
+from kit.outputs import write_atomically
 from dialogue.answers import NO, YES
 from .embedding import EMBEDDING_SIZE, Preparation
 from .softmax import OTHER, SoftmaxModel
@@ -71,11 +72,9 @@ class Calibration:
         return cls(**known)
 
     def save(self, path: str | Path = CALIBRATION_FILE) -> None:
-        path = Path(path)
-        tmp = path.with_name(path.name + ".part")
         header = "# Written by 'hrc asr calibrate'; the numbers YesNoRecognizer decides with.\n"
-        tmp.write_text(header + yaml.dump(self.__dict__, Dumper=_BlockDumper, sort_keys=False, width=100))
-        tmp.replace(path)
+        text = header + yaml.dump(self.__dict__, Dumper=_BlockDumper, sort_keys=False, width=100)
+        write_atomically(path, lambda temporary: temporary.write_text(text))
 
     def check(self) -> "Calibration":
         """Raise ValueError naming the first thing a decision could not use."""

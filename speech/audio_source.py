@@ -17,6 +17,7 @@ from typing import Iterator
 import numpy as np
 
 from kit.errors import InputError
+from kit.outputs import write_atomically
 
 SAMPLE_RATE = 16000
 FRAME_SAMPLES = 480                   # 30 ms: what pocketsphinx.Endpointer wants
@@ -124,14 +125,14 @@ def _riff_pcm(blob: bytes) -> tuple[int, int, int, bytes]:
 
 def write_wav(path: str | Path, pcm: np.ndarray, rate: int = SAMPLE_RATE) -> None:
     """Write to a temporary name, then rename: never a half-written WAV."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".part")
-    with wave.open(str(tmp), "wb") as wav:
-        wav.setnchannels(1)
-        wav.setsampwidth(2)
-        wav.setframerate(rate)
-        wav.writeframes(np.asarray(pcm, dtype="<i2").tobytes())
-    tmp.replace(path)
+    def write(temporary: Path) -> None:
+        with wave.open(str(temporary), "wb") as wav:
+            wav.setnchannels(1)
+            wav.setsampwidth(2)
+            wav.setframerate(rate)
+            wav.writeframes(np.asarray(pcm, dtype="<i2").tobytes())
+
+    write_atomically(path, write)
 
 
 def frames_of(pcm: np.ndarray) -> Iterator[bytes]:

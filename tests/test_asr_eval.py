@@ -171,7 +171,7 @@ def test_one_unreadable_clip_is_named_and_left_out_the_rest_is_scored(clip_dir, 
     clips = tmp_path / "clips"
     shutil.copytree(clip_dir, clips)
     (clips / "yes" / "broken.wav").write_bytes(b"")
-    assert main(["asr", "eval", str(clips), "--json"]) == 0
+    assert main(["asr", "eval", str(clips), "--json"]) == 1  # figures over fewer clips than given: not a clean 0
     out = capsys.readouterr()
     report = json.loads(out.out)
     assert report["clips"] == 10 and report["accuracy"] == 1.0 and report["folders"]["yes"]["clips"] == 3

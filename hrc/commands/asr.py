@@ -7,13 +7,16 @@ import sys
 from pathlib import Path
 
 from kit.errors import InputError
+from kit.outputs import new_file, write_new_file
 
 
 def register(subparsers) -> None:
     asr = subparsers.add_parser("asr", help="the yes/no speech recogniser: evaluate, calibrate, decode")
     commands = asr.add_subparsers(dest="asr_command", metavar="ASR_COMMAND", required=True)
 
-    evaluate = commands.add_parser("eval", help="score the recogniser on a folder of labelled clips")
+    evaluate = commands.add_parser("eval", help="score the recogniser on a folder of labelled clips",
+                                   epilog="exit 0: every clip scored; 1: some clips unreadable (one line each on "
+                                   "stderr, left out of the figures); 2: bad input, or no clip readable")
     evaluate.add_argument("dir", help="folder with yes/ and no/ subfolders; any other subfolder holds clips to reject")
     _recogniser_options(evaluate)
     evaluate.add_argument("--part", choices=("all", "calibration", "report"), default="all",
@@ -24,7 +27,8 @@ def register(subparsers) -> None:
 
     calibrate = commands.add_parser("calibrate", help="learn the decision numbers from the calibration speakers")
     calibrate.add_argument("dir", help="folder with yes/ and no/ subfolders and folders of clips to reject")
-    calibrate.add_argument("--out", default=None, help="where to write the calibration (default: the shipped file)")
+    calibrate.add_argument("--out", default=None, help="a new .yaml file for the calibration, checked before any work and never overwritten "
+                                "(default: replace the shipped file)")
     calibrate.add_argument("--max-false-accept", type=float, default=0.0075,
                            help="cap on out-of-fold false accepts of the embedding and fused recognisers; under it "
                                 "the threshold with the most accuracy less false accepts wins (default 0.0075, "
@@ -83,18 +87,22 @@ def run_eval(args) -> int:
     with _recognizer(args) as recognizer:
         report = evaluate(clips, recognizer, stderr_progress(f"asr eval ({recognizer.recogniser}, {args.grammar})"))
     report = {"grammar": args.grammar, "recogniser": recognizer.recogniser, "part": args.part, **report}
+    if report["unreadable"] and not report["clips"]:
+        raise InputError(f"{args.dir}: none of its {len(report['unreadable'])} clips is readable "
+                         f"(the first: {report['unreadable'][0]}); give a folder of WAV files")
     for reason in report["unreadable"]:
         print(f"hrc: skipped {reason}", file=sys.stderr)
+    failed = 1 if report["unreadable"] else 0  # figures over fewer clips than asked for are not a clean result
     if args.json:
         print(json.dumps(report, indent=2))
-        return 0
+        return failed
     skipped = f" ({len(report['unreadable'])} unreadable, left out)" if report["unreadable"] else ""
     print(f"recogniser {recognizer.recogniser}, grammar {args.grammar}, part {args.part}: {report['clips']} clips{skipped}")
     print(f"accuracy {report['accuracy']}  false_accept {report['false_accept']}  ms_per_clip {report['ms_per_clip']}")
     for folder, rate in report["false_accept_by_folder"].items():
         print(f"  false accepts in {folder}/: {rate}")
     print(format_table(report))
-    return 0
+    return failed
 
 
 def run_calibrate(args) -> int:
@@ -113,6 +121,7 @@ def run_calibrate(args) -> int:
         raise InputError(f"--garbage-prob {args.garbage_prob}: give a prior between 0 and 0.005, e.g. 0.001")
     if not 0 <= args.trim_margin <= 1:
         raise InputError(f"--trim-margin {args.trim_margin}: give seconds between 0 and 1, e.g. 0.2")
+    out = new_file(args.out, (".yaml", ".yml")) if args.out else None  # before the minutes of work, never overwritten
     base = replace(Calibration.load(), garbage_words=confusable_words(), garbage_word_prob=args.garbage_prob,
                    trim_margin_s=args.trim_margin, mllr_matrix=None)
     rows, base, adaptation = clip_features(args.dir, base, stderr_progress("asr calibrate"), adapt=not args.no_adapt)
@@ -120,8 +129,11 @@ def run_calibrate(args) -> int:
                                      source=f"hrc asr calibrate on the calibration speakers of {Path(args.dir).name}")
     calibration, answer_summary = calibrate_answer_models(rows, calibration, args.max_false_accept,
                                                           stderr_progress("asr calibrate (embedding)"))
-    out = Path(args.out) if args.out else CALIBRATION_FILE
-    calibration.save(out)
+    if out:
+        write_new_file(out, calibration.save)
+    else:
+        out = CALIBRATION_FILE  # the shipped file, which calibrating is meant to replace
+        calibration.save(out)
     print(json.dumps({"written": str(out), **summary, **adaptation, **answer_summary}, indent=2))
     return 0
 

@@ -9,6 +9,7 @@ import cv2
 import numpy as np
 
 from kit.errors import InputError
+from kit.outputs import usable_folder
 from kit.validation import number_problem
 from perception.draw import annotate
 from perception.imageio import write_rgb
@@ -16,6 +17,8 @@ from perception.imageio import write_rgb
 #: sensor noise a camera may be given, in grey levels (the fault tests use 6)
 NOISE_RANGE = (0.0, 100.0)
 OUTSIDE_SIZE = (800, 600)
+#: what 'hrc sim view' writes into --out
+VIEW_FILES = ("outside.png", "head_raw.png", "head_mask.png", "head.png", "forearm.png")
 
 
 def register(commands) -> None:
@@ -45,14 +48,15 @@ def check_command(args) -> int:
     return 0
 
 
-def _out_dir(path: str) -> Path:
+def _check_out(path: str) -> Path:
+    """--out as a folder that will take the PNGs without overwriting any (made only once the scene is checked)."""
     out = Path(path)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out}: is a file; give a folder for the PNGs")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise InputError(f"--out {out}: cannot create the folder ({err.strerror})") from None
+    taken = [name for name in VIEW_FILES if (out / name).exists()]
+    if taken:
+        raise InputError(f"--out {out}: already holds {', '.join(taken)}; nothing is overwritten, so choose a new "
+                         "folder or remove them")
     return out
 
 
@@ -98,17 +102,18 @@ def view_command(args) -> int:
     problem = number_problem(args.noise, *NOISE_RANGE)
     if problem:
         raise InputError(f"--noise: {problem}")
+    out = _check_out(args.out)
     written = []
     with World.load(args.scene) as world:  # the scene and --hold are checked before --out is made
         if args.hold and args.hold not in world.parts:
             raise InputError(f"--hold {args.hold}: no such part; expected one of {', '.join(world.parts)}")
-        out = _out_dir(args.out)
+        usable_folder(out)
         sensing = Sensing(world, noise_sigma=args.noise)
         if args.hold:
             _carry(world, sensing, args.hold)
 
         def save(name: str, rgb: np.ndarray) -> None:
-            write_rgb(out / name, rgb)
+            write_rgb(out / name, rgb, overwrite=False)
             written.append(out / name)
 
         save("outside.png", _caption(outside_view(world), "outside"))
@@ -121,8 +126,7 @@ def view_command(args) -> int:
         sightings = head_sensing.head_view().sightings
         labels = {c: f"{c} ({s.centre[0]:.2f}, {s.centre[1]:.2f})" for c, s in sightings.items()}
         save("head_raw.png", head.rgb)
-        cv2.imwrite(str(out / "head_mask.png"), head.robot_mask.astype(np.uint8) * 255)
-        written.append(out / "head_mask.png")
+        save("head_mask.png", np.repeat(head.robot_mask[..., None].astype(np.uint8) * 255, 3, axis=2))
         save("head.png", _caption(annotate(_shade(head.rgb, head.robot_mask), blobs, labels),
                                   "head camera: robot pixels (shaded) masked; perceived x, y in m"))
 
