@@ -16,11 +16,12 @@ from architecture.dryrun import FakeBehavior
 from architecture.nodes import And, Leaf, Or, Then
 from architecture.tree import TaskTree
 from benchmarks._timing import median_ms
-from hrc.commands.options import OneLineParser, whole
+from hrc.commands.options import OneLineParser
+from kit.schema import Bounds
 
 OURS = {0: Then, 1: And, 2: Or}
 #: a million nodes take about a minute to build in each library; more is a typing slip
-NODES_RANGE = (1, 1_000_000)
+NODES = Bounds(1, 1_000_000, whole=True)
 BRANCHING = 10
 
 
@@ -85,8 +86,8 @@ def bench_tree(nodes: int, repeats: int | None = None) -> dict:
 
 def main(argv: list[str] | None = None) -> None:
     parser = OneLineParser(prog="hrc bench tree", description=__doc__)
-    parser.add_argument("--nodes", type=whole(*NODES_RANGE), nargs="*", default=[1000, 10_000, 100_000],
-                        help=f"tree sizes to time, each {NODES_RANGE[0]}-{NODES_RANGE[1]:,} nodes")
+    parser.add_argument("--nodes", type=NODES.argtype, nargs="*", default=[1000, 10_000, 100_000],
+                        help=f"tree sizes to time, each {NODES.text} nodes")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv if argv is not None else [])
     for nodes in args.nodes:

@@ -69,10 +69,11 @@ class Bounds:
 
     @property
     def text(self) -> str:
+        low, high = (str(int(b)) if self.whole else f"{b:g}" for b in (self.low, self.high))  # 4294967295, not 4.29497e+09
         left, right = ("(" if self.low_open else ""), (")" if self.high_open else "")
         if left or right:
-            return f"{left or '['}{self.low:g}, {self.high:g}{right or ']'}"
-        return f"{self.low:g}..{self.high:g}"
+            return f"{left or '['}{low}, {high}{right or ']'}"
+        return f"{low}..{high}"
 
     @property
     def kind(self) -> str:

@@ -20,7 +20,7 @@ EKET = ROOT / "data" / "trees" / "eket.yaml"
 
 
 @pytest.mark.parametrize("argv, expected", [
-    (["campaign", "--seed", "-1"], "argument --seed: -1 is outside 0..4294967295"),
+    (["campaign", "--seed", "-1"], "argument --seed: -1 is outside 0..4294967295; give a whole number in that range"),
     (["campaign", "--seed", "1.5"], "argument --seed: '1.5' is not a whole number"),
     (["bench", "tree", "--nodes", "-5"], "argument --nodes: -5 is outside 1..1000000"),
     (["bench", "tree", "--nodes", "10000000000"], "argument --nodes: 10000000000 is outside 1..1000000"),
@@ -29,8 +29,8 @@ EKET = ROOT / "data" / "trees" / "eket.yaml"
     (["perception", "train", "--out", "{tmp}/m.npz", "--variations", "-1"], "--variations: -1 is outside 0..20"),
     (["node", "tree", "--run", "r", "--wait", "nan"], "argument --wait: nan is not a finite number"),
     (["node", "tree", "--run", "r", "--wait", "inf"], "argument --wait: inf is not a finite number"),
-    (["node", "tree", "--run", "r", "--wait", "0"], "argument --wait: 0 is outside 0.1..3600 seconds"),
-    (["node", "tree", "--run", "r", "--dialogue-timeout", "-1"], "--dialogue-timeout: -1 is outside 1..3600 seconds"),
+    (["node", "tree", "--run", "r", "--wait", "0"], "argument --wait: 0.0 is outside 0.1..3600"),
+    (["node", "tree", "--run", "r", "--dialogue-timeout", "-1"], "--dialogue-timeout: -1.0 is outside 1..3600"),
 ])
 def test_a_flag_out_of_its_range_is_one_line_and_exit_2_before_any_work(tmp_path, monkeypatch, capsys, argv, expected):
     argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]

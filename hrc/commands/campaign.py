@@ -22,8 +22,8 @@ def register(commands) -> None:
         epilog="The same --seed draws the same runs whatever --jobs is: run i depends only on (seed, i).",
     )
     campaign.add_argument("--runs", type=int, default=10, metavar="N", help="how many scenarios (1-10000, default 10)")
-    campaign.add_argument("--seed", type=options.seed, default=0, metavar="S",
-                          help=f"the draw's seed, {options.SEED_RANGE[0]}-{options.SEED_RANGE[1]} (default 0)")
+    campaign.add_argument("--seed", type=options.SEED.argtype, default=0, metavar="S",
+                          help=f"the draw's seed, {options.SEED.text} (default 0)")
     campaign.add_argument("--jobs", type=int, default=1, metavar="J", help="runs at a time (1-16, default 1)")
     campaign.add_argument("--out", metavar="DIR", help="campaign folder (default campaigns/<time>/); must not exist")
     campaign.add_argument("--wall-bound", type=float, default=None, metavar="S",

@@ -33,9 +33,9 @@ def register(commands) -> None:
     node.add_argument("--out", metavar="DIR", help="this node's report folder (the tree's report, the robot's snapshots, the dialogue's audio)")
     node.add_argument("--report-dir", help=argparse.SUPPRESS)  # the launcher's report folder ('hrc run --transport zenoh')
     node.add_argument("--report-final", help=argparse.SUPPRESS)
-    node.add_argument("--wait", type=options.seconds(*options.WAIT_RANGE), default=JOIN_WAIT_S, metavar="S",
+    node.add_argument("--wait", type=options.WAIT_S.argtype, default=JOIN_WAIT_S, metavar="S",
                       help=f"seconds to wait for the hub / the other parts to join (default {JOIN_WAIT_S:.0f})")
-    node.add_argument("--dialogue-timeout", type=options.seconds(*options.DIALOGUE_TIMEOUT_RANGE), default=60.0, metavar="S",
+    node.add_argument("--dialogue-timeout", type=options.DIALOGUE_TIMEOUT_S.argtype, default=60.0, metavar="S",
                       help="tree: simulated seconds an issue waits for a lost dialogue before it takes its fallback (default 60)")
     node.add_argument("--mic", action="store_true", help="dialogue: answer at the microphone")
     node.add_argument("--device", help="dialogue: sound device for --mic")

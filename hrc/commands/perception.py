@@ -11,14 +11,15 @@ import numpy as np
 
 from hrc.commands import options
 from kit.outputs import new_file
+from kit.schema import Bounds
 from perception.blobs import BlobDetector
 from perception.draw import annotate
 from perception.imageio import DEFAULT_MODEL, ImageFileError, read_model, read_rgb, save_model, write_rgb
 
 DEFAULT_SAMPLES = 48
 #: a frame takes about a second to render and its pixels stay in memory until the model is fitted
-SAMPLES_RANGE = (1, 2000)
-VARIATIONS_RANGE = (0, 20)
+SAMPLES = Bounds(1, 2000, whole=True)
+VARIATIONS = Bounds(0, 20, whole=True)
 
 
 def register(commands) -> None:
@@ -32,11 +33,11 @@ def register(commands) -> None:
                                "HSV histogram model (.npz).")
     train.add_argument("--out", required=True, metavar="MODEL.npz", help="where to write the model")
     train.add_argument("--scene", metavar="FILE", help="scene YAML (default: the EKET scene)")
-    train.add_argument("--samples", type=options.whole(*SAMPLES_RANGE), default=DEFAULT_SAMPLES,
-                       help=f"rendered frames, {SAMPLES_RANGE[0]}-{SAMPLES_RANGE[1]} (default {DEFAULT_SAMPLES})")
-    train.add_argument("--variations", type=options.whole(*VARIATIONS_RANGE), default=3,
-                       help=f"light/noise variations counted per frame, {VARIATIONS_RANGE[0]}-{VARIATIONS_RANGE[1]} (default 3)")
-    train.add_argument("--seed", type=options.seed, default=0, help="the seed of the scattering and the variations (default 0)")
+    train.add_argument("--samples", type=SAMPLES.argtype, default=DEFAULT_SAMPLES,
+                       help=f"rendered frames, {SAMPLES.text} (default {DEFAULT_SAMPLES})")
+    train.add_argument("--variations", type=VARIATIONS.argtype, default=3,
+                       help=f"light/noise variations counted per frame, {VARIATIONS.text} (default 3)")
+    train.add_argument("--seed", type=options.SEED.argtype, default=0, help="the seed of the scattering and the variations (default 0)")
     train.set_defaults(func=train_command)
 
     detect = actions.add_parser("detect", help="print the largest blob of each part colour in an image",
