@@ -9,6 +9,7 @@ import sys
 
 from kit.errors import InputError
 from hrc.commands.options import OneLineParser
+from hrc.stopping import describe, exit_code, stopping_on_signals
 
 COMMAND_MODULES = ["tree", "dialogue", "asr", "talk", "perception", "sim", "bench", "run", "view", "campaign", "node"]
 
@@ -38,15 +39,16 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        code = int(args.func(args) or 0)
+        with stopping_on_signals():
+            code = int(args.func(args) or 0)
         sys.stdout.flush()  # a full device shows itself here, not in the interpreter's last flush
         return code
     except InputError as err:
         print(f"hrc: {err}", file=sys.stderr)
         return err.exit_code
-    except KeyboardInterrupt:
-        print("hrc: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as err:  # Ctrl-C, SIGTERM or SIGHUP (hrc.stopping)
+        print(f"hrc: {describe(err)}", file=sys.stderr)
+        return exit_code(err)
     except BrokenPipeError:  # e.g. 'hrc tree show x | head': the reader has gone, not an error of ours
         _drop_stdout()
         return 0

@@ -35,6 +35,7 @@ import stat
 import subprocess
 import sys
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -231,8 +232,9 @@ def _run_tree(scenario, options: NodeOptions, session, clock: ClockOwner) -> int
     except NoAnswer as err:
         raise InputError(f"run {options.run_id}: {err}; start them with 'hrc node robot|dialogue --connect ...'") from None
     report = node_report(options)
-    drive(tree)
-    summary = write_report(report, scenario, tree, bus.messages, time.perf_counter() - wall0)
+    with _removed_if_stopped(report, options):
+        drive(tree)
+        summary = write_report(report, scenario, tree, bus.messages, time.perf_counter() - wall0)
     bus.close()
     if not options.report_dir:  # on its own (not under 'hrc run', which finishes and prints the report)
         report.finish()
@@ -244,9 +246,26 @@ def _run_tree(scenario, options: NodeOptions, session, clock: ClockOwner) -> int
 
 
 def _run_follower(scenario, options: NodeOptions, session, found: dict) -> int:
+    report = node_report(options)
+    with _removed_if_stopped(report, options):
+        return _follow(scenario, options, session, found, report)
+
+
+@contextmanager
+def _removed_if_stopped(report: Report, options: NodeOptions):
+    """A node's own report folder (--out) is removed if the node is stopped; the launcher's is the launcher's."""
+    try:
+        yield
+    except KeyboardInterrupt as stop:
+        if not options.report_dir:
+            report.discard()
+            stop.add_note(f"the {options.role} node's unfinished report {report.path} was removed")
+        raise
+
+
+def _follow(scenario, options: NodeOptions, session, found: dict, report: Report) -> int:
     from .analysis import END_TOPIC
 
-    report = node_report(options)
     bus = ZenohBus(session, options.run_id, options.role, options.secret)
     if options.role == ROBOT:
         part = RobotPart(scenario, bus, report)
@@ -314,15 +333,19 @@ def run_distributed(scenario, options):
             with logs[role].open("w") as log:  # each node's stderr, kept in the report
                 processes[role] = subprocess.Popen(
                     node_command(role, scenario.path, run_id, endpoint, report, options.quiet, extra), env=env,
-                    stdout=None if role == TREE and not options.quiet else subprocess.DEVNULL, stderr=log)
+                    stdout=None if role == TREE and not options.quiet else subprocess.DEVNULL, stderr=log,
+                    preexec_fn=_stop_with_parent)
         tree_rc = processes[TREE].wait()
         for role in (ROBOT, DIALOGUE):
             _finish(processes[role])
         errors = {role: logs[role].read_text(errors="replace") for role in ROLES}
-    except BaseException:
+    except BaseException as err:
         for process in processes.values():
             _stop(process)
         report.discard()
+        if isinstance(err, KeyboardInterrupt):  # Ctrl-C or SIGTERM to this launcher (hrc.stopping)
+            err.add_note(f"the {len(processes)} node processes were stopped and the unfinished report "
+                         f"{report.path} removed")
         raise
     summary_file = report.file("summary.json")
     if tree_rc == 2 or not summary_file.is_file():
@@ -335,6 +358,16 @@ def run_distributed(scenario, options):
     from .analysis import read_events
 
     return RunResult(summary, final, read_events(final / "events.jsonl"))
+
+
+def _stop_with_parent() -> None:
+    """In a node, before it starts: Linux sends it SIGTERM if the launcher dies, even by SIGKILL (no orphans)."""
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass  # not Linux: a launcher stopped by SIGTERM still stops its nodes itself
 
 
 def _finish(process, timeout_s: float = 30.0) -> None:

@@ -88,11 +88,16 @@ class ScenarioRun:
             drive(parts.tree)
             recorded = {"recording": parts.recording.close()} if parts.recording else {}
             summary = write_report(report, self.scenario, parts.tree, parts.bus.messages, time.perf_counter() - wall0, recorded)
+        except KeyboardInterrupt as stop:  # Ctrl-C or SIGTERM (hrc.stopping): no report that looks like one
+            parts.close()  # first: nothing may still be writing into the folder
+            report.discard()
+            stop.add_note(f"the run did not finish, and its unfinished report {report.path} was removed")
+            raise
         except BaseException:
+            parts.close()
             print(f"hrc: the run did not finish; what it wrote so far is in {report.path}", file=sys.stderr)
             raise
-        finally:
-            parts.close()
+        parts.close()
         final = report.finish()
         return RunResult(summary, final, parts.bus.messages)
 

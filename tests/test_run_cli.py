@@ -85,7 +85,7 @@ def test_gui_without_a_display(monkeypatch, capsys):
     assert "no display" in one_error_line(capsys)
 
 
-def test_an_interrupted_run_leaves_no_complete_looking_report(tmp_path, monkeypatch):
+def test_an_interrupted_run_leaves_no_complete_looking_report(tmp_path, monkeypatch, capsys):
     from architecture.tree import TaskTree
 
     ticks = {"n": 0}
@@ -100,9 +100,8 @@ def test_an_interrupted_run_leaves_no_complete_looking_report(tmp_path, monkeypa
     monkeypatch.setattr(TaskTree, "tick", interrupted)
     out = tmp_path / "report"
     assert main(["run", "--out", str(out)]) == 130
-    assert not out.exists()
-    partial = tmp_path / ".report.partial"
-    assert partial.is_dir() and not (partial / "summary.json").exists()
+    assert not out.exists() and list(tmp_path.iterdir()) == []  # the unfinished report is removed, and it says so
+    assert "hrc: stopped by SIGINT (Ctrl-C); the run did not finish, and its unfinished report" in capsys.readouterr().err
 
 
 def test_shipped_scenarios_load():

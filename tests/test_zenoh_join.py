@@ -5,6 +5,7 @@ robot exit.  Now an answer is believed only if it is signed with the run's key o
 """
 
 import json
+import time
 
 import pytest
 
@@ -28,6 +29,19 @@ def joiner(endpoint, wait_s=10.0):
     return NodeOptions(role="robot", run_id="r1", secret=KEY, endpoints=ZenohEndpoints(connect=[endpoint]), wait_s=wait_s)
 
 
+class Slow:
+    """A session whose queryables answer half a second late."""
+
+    def __init__(self, session):
+        self.session = session
+
+    def declare_queryable(self, key, answer):
+        def late(query):
+            time.sleep(0.5)
+            answer(query)
+        return self.session.declare_queryable(key, late)
+
+
 def stranger(session, answer):
     """A queryable on the join key that answers every query with ``answer(query)``."""
     return session.declare_queryable(JOIN_KEY, lambda query: query.reply(JOIN_KEY, answer(query)))
@@ -37,7 +51,7 @@ def test_an_unsigned_answer_claiming_another_version_is_ignored_and_the_tree_is_
     """Red if join believes an unsigned answer (it would stop with 'the tree speaks protocol version 99')."""
     endpoint, session = hub
     hostile = stranger(session, lambda query: json.dumps({"run": "r1", "version": 99}))
-    tree = serve_join(session, "r1", SimClock(12.5), KEY)
+    tree = serve_join(Slow(session), "r1", SimClock(12.5), KEY)  # so the stranger's answer is always read first
     peer = open_session(ZenohEndpoints(connect=[endpoint]))
     try:
         found = join(peer, joiner(endpoint))
