@@ -66,20 +66,25 @@ def start_run(tmp_path, *args):
                             stderr=subprocess.PIPE, text=True)
 
 
+def sigterm_once_under_way(process, under_way, what: str) -> str:
+    """Wait until ``under_way()``, SIGTERM ``process`` alone, and return its stderr once it and all below it are gone."""
+    try:
+        wait_until(lambda: under_way() and process.poll() is None, START_S, what)
+        time.sleep(3.0)  # let it get into its run (not needed for correctness: any moment must do)
+        below = descendants(process.pid)
+        process.send_signal(signal.SIGTERM)
+        stderr = process.communicate(timeout=GONE_S)[1]
+        wait_until(lambda: not alive(below), GONE_S, "every process it started gone")
+        return stderr
+    finally:
+        if process.poll() is None:
+            process.kill()
+
+
 def test_sigterm_to_the_zenoh_launcher_stops_its_three_nodes_and_removes_the_report(tmp_path):
     """Red if the launcher dies without its cleanup (Python's default SIGTERM): the nodes live on."""
     launcher = start_run(tmp_path, "--transport", "zenoh")
-    try:
-        # under way: the three nodes started and the robot's world is up (it has written its log's first line)
-        wait_until(lambda: len(descendants(launcher.pid)) >= 3 and launcher.poll() is None, START_S, "three nodes")
-        nodes = descendants(launcher.pid)
-        time.sleep(3.0)  # let the nodes get into their run (not needed for correctness: any moment must do)
-        launcher.send_signal(signal.SIGTERM)
-        stderr = launcher.communicate(timeout=GONE_S)[1]
-        wait_until(lambda: not alive(nodes), GONE_S, "every node gone")
-    finally:
-        if launcher.poll() is None:
-            launcher.kill()
+    stderr = sigterm_once_under_way(launcher, lambda: len(descendants(launcher.pid)) >= 3, "three nodes started")
     assert launcher.returncode == 128 + signal.SIGTERM
     lines = [line for line in stderr.splitlines() if line.startswith("hrc:")]
     assert lines == [lines[0]] and lines[0].startswith("hrc: stopped by SIGTERM; the 3 node processes were stopped "
@@ -89,17 +94,9 @@ def test_sigterm_to_the_zenoh_launcher_stops_its_three_nodes_and_removes_the_rep
 
 def test_sigterm_to_an_in_process_run_says_so_and_removes_the_report(tmp_path):
     run = start_run(tmp_path)
-    try:
-        wait_until(lambda: (tmp_path / ".r.partial" / "audio" / "prompts").is_dir() and descendants(run.pid), START_S,
-                   "under way")  # the report exists and the recogniser's worker has started
-        time.sleep(3.0)
-        helpers = descendants(run.pid)
-        run.send_signal(signal.SIGTERM)
-        stderr = run.communicate(timeout=GONE_S)[1]
-        wait_until(lambda: not alive(helpers), GONE_S, "every helper process gone")
-    finally:
-        if run.poll() is None:
-            run.kill()
+    # under way: the report exists and the recogniser's worker has started
+    stderr = sigterm_once_under_way(run, lambda: (tmp_path / ".r.partial" / "audio").is_dir() and descendants(run.pid),
+                                    "under way")
     assert run.returncode == 128 + signal.SIGTERM
     assert "hrc: stopped by SIGTERM; the run did not finish, and its unfinished report" in stderr, stderr
     assert list(tmp_path.iterdir()) == []
