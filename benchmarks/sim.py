@@ -14,7 +14,7 @@ import statistics
 import time
 
 import numpy as np
-import pybullet as pb
+from sim.bullet import pb
 import pybullet_data
 
 from architecture.behavior import Status

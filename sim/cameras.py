@@ -19,7 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import pybullet as pb
+from sim.bullet import pb
 
 from perception.colours import PART_COLOURS
 from perception.geometry import Intrinsics, metric_depth, pose_matrix

@@ -28,7 +28,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import pybullet as pb
+from sim.bullet import pb
 
 from kit.errors import InputError
 from architecture.messages import DIALOGUE_TOPIC, RESOLUTIONS

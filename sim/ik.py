@@ -16,7 +16,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
+from sim.bullet import pb
 
 from .pr2 import prepared_urdf
 

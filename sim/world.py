@@ -18,7 +18,7 @@ import math
 from pathlib import Path
 
 import numpy as np
-import pybullet as pb
+from sim.bullet import pb
 import pybullet_data
 
 from .pr2 import prepared_urdf

@@ -86,3 +86,13 @@ def test_stdout_on_a_full_device_is_one_line_and_exit_2():
     assert done.returncode == 2
     assert done.stderr.splitlines() == ["hrc: cannot write the output (No space left on device); "
                                         "free space on that device or write elsewhere"]
+
+
+def test_a_scene_error_is_one_line_on_stderr_and_nothing_on_stdout(tmp_path):
+    """PyBullet printed 'pybullet build time: ...' first, so a scene error was two lines; red if sim.bullet goes."""
+    scene = tmp_path / "scene.yaml"
+    scene.write_text("table: {size: [.nan, 1, 1]}\n")
+    done = subprocess.run([sys.executable, "-m", "hrc.cli", "sim", "check", "--scene", str(scene)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2 and done.stdout == ""
+    assert len(done.stderr.splitlines()) == 1 and done.stderr.startswith(f"hrc: {scene}:1: "), done.stderr

@@ -128,7 +128,7 @@ def test_a_robot_killed_mid_run_ends_the_run_as_robot_lost(run_env, tmp_path):
 def one_line_exit_2(node, timeout_s=60):
     assert node.process.wait(timeout=timeout_s) == 2
     node.wait_for("", 5)
-    output = [line for line in node.seen + list(node.lines.queue) if line and "pybullet build time" not in line]
+    output = [line for line in node.seen + list(node.lines.queue) if line]  # no PyBullet banner (sim.bullet)
     assert len(output) == 1, output
     return output[0]
 

@@ -77,7 +77,7 @@ def _carry(world, sensing, part: str) -> None:
 
 def outside_view(world) -> np.ndarray:
     """The scene from the front-left, above the table, looking back at the robot."""
-    import pybullet as pb
+    from sim.bullet import pb
 
     width, height = OUTSIDE_SIZE
     view = pb.computeViewMatrix([1.9, 1.2, 1.9], [0.45, -0.1, 0.75], [0, 0, 1])

@@ -16,7 +16,7 @@ camera (a dialogue's pause, the arm parked) that camera is recorded at
 from __future__ import annotations
 
 import numpy as np
-import pybullet as pb
+from sim.bullet import pb
 
 from sim.cameras import base_pose
 

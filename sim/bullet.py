@@ -1,0 +1,38 @@
+"""PyBullet, imported without the ``pybullet build time: ...`` line it prints.
+
+PyBullet's C code prints that line when it is imported, so a scene error
+came out as two lines (the banner, then ``hrc: ...``).  Every module of
+the project imports PyBullet from here (``from sim.bullet import pb``):
+the first import runs with file descriptors 1 and 2 pointed at /dev/null,
+and C's buffers are flushed there before they are pointed back.  An
+import that fails still raises, with its message, as Python errors are
+not printed by C.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import sys
+
+
+def _quiet_import():
+    for stream in (sys.stdout, sys.stderr):
+        stream.flush()
+    saved = {fd: os.dup(fd) for fd in (1, 2)}
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        for fd in saved:
+            os.dup2(devnull, fd)
+        import pybullet
+
+        ctypes.CDLL(None).fflush(None)  # what is still in C's buffers when the output is not a terminal
+    finally:
+        for fd, copy in saved.items():
+            os.dup2(copy, fd)
+            os.close(copy)
+        os.close(devnull)
+    return pybullet
+
+
+pb = _quiet_import()
