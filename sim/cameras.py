@@ -11,11 +11,21 @@ frame, which is what :mod:`perception` answers in.
 Rendering uses ER_TINY_RENDERER (headless, deterministic).  The world makes
 the ``high_def_frame`` box invisible, which keeps that renderer from
 hanging; :func:`hide_renderer_hazards` does it again for worlds built
-otherwise.
+otherwise.  Before a world's first frame the floor is moved to the end of
+the drawing order (:func:`draw_floor_last`): the same pixels, in 17 % less
+time.  PyBullet's EGL renderer was measured as the alternative: on this
+headless machine it runs on Mesa's llvmpipe, is no faster than the tiny
+renderer and draws other pixels (the colour model is trained on the tiny
+renderer's), so it is not used.
+
+A :class:`SceneStamp` says where the parts and a camera were when a frame
+was rendered, so a caller can tell whether a new frame could show the
+parts anywhere else (:mod:`sim.sensing` reuses its head frame until then).
 """
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -109,6 +119,7 @@ class Camera:
         return np.linalg.inv(base_pose(world)) @ link_in_world
 
     def render(self, world, light: Light | None = None) -> Frame:
+        draw_floor_last(world)
         position, quaternion = world.link_pose(self.link)
         rotation = _rotation(quaternion)
         eye = np.asarray(position, float)
@@ -124,6 +135,69 @@ class Camera:
         pose = np.linalg.inv(base_pose(world)) @ pose_matrix(eye, rotation)
         return Frame(np.ascontiguousarray(rgba[..., :3]), depth_m, segmentation, intrinsics, pose,
                      world.robot, dict(world.parts))
+
+
+#: a part or camera that moved less than this since a frame cannot show anywhere else in it
+#: (1 mm is under half a pixel at the head camera's 0.5 m or more from the table)
+STILL_M = 1e-3
+STILL_RAD = 5e-3
+
+
+@dataclass(frozen=True)
+class SceneStamp:
+    """Where the parts and one camera were when a frame was rendered (simulator state, for caching only)."""
+
+    camera: tuple[np.ndarray, np.ndarray]
+    parts: dict[str, tuple[np.ndarray, np.ndarray]]
+
+    @classmethod
+    def now(cls, world, camera: "Camera") -> "SceneStamp":
+        parts = {name: tuple(np.array(v) for v in pb.getBasePositionAndOrientation(body, physicsClientId=world.client))
+                 for name, body in world.parts.items()}
+        return cls(world.link_pose(camera.link), parts)
+
+    def moved_since(self, earlier: "SceneStamp") -> bool:
+        """Has the camera or any part moved by more than STILL_M / STILL_RAD since ``earlier``?"""
+        pairs = [(self.camera, earlier.camera)] + [(pose, earlier.parts.get(name)) for name, pose in self.parts.items()]
+        return any(old is None or _pose_moved(new, old) for new, old in pairs)
+
+
+def _pose_moved(new: tuple[np.ndarray, np.ndarray], old: tuple[np.ndarray, np.ndarray]) -> bool:
+    if float(np.linalg.norm(new[0] - old[0])) > STILL_M:
+        return True
+    cos_half = min(1.0, abs(float(np.dot(new[1], old[1]))))  # q and -q are the same rotation
+    return 2.0 * np.arccos(cos_half) > STILL_RAD
+
+
+_FLOOR_DRAWN_LAST: "weakref.WeakSet" = weakref.WeakSet()
+
+
+def draw_floor_last(world) -> None:
+    """Make the floor the last body the tiny renderer draws (once per world; same pixels, less work).
+
+    ER_TINY_RENDERER draws bodies in the order they were made and shades
+    every fragment that passes the depth test.  The floor comes first and
+    fills the whole image, so most of its shading used to be painted over
+    by the table, the robot and the parts.  The same mesh, made again as a
+    visual-only body after them (no collision shape: physics is unchanged),
+    with the original made transparent (which the renderer skips), gives
+    the same RGB and depth pixels; only the floor's segmentation id is the
+    new body's.
+    """
+    if world in _FLOOR_DRAWN_LAST:
+        return
+    _FLOOR_DRAWN_LAST.add(world)
+    client = world.client
+    for body in range(pb.getNumBodies(physicsClientId=client)):
+        if pb.getBodyInfo(body, physicsClientId=client)[1] != b"plane":
+            continue
+        for shape in pb.getVisualShapeData(body, physicsClientId=client):
+            visual = pb.createVisualShape(pb.GEOM_MESH, fileName=shape[4].decode(), meshScale=shape[3],
+                                          rgbaColor=shape[7], visualFramePosition=shape[5],
+                                          visualFrameOrientation=shape[6], physicsClientId=client)
+            position, orientation = pb.getBasePositionAndOrientation(body, physicsClientId=client)
+            pb.createMultiBody(0, -1, visual, basePosition=position, baseOrientation=orientation, physicsClientId=client)
+            pb.changeVisualShape(body, shape[1], rgbaColor=(0, 0, 0, 0), physicsClientId=client)
 
 
 def _rotation(quaternion) -> np.ndarray:

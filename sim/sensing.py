@@ -8,6 +8,16 @@ pixels are its own body); the parts' true poses are never read.
 
 ``noise_sigma`` adds sensor noise to every frame, so the fault monitor can
 be shown not to raise false alarms on a noisy camera.
+
+Rendering is most of a run's cost, and every leaf asks for its potential
+every cycle, so a head frame is reused: for ``locate_max_age_s`` simulated
+seconds, and after that for as long as no part and not the head camera
+has moved since it was rendered (:class:`~sim.cameras.SceneStamp`; the
+simulator decides that, the robot is told nothing of the parts' poses).
+The arm's own motion does not count: it can only hide parts, and a hidden
+part is answered from its last clear sighting either way.  A caller that
+asks for a frame no older than 0 s (the reach check, a fault's snapshot)
+always gets a new one.
 """
 
 from __future__ import annotations
@@ -24,7 +34,7 @@ from perception.histogram import HsvHistogramModel
 from perception.imageio import read_model
 from perception.locate import PartSighting, locate
 
-from .cameras import FOREARM_CAMERA, HEAD_CAMERA, Camera, Frame, base_pose
+from .cameras import FOREARM_CAMERA, HEAD_CAMERA, Camera, Frame, SceneStamp, base_pose
 
 TOOL_LINK = "r_gripper_tool_frame"
 
@@ -42,14 +52,19 @@ class HeadView:
     sightings: dict[str, PartSighting]
     sim_t: float
     blobs: dict = field(default_factory=dict)
+    stamp: SceneStamp | None = None
 
 
 class Sensing:
     """Perceived part positions (head camera) and held checks (forearm camera)."""
 
+    #: reuse a head frame past its age while nothing it shows of the parts can have changed
+    #: (False: re-render at every age, as before; the run benchmark's peer)
+    REUSE_STILL_FRAMES = True
+
     def __init__(self, world, model: HsvHistogramModel | None = None, head_camera: Camera = HEAD_CAMERA,
                  forearm_camera: Camera = FOREARM_CAMERA, noise_sigma: float = 0.0, seed: int = 0,
-                 locate_max_age_s: float = 0.2) -> None:
+                 locate_max_age_s: float = 0.2, reuse_still_frames: bool | None = None) -> None:
         self.world = world
         self.model = model or read_model()
         self.detector = BlobDetector(self.model)
@@ -57,10 +72,13 @@ class Sensing:
         self.forearm_camera = forearm_camera
         self.noise_sigma = noise_sigma
         self.locate_max_age_s = locate_max_age_s
+        self.reuse_still_frames = self.REUSE_STILL_FRAMES if reuse_still_frames is None else reuse_still_frames
         self.rng = np.random.default_rng(seed)
         self._head: HeadView | None = None
         self.last_seen: dict[str, PartSighting] = {}  # last clear sighting of each part
         self.frames_rendered = {"head": 0, "forearm": 0}
+        #: head frames reused past their age because nothing had moved
+        self.frames_reused = 0
         #: the last forearm frame rendered and its simulated time (a recorder shows it; nothing else reads it)
         self.last_forearm: tuple[float, Frame] | None = None
 
@@ -71,9 +89,11 @@ class Sensing:
 
     # -- head camera ----------------------------------------------------
     def head_view(self, max_age_s: float = 0.0) -> HeadView:
-        """The parts seen by the head camera, re-rendered when older than ``max_age_s``."""
+        """The parts seen by the head camera, re-rendered when older than ``max_age_s``
+        unless nothing has moved since (with ``max_age_s`` 0: re-rendered unless rendered at this instant)."""
         now = self.world.now
-        if self._head is None or now - self._head.sim_t > max_age_s or now < self._head.sim_t:
+        if self._needs_render(now, max_age_s):
+            stamp = SceneStamp.now(self.world, self.head_camera) if self.reuse_still_frames else None
             frame = self._noisy(self.head_camera.render(self.world))
             self.frames_rendered["head"] += 1
             robot = frame.robot_mask
@@ -81,9 +101,20 @@ class Sensing:
             sightings = {colour: locate(blob, frame.depth_m, frame.intrinsics, frame.pose,
                                         self._others(robot, blobs, colour), robot, self._footprint(colour))
                          for colour, blob in blobs.items()}
-            self._head = HeadView(frame, sightings, now, blobs)
+            self._head = HeadView(frame, sightings, now, blobs, stamp)
             self.last_seen.update({c: s for c, s in sightings.items() if _clear(s)})
         return self._head
+
+    def _needs_render(self, now: float, max_age_s: float) -> bool:
+        head = self._head
+        if head is None or now < head.sim_t:
+            return True
+        if now - head.sim_t <= max_age_s:
+            return False
+        if max_age_s <= 0 or head.stamp is None or SceneStamp.now(self.world, self.head_camera).moved_since(head.stamp):
+            return True
+        self.frames_reused += 1
+        return False
 
     @property
     def latest_head_view(self) -> HeadView | None:
