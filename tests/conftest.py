@@ -9,6 +9,13 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 
+def pytest_collection_modifyitems(items):
+    """Tests that play into the one null sink run on one xdist worker (--dist loadgroup), never two at once."""
+    for item in items:
+        if item.get_closest_marker("live_audio"):
+            item.add_marker(pytest.mark.xdist_group("null_sink"))
+
+
 def pulse_running() -> bool:
     return subprocess.run(["pactl", "info"], capture_output=True).returncode == 0
 
