@@ -20,7 +20,17 @@ HUMAN_FINISH = "human_finish"
 ROBOT_FINISH = "robot_finish"
 COLLAB_FINISH = "collab_finish"
 ROBOT_RETRY = "robot_retry"
-RESOLUTIONS = (HUMAN_FINISH, ROBOT_FINISH, COLLAB_FINISH, ROBOT_RETRY)
+#: the leaf is given up for good: not done, never chosen again, so an OR above it takes another branch
+GIVE_UP = "give_up"
+RESOLUTIONS = (HUMAN_FINISH, ROBOT_FINISH, COLLAB_FINISH, ROBOT_RETRY, GIVE_UP)
+#: what each resolution does, for the reference page and `hrc dialogue` help
+RESOLUTION_MEANINGS = {
+    HUMAN_FINISH: "the human does the step; the leaf is done",
+    ROBOT_FINISH: "the human helps briefly (hands the part over), the robot finishes; done when it has",
+    COLLAB_FINISH: "both act at once (the human aligns while the robot places); done when placed",
+    ROBOT_RETRY: "the leaf is reset to its state before it started; it may be chosen again later",
+    GIVE_UP: "the leaf is given up: reset and never chosen again, so an OR takes another branch",
+}
 
 
 def issue_topic(node: str) -> str:
@@ -49,6 +59,11 @@ class Issue:
     pauses: bool = True
     node: str = ""
     detail: str = ""
+    dialogue: str = ""   # the dialogue that handles it, when not the one named like the issue
+
+    @property
+    def dialogue_name(self) -> str:
+        return self.dialogue or self.issue
 
     def to_payload(self) -> dict:
         return asdict(self)
@@ -62,6 +77,7 @@ class Issue:
             pauses=bool(payload.get("pauses", True)),
             node=str(payload.get("node", "")),
             detail=str(payload.get("detail", "")),
+            dialogue=str(payload.get("dialogue", "")),
         )
 
 

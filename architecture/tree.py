@@ -23,6 +23,7 @@ from .messages import (
     HUMAN_FINISH,
     ROBOT_FINISH,
     ROBOT_RETRY,
+    GIVE_UP,
     Issue,
     issue_topic,
     resolution_topic,
@@ -137,9 +138,9 @@ class TaskTree:
         elif resolution in (ROBOT_FINISH, COLLAB_FINISH):
             leaf.behavior.resolve(resolution)
             self._publish_state(leaf, "resumed", resolution=resolution)
-        elif resolution == ROBOT_RETRY:
+        elif resolution in (ROBOT_RETRY, GIVE_UP):
             leaf.behavior.reset()
-            self._deactivate(leaf)
+            self._deactivate(leaf, give_up=resolution == GIVE_UP)
         else:
             raise ValueError(f"{topic}: unknown resolution {resolution!r}")
 
@@ -164,8 +165,8 @@ class TaskTree:
         self.done_order.append(leaf.name)
         self._publish_state(leaf, event, **extra)
 
-    def _deactivate(self, leaf: Leaf) -> None:
-        """robot_retry: back exactly to the state before activation."""
+    def _deactivate(self, leaf: Leaf, give_up: bool = False) -> None:
+        """robot_retry: back exactly to the state before activation; give_up: and never again."""
         saved: NodeState = leaf.state_at_activation
         leaf.open_issues.clear()
         leaf.activation_level = saved.activation_level
@@ -175,7 +176,7 @@ class TaskTree:
         self.running.remove(leaf)
         self.locks.release(leaf.behavior.resource, leaf.name)
         self._publish_state(leaf, "reset", attempts=leaf.attempts)
-        if leaf.attempts >= self.max_attempts:
+        if give_up or leaf.attempts >= self.max_attempts:
             leaf.given_up = True  # bounded retries: the rest of the tree may still find another way
             self._publish_state(leaf, "given_up", attempts=leaf.attempts)
 

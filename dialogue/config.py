@@ -541,6 +541,7 @@ class DialogueLibrary:
 
     def __init__(self, extra_dirs: list[str | Path] = (), include_shipped: bool = True) -> None:
         self.configs: dict[str, DialogueConfig] = {}
+        self.replaced: list[tuple[DialogueConfig, DialogueConfig]] = []  # (the new one, the one it replaces)
         folders = ([SHIPPED_DIR] if include_shipped else []) + [Path(d) for d in extra_dirs]
         for folder in folders:
             self._load_folder(folder)
@@ -581,6 +582,7 @@ class DialogueLibrary:
                     f"{path}: issue {config.issue!r} is also declared by {found[config.issue].path}; one dialogue per issue in a folder"
                 )
             found[config.issue] = config
+        self.replaced += [(config, self.configs[issue]) for issue, config in found.items() if issue in self.configs]
         self.configs.update(found)
 
     def issues(self) -> list[str]:

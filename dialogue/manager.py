@@ -50,7 +50,7 @@ class DialogueManager:
 
     def _on_issue(self, topic: str, payload: dict) -> None:
         issue = Issue.from_payload(payload)
-        config = self.library.get(issue.issue)
+        config = self.library.get(issue.dialogue_name)
         failed = None
         if config is None:
             result = self._without_dialogue(issue)

@@ -324,6 +324,8 @@ def run_distributed(scenario, options):
         extra += ["--mic"] + (["--device", str(options.device)] if options.device is not None else [])
     if options.recogniser:
         extra += ["--recogniser", options.recogniser]
+    for flag, path in (("--faults", scenario.faults), ("--dialogues", scenario.dialogues)):
+        extra += [flag, str(path)] if path else []
     processes = {}
     try:
         endpoint = options.listen or f"tcp/127.0.0.1:{free_port()}"

@@ -46,6 +46,27 @@ def scene_parts(scenario: Scenario) -> list[str]:
     return list(load_scene(scenario.scene).parts)
 
 
+def dialogue_library(scenario: Scenario):
+    """The run's dialogues: the shipped ones and the scenario's folder; every fault type must have one."""
+    from dialogue.config import DialogueLibrary
+    from sim.monitor import load_faults
+
+    library = DialogueLibrary(extra_dirs=[scenario.dialogues] if scenario.dialogues else [])
+    faults = load_faults(scenario.faults)
+    for fault in faults.faults:
+        name = faults.dialogue_of(fault.name)
+        if library.get(name) is None:
+            raise InputError(f"{faults.path or 'sim/faults.yaml'}: fault {fault.name!r} has no dialogue {name!r}; add a "
+                             f"dialogue config with 'issue: {name}' to the --dialogues folder (or the scenario's dialogues:)")
+    return library
+
+
+def replacement_warnings(library) -> list[str]:
+    """One line for each dialogue of the user's that replaces a shipped one (the user may not mean to)."""
+    return [f"warning: {new.path} replaces the shipped dialogue for {new.issue!r} ({old.path})"
+            for new, old in library.replaced]
+
+
 def tree_spec(scenario: Scenario, parts: list[str]):
     spec = load_tree_spec(scenario.tree, objects=parts)
     unknown = sorted(set(scenario.needs_human or ()) - set(parts))
@@ -148,13 +169,12 @@ class TreePart:
                 if self.clock.now - since >= self.dialogue_timeout_s and key not in self.fell_back:
                     self.fell_back.add(key)
                     self.bus.publish(resolution_topic(leaf.name), {
-                        "node": leaf.name, "resolution": self.fallback(name), "issue": name, "turns": 0,
+                        "node": leaf.name, "resolution": self.fallback(leaf.open_issues[name].dialogue_name), "issue": name,
+                        "turns": 0,
                         "by": f"fallback: no dialogue for {self.dialogue_timeout_s:.0f} s"})
 
     def fallback(self, issue: str) -> str:
-        from dialogue.config import DialogueLibrary
-
-        library = DialogueLibrary(extra_dirs=[self.scenario.dialogues] if self.scenario.dialogues else [])
+        library = dialogue_library(self.scenario)
         config = library.get(issue) or library.get(FAILURE_ISSUE)
         return config.fallback_resolution if config else ROBOT_RETRY
 
@@ -184,7 +204,7 @@ class RobotPart:
 
     def __init__(self, scenario: Scenario, bus, report, gui: bool = False) -> None:
         from sim.human import HumanScript, SimulatedHuman
-        from sim.monitor import FaultMonitor
+        from sim.monitor import FaultMonitor, load_faults
         from sim.pick_and_place import PickAndPlace
         from sim.sensing import Sensing
         from sim.world import World
@@ -198,8 +218,9 @@ class RobotPart:
             self.human = SimulatedHuman(self.world)
             self.script = HumanScript.from_data(self.human, scenario.human, bus, source=f"{scenario.path}: human")
             behaviors = {}
+            faults = load_faults(scenario.faults)
             for leaf in self.spec.root.leaves():
-                monitor = FaultMonitor(self.world, leaf.object, cameras=self.sensing, needs_human=scenario.needs_human,
+                monitor = FaultMonitor(self.world, leaf.object, faults, cameras=self.sensing, needs_human=scenario.needs_human,
                                        report=IssuePublisher(bus, leaf.name))
                 behaviors[leaf.name] = PickAndPlace(self.world, leaf.object, monitor=monitor, locate=self.sensing.locate,
                                                     steps_physics=False)
@@ -281,7 +302,6 @@ class DialoguePart:
 
     def __init__(self, scenario: Scenario, bus, report, mic: bool = False, device=None, human_at_mic=None,
                  recogniser: str | None = None) -> None:
-        from dialogue.config import DialogueLibrary
         from dialogue.manager import DialogueManager
         from speech.asr import YesNoRecognizer
         from speech.tts import TtsSpeaker
@@ -294,7 +314,7 @@ class DialoguePart:
             listener = self._listener(scenario, report, mic, device, human_at_mic)
             speaker = TtsSpeaker(voice=scenario.robot_voice, rate=scenario.robot_rate, out_dir=report.file("audio/prompts"),
                                  live=mic, device=device, mute=self.microphone.muted if mic else None)
-            library = DialogueLibrary(extra_dirs=[scenario.dialogues] if scenario.dialogues else [])
+            library = dialogue_library(scenario)
             self.clock = ClockFollower(bus, DIALOGUE)
             self.talk = DialogueTimeline(bus, self.clock)
             self.clock.on_time.append(self.talk.release)

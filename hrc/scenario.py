@@ -27,54 +27,49 @@ from __future__ import annotations
 import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BeforeValidator, Field, ValidationInfo, field_validator, model_validator
 
 from kit.errors import InputError
+from kit.schema import Bounds, Name, Problem, Schema, Text, load, number
 from architecture.loader import load_tree_spec
-from architecture.messages import RESOLUTIONS
-from kit.validation import Checker
-from kit.yaml_lines import fields, line_of, load_yaml_with_lines
-from dialogue.answers import SHIPPED_INTENTS, is_intent_name, normal_phrase
+from architecture.messages import FAILURE_ISSUE, RESOLUTIONS
+from dialogue.answers import INTENT_NAME, SHIPPED_INTENTS, normal_phrase
+from sim.human_rules import HumanRuleFile
 from speech.audio_source import read_wav
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = REPO / "data" / "scenarios"
 DEFAULT_SCENARIO = SCENARIOS / "paper.yaml"
-TOP_FIELDS = {"name", "description", "tree", "scene", "robot_voice", "robot_rate", "cycle_s", "max_sim_s", "max_wall_s",
-              "human", "answers", "expect", "dialogues", "needs_human"}
-#: the documented range of every number in a scenario file: (low, high, whole number)
-RANGES = {
-    "cycle_s": (0.01, 0.1, False),      # the tree's cycle: 10-100 Hz (the paper's 20 Hz is 0.05)
-    "max_sim_s": (1.0, 3600.0, False),  # the simulated time a run may take
-    "max_wall_s": (1.0, 7200.0, False), # the wall-clock time a run may take, whatever happens inside it
-    "robot_rate": (80, 450, True),      # words per minute, espeak-ng's useful range
-    "rate": (80, 450, True),
-    "times": (1, 20, True),             # attempts of one fault these answers cover (a leaf has 4)
-}
-ANSWER_FIELDS = {"object", "issue", "say", "wav", "voice", "rate", "times"}
-#: one spoken answer written out: what is said, by which voice, at what rate, meaning which intent
-SPOKEN_FIELDS = {"say", "voice", "rate", "means"}
-EXPECT_FIELDS = {"faults", "placed", "given_up", "not_understood"}
+
+#: the documented range of every number in a scenario file
+CYCLE_S = Bounds(0.01, 0.1)        # the tree's cycle: 10-100 Hz (the paper's 20 Hz is 0.05)
+MAX_SIM_S = Bounds(1.0, 3600.0)    # the simulated time a run may take
+MAX_WALL_S = Bounds(1.0, 7200.0)   # the wall-clock time a run may take, whatever happens inside it
+RATE = Bounds(80, 450, whole=True)  # words per minute, espeak-ng's useful range
+TIMES = Bounds(1, 20, whole=True)  # attempts of one fault these answers cover (a leaf has 4)
+NOT_UNDERSTOOD = Bounds(0, 1000, whole=True)
 
 
 class ScenarioError(InputError):
     """A scenario file that cannot be run."""
 
 
-def occurring_issues() -> list[str]:
+def occurring_issues(faults_file: str | Path | None = None) -> list[str]:
     """The issues a run can raise: the faults the monitors watch for, and a failed motion."""
-    from architecture.messages import FAILURE_ISSUE
     from sim.monitor import load_faults
 
-    return sorted({fault.name for fault in load_faults().faults} | {FAILURE_ISSUE})
+    return sorted(set(load_faults(faults_file).names()) | {FAILURE_ISSUE})
 
 
 _VOICES_CHECKED: set[str] = set()
 
 
-def check_voice(voice: str, error: ScenarioError) -> None:
-    """Raise ``error`` unless espeak-ng can speak with ``voice``; checked at load, not 9 s into a run."""
+def voice_problem(voice: str) -> str | None:
+    """Why espeak-ng cannot speak with ``voice``, or None; checked at load, not 9 s into a run."""
     if voice in _VOICES_CHECKED:
-        return
+        return None
     try:
         done = subprocess.run(["espeak-ng", "-v", voice, "-q", "yes"], capture_output=True, timeout=30)
     except FileNotFoundError:
@@ -82,8 +77,9 @@ def check_voice(voice: str, error: ScenarioError) -> None:
     except subprocess.TimeoutExpired:
         raise ScenarioError(f"espeak-ng did not answer within 30 s when checking voice {voice!r}") from None
     if done.returncode != 0:
-        raise error
+        return f"espeak-ng has no voice {voice!r}; list them with 'espeak-ng --voices'"
     _VOICES_CHECKED.add(voice)
+    return None
 
 
 @dataclass(frozen=True)
@@ -116,187 +112,228 @@ class Scenario:
     cycle_s: float = 0.05
     max_sim_s: float = 900.0
     max_wall_s: float = 1800.0
-    human: list[dict] = field(default_factory=list)
+    human: list = field(default_factory=list)
     answers: list[FaultAnswers] = field(default_factory=list)
     dialogues: Path | None = None
     needs_human: list[str] | None = None
     expect: dict = field(default_factory=dict)
+    faults: Path | None = None
 
 
-def load_scenario(path: str | Path | None = None) -> Scenario:
-    path = Path(path) if path else DEFAULT_SCENARIO
-    data = load_yaml_with_lines(path, "scenario file")
-    if not isinstance(data, dict):
-        raise ScenarioError(f"{path}: a scenario is a mapping with at least 'tree'; see {DEFAULT_SCENARIO}")
-    return _Parser(path).scenario(data)
+# -- the schema -------------------------------------------------------------------
+
+def _listed(value: Any) -> Any:
+    """One value where a list goes is a list of one."""
+    return value if isinstance(value, list) or value is None else [value]
 
 
-def _plain(value):
-    """Drop the line marks the loader adds, recursively."""
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in fields(value).items()}
-    if isinstance(value, list):
-        return [_plain(v) for v in value]
-    return value
+def _word(value: Any) -> Any:
+    """YAML reads a bare yes / no as a boolean: take it back as the word."""
+    return ("yes" if value else "no") if isinstance(value, bool) else value
 
 
-class _Parser:
-    def __init__(self, path: Path) -> None:
-        self.path = path
-        self.base = path.resolve().parent
+Said = Annotated[str, BeforeValidator(_word), Field(min_length=1, max_length=200, pattern=r"\S")]
+Voice = Annotated[str, Field(pattern=r"^[A-Za-z0-9_+-]{1,40}$")]
+Intent = Annotated[str, BeforeValidator(_word), Field(pattern=INTENT_NAME.pattern)]
 
-        self.check = Checker(path, ScenarioError)
-        self.fail = self.check.fail
 
-    def scenario(self, data: dict) -> Scenario:
-        values = fields(data)
-        self.check.known_fields(values, TOP_FIELDS)
-        if "tree" not in values:
-            raise self.fail("tree", "missing; name the task tree file")
-        tree = self.file(values["tree"], "tree")
-        self.objects = sorted({leaf.object for leaf in load_tree_spec(tree).root.leaves()})
-        scenario = Scenario(
-            name=str(values.get("name", self.path.stem)),
-            path=self.path,
-            tree=tree,
-            scene=self.file(values["scene"], "scene") if values.get("scene") else None,
-            description=str(values.get("description", "")).strip(),
-            robot_voice=values.get("robot_voice"),
-            robot_rate=self.number(values, "robot_rate", int, None),
-            cycle_s=self.number(values, "cycle_s", float, 0.05),
-            max_sim_s=self.number(values, "max_sim_s", float, 900.0),
-            max_wall_s=self.number(values, "max_wall_s", float, 1800.0),
-            human=self.human(values.get("human", [])),
-            answers=[fault for i, item in enumerate(self.listed(values, "answers")) for fault in self.fault_answers(item, i)],
-            dialogues=self.file(values["dialogues"], "dialogues", folder=True) if values.get("dialogues") else None,
-            needs_human=self.names(values, "needs_human") if "needs_human" in values else None,
-            expect=self.expect(values.get("expect")),
-        )
-        return scenario
+class SpokenFile(Schema):
+    """One answer written out: what is said, by which voice, at what rate, meaning which intent."""
 
-    def listed(self, values: dict, key: str) -> list:
-        items = values.get(key) or []
-        if not isinstance(items, list):
-            raise self.fail(key, f"must be a list, not a {type(items).__name__}")
-        return items
+    say: Said = Field(description="the words the human says, e.g. \"sure, go ahead\"")
+    voice: Voice | None = Field(None, description="the espeak-ng voice (default: the answer's `voice`)")
+    rate: number(RATE) | None = RATE.field(default=None, description="words per minute (default: the answer's `rate`)")
+    means: Intent | None = Field(None, description="the intent it should be heard as (`yes`, `no`, `repeat`, a "
+                                 "dialogue's own); default: the shipped intent whose phrase it is, if any")
 
-    def names(self, values: dict, key: str) -> list[str]:
-        items = self.listed(values, key)
-        if not all(isinstance(item, str) for item in items):
-            raise self.fail(key, "must be a list of part names")
-        return items
+    @model_validator(mode="after")
+    def _voice_exists(self) -> "SpokenFile":
+        problem = voice_problem(self.voice) if self.voice else None
+        if problem:
+            raise Problem(("voice",), problem)
+        return self
 
-    def file(self, value, where: str, folder: bool = False) -> Path:
-        if not isinstance(value, str):
-            raise self.fail(where, "must be a path")
-        path = (self.base / value).resolve()
-        if not (path.is_dir() if folder else path.is_file()):
-            raise self.fail(where, f"{value} does not exist (paths are relative to the scenario file)")
-        return path
 
-    def number(self, values: dict, key: str, kind, default, where: str | None = None, line=None):
-        """A number in its documented range (RANGES); an int where a float is wanted is fine."""
-        if key not in values:
-            return default
-        low, high, whole = RANGES[key]
-        return kind(self.check.number(values[key], where or key, low, high, whole=whole, line=line))
+def _context(info: ValidationInfo) -> dict:
+    return info.context if info.context is not None else {}
 
-    def human(self, rules) -> list[dict]:
-        rules = rules or []
-        if not isinstance(rules, list) or not all(isinstance(rule, dict) for rule in rules):
-            raise self.fail("human", "must be a list of rules like {when: {object: ..., step: ...}, do: ...}")
-        return [_plain(rule) for rule in rules]
 
-    def fault_answers(self, item, index: int) -> list[FaultAnswers]:
-        where = f"answers[{index}]"
-        if not isinstance(item, dict):
-            raise self.fail(where, "must be a mapping with object, issue and say or wav")
-        line = line_of(item)
-        values = fields(item)
-        self.check.known_fields(values, ANSWER_FIELDS, where, line)
-        for key in ("object", "issue"):
-            if not isinstance(values.get(key), str):
-                raise self.fail(f"{where}.{key}", "missing; name the fault these answers are for", line)
-        if values["object"] not in self.objects:
-            raise self.fail(f"{where}.object", f"{values['object']!r} is no leaf's object in the tree, so these answers "
-                            f"would never be used; use one of {', '.join(self.objects)}", line)
-        issues = occurring_issues()
-        if values["issue"] not in issues:
-            raise self.fail(f"{where}.issue", f"{values['issue']!r} is not a fault the robot can report, so these answers "
-                            f"would never be used; use one of {', '.join(issues)}", line)
-        voice = str(values.get("voice", "en-us"))
-        if "say" in values:
-            self.voice(voice, f"{where}.voice", line)
-        rate = self.number(values, "rate", int, 150, f"{where}.rate", line)
-        answers: list[SpokenAnswer] = []
-        for wav in self.strings(values.get("wav", []), f"{where}.wav", line):
-            path = (self.base / wav).resolve()
-            if not path.is_file():
-                raise self.fail(f"{where}.wav", f"{wav} does not exist (paths are relative to the scenario file)", line)
+def _file(value: str, info: ValidationInfo, folder: bool = False) -> Path:
+    path = (_context(info)["base"] / value).resolve()
+    if not (path.is_dir() if folder else path.is_file()):
+        kind = "folder" if folder else "file"
+        raise ValueError(f"{value} is no {kind} (paths are relative to the scenario file); check the path")
+    return path
+
+
+class AnswerFile(Schema):
+    """What the human says to one fault, in order: recorded WAVs, or text spoken by an espeak-ng voice."""
+
+    object: Name = Field(description="the part the fault is about (a leaf's object in the tree)")
+    issue: Name = Field(description="the fault's name (one the faults file declares, or `failure`)")
+    say: Annotated[list[Said | SpokenFile], BeforeValidator(_listed)] | None = Field(
+        None, max_length=20, description="answers as text (`yes`, `no`, `yeah`, any words) spoken by `voice` at "
+        "`rate`, each a plain text or `{say, voice, rate, means}`")
+    wav: Annotated[list[Annotated[str, Field(min_length=1, max_length=4096)]], BeforeValidator(_listed)] | None = Field(
+        None, max_length=20, description="answers as mono 16-bit PCM WAV files (relative to the scenario)")
+    voice: Voice = Field("en-us", description="the espeak-ng voice of `say` (see `espeak-ng --voices`)")
+    rate: number(RATE) = RATE.field(default=150, description="words per minute of `say`")
+    times: number(TIMES) = TIMES.field(default=1, description="how many attempts of this fault these answers cover, each in turn")
+
+    @field_validator("object", "issue")
+    @classmethod
+    def _used_in_this_run(cls, name: str, info: ValidationInfo) -> str:
+        key, why = {"object": ("objects", "is no leaf's object in the tree"),
+                    "issue": ("issues", "is not a fault the robot can report")}[info.field_name]
+        known = _context(info).get(key)
+        if known is not None and name not in known:
+            hint = " (or declare it in a faults file: faults:)" if key == "issues" else ""
+            raise ValueError(f"{name!r} {why}, so these answers would never be used; use one of {', '.join(known)}{hint}")
+        return name
+
+    @field_validator("wav")
+    @classmethod
+    def _readable(cls, wavs: list[str] | None, info: ValidationInfo) -> list[str] | None:
+        for index, wav in enumerate(wavs or ()):
             try:
-                read_wav(path)
-            except InputError as err:
-                raise self.fail(f"{where}.wav", str(err), line) from None
-            answers.append(SpokenAnswer(wav=path))
-        for index, item in enumerate(values.get("say", []) if isinstance(values.get("say"), list) else [values.get("say")]
-                                     if "say" in values else []):
-            answers.append(self.spoken(item, f"{where}.say[{index}]", line, voice, rate))
-        if "wav" in values and "say" in values:
-            raise self.fail(where, "give either wav or say, not both", line)
-        times = self.number(values, "times", int, 1, f"{where}.times", line)
-        return [FaultAnswers(values["object"], values["issue"], answers) for _ in range(times)]
+                read_wav(_file(wav, info))
+            except (InputError, ValueError) as err:
+                raise Problem((index,), str(err)) from None
+        return wavs
 
-    def voice(self, voice: str, where: str, line) -> str:
-        check_voice(voice, self.fail(where, f"espeak-ng has no voice {voice!r}; list them with 'espeak-ng --voices'", line))
-        return voice
+    @model_validator(mode="after")
+    def _one_kind(self) -> "AnswerFile":
+        if self.say is not None and self.wav is not None:
+            raise ValueError("give either wav or say, not both")
+        if self.say is not None:
+            problem = voice_problem(self.voice)
+            if problem:
+                raise Problem(("voice",), problem)
+        return self
 
-    def spoken(self, item, where: str, line, voice: str, rate: int) -> SpokenAnswer:
-        """A text answer: a string, or {say, voice, rate, means} overriding the fault's voice and rate."""
-        if isinstance(item, dict):
-            line = line_of(item) or line
-            values = fields(item)
-            self.check.known_fields(values, SPOKEN_FIELDS, where, line)
-            if "voice" in values:
-                voice = self.voice(str(values["voice"]), f"{where}.voice", line)
-            rate = self.number(values, "rate", int, rate, f"{where}.rate", line)
-            text, means = values.get("say"), values.get("means")
-        else:
-            text, means = item, None
-        if isinstance(text, bool):  # YAML reads a bare yes/no as a boolean: take it back as the word
-            text = "yes" if text else "no"
-        if not isinstance(text, str) or not text.strip():
-            raise self.fail(where, "must be the words the human says, e.g. \"sure, go ahead\"", line)
-        if isinstance(means, bool):
-            means = "yes" if means else "no"
-        if means is not None and not is_intent_name(means):
-            raise self.fail(f"{where}.means", f"{means!r} is not an intent name, e.g. yes, no, repeat", line)
-        return SpokenAnswer(text=text, voice=voice, rate=rate, means=means or self.intents.get(normal_phrase(text)))
 
-    @property
-    def intents(self) -> dict[str, str]:
-        """Phrase -> intent, of the shipped intents: what a plain text answer means."""
-        return {phrase: intent for intent, phrases in SHIPPED_INTENTS.items() for phrase in phrases}
+class ExpectFile(Schema):
+    """What a correct run of the scenario shows; `hrc run` compares (summary `expected`)."""
 
-    def strings(self, value, where: str, line) -> list[str]:
-        items = value if isinstance(value, list) else [value]
-        if not all(isinstance(item, (str, bool)) for item in items):
-            raise self.fail(where, "must be a list of strings", line)
-        # YAML reads a bare yes/no as a boolean: take it back as the word.
-        return [("yes" if item else "no") if isinstance(item, bool) else item for item in items]
+    faults: list[tuple[Name, Name, Literal[RESOLUTIONS]]] | None = Field(
+        None, max_length=1000, description="every fault in order, as [object, issue, resolution]")
+    placed: list[Name] | None = Field(None, max_length=1000, description="the parts at their places at the end")
+    given_up: list[Name] | None = Field(None, max_length=1000, description="the leaves given up")
+    not_understood: number(NOT_UNDERSTOOD) | None = NOT_UNDERSTOOD.field(
+        default=None, description="how many answers were not understood")
 
-    def expect(self, raw) -> dict:
-        if raw is None:
-            return {}
-        if not isinstance(raw, dict):
-            raise self.fail("expect", "must be a mapping (faults, placed, given_up, not_understood)")
-        expect = _plain(raw)
-        self.check.known_fields(expect, EXPECT_FIELDS, "expect")
-        for item in self.listed(expect, "faults") if "faults" in expect else []:
-            if not (isinstance(item, list) and len(item) == 3 and item[2] in RESOLUTIONS):
-                raise self.fail("expect.faults", f"{item!r} is not [object, issue, resolution]")
-        for key in ("placed", "given_up"):
-            if key in expect:
-                self.names(expect, key)
-        if "not_understood" in expect and (not isinstance(expect["not_understood"], int) or isinstance(expect["not_understood"], bool)):
-            raise self.fail("expect.not_understood", "must be a whole number")
-        return expect
+    @model_validator(mode="after")
+    def _names_of_this_run(self, info: ValidationInfo) -> "ExpectFile":
+        objects, leaves = _context(info).get("objects"), _context(info).get("leaves")
+        issues = _context(info).get("issues")
+        checks = [(("faults", i, 0), f[0], objects, "is no leaf's object in the tree") for i, f in enumerate(self.faults or ())]
+        checks += [(("faults", i, 1), f[1], issues, "is not a fault the robot can report") for i, f in enumerate(self.faults or ())]
+        checks += [(("placed", i), name, objects, "is no leaf's object in the tree") for i, name in enumerate(self.placed or ())]
+        checks += [(("given_up", i), name, leaves, "is not a leaf of the tree") for i, name in enumerate(self.given_up or ())]
+        for path, name, known, what in checks:
+            if known is not None and name not in known:
+                raise Problem(path, f"{name!r} {what}, so this can never be met; use one of {', '.join(known)}")
+        return self
+
+
+class ScenarioFile(Schema):
+    """A scenario (`data/scenarios/paper.yaml`): which tree and scene, what the simulated human does and says.
+
+    Paths are relative to the scenario file."""
+
+    name: Name | None = Field(None, description="the scenario's name, also part of its run id on the bus (default: the file's name)")
+    description: Text = Field("", description="what the scenario shows, for people")
+    tree: str = Field(description="the task tree file")
+    scene: str | None = Field(None, validate_default=True, description="the scene file (default: sim/scenes/eket.yaml)")
+    faults: str | None = Field(None, validate_default=True, description="a faults file declaring the fault types the monitors watch for "
+                               "(default: sim/faults.yaml); `hrc run --faults` overrides it")
+    dialogues: str | None = Field(None, description="a folder of extra dialogue configs, one per issue; a dialogue for an "
+                                  "issue the shipped ones handle replaces it (with a warning)")
+    robot_voice: Voice | None = Field(None, description="the espeak-ng voice the robot speaks with (default en-us)")
+    robot_rate: number(RATE) | None = RATE.field(default=None, description="the robot's words per minute (default 150)")
+    cycle_s: number(CYCLE_S) = CYCLE_S.field(default=0.05, description="the tree's cycle, simulated s (20 Hz = 0.05)")
+    max_sim_s: number(MAX_SIM_S) = MAX_SIM_S.field(default=900.0, description="simulated s a run may take; past it the run stops, exit 1")
+    max_wall_s: number(MAX_WALL_S) = MAX_WALL_S.field(default=1800.0, description="wall-clock s a run may take; past it the run stops, exit 1")
+    needs_human: list[Name] | None = Field(None, max_length=100, description="parts a human aligns while the robot places "
+                                           "them (`positioning`); default: the faults file's list")
+    human: list[HumanRuleFile] = Field([], max_length=1000, description="what the simulated human does, rule by rule")
+    answers: list[AnswerFile] = Field([], max_length=1000, description="what the human says, per fault, in the order the faults come")
+    expect: ExpectFile | None = Field(None, description="what a correct run shows")
+
+    @field_validator("tree")
+    @classmethod
+    def _tree(cls, value: str, info: ValidationInfo) -> str:
+        spec = load_tree_spec(_file(value, info))
+        _context(info).update(objects=sorted({leaf.object for leaf in spec.root.leaves()}),
+                              leaves=sorted(leaf.name for leaf in spec.root.leaves()))
+        return value
+
+    @field_validator("scene")
+    @classmethod
+    def _scene(cls, value: str | None, info: ValidationInfo) -> str | None:
+        from sim.scene import load_scene
+
+        parts = list(load_scene(_file(value, info) if value else None).parts)
+        _context(info)["parts"] = parts
+        objects = _context(info).get("objects")
+        missing = sorted(set(objects or ()) - set(parts))
+        if missing:
+            raise ValueError(f"the tree's leaves act on {missing[0]!r}, which this scene has not; use a scene with it")
+        return value
+
+    @field_validator("faults")
+    @classmethod
+    def _faults(cls, value: str | None, info: ValidationInfo) -> str | None:
+        given = _context(info).get("faults_file")  # hrc run --faults: over the scenario's own
+        _context(info)["issues"] = occurring_issues(given or (_file(value, info) if value else None))
+        return value
+
+    @field_validator("dialogues")
+    @classmethod
+    def _dialogues(cls, value: str | None, info: ValidationInfo) -> str | None:
+        if value is not None:
+            _file(value, info, folder=True)
+        return value
+
+    @field_validator("needs_human")
+    @classmethod
+    def _parts_of_the_scene(cls, names: list[str] | None, info: ValidationInfo) -> list[str] | None:
+        parts = _context(info).get("parts")
+        for index, name in enumerate(names or ()):
+            if parts is not None and name not in parts:
+                raise Problem((index,), f"{name!r} is not a part of the scene; use one of {', '.join(parts)}")
+        return names
+
+
+def load_scenario(path: str | Path | None = None, faults: str | Path | None = None) -> Scenario:
+    """A scenario file checked against :class:`ScenarioFile` (and its tree, scene and faults)."""
+    path = Path(path) if path else DEFAULT_SCENARIO
+    base = path.resolve().parent
+    context: dict = {"base": base, "faults_file": faults}
+    data = load(ScenarioFile, path, "scenario file", ScenarioError, context)
+    return _scenario(path, base, data, faults)
+
+
+def _scenario(path: Path, base: Path, data: ScenarioFile, faults: str | Path | None) -> Scenario:
+    resolved = lambda value: (base / value).resolve() if value else None  # noqa: E731
+    return Scenario(
+        name=data.name or path.stem, path=path, tree=resolved(data.tree), scene=resolved(data.scene),
+        description=data.description.strip(), robot_voice=data.robot_voice, robot_rate=data.robot_rate,
+        cycle_s=data.cycle_s, max_sim_s=data.max_sim_s, max_wall_s=data.max_wall_s, human=list(data.human),
+        answers=[fault for answer in data.answers for fault in _fault_answers(answer, base)],
+        dialogues=resolved(data.dialogues), needs_human=data.needs_human,
+        expect=data.expect.model_dump(exclude_none=True) if data.expect else {},
+        faults=Path(faults) if faults else resolved(data.faults))
+
+
+#: phrase -> intent, of the shipped intents: what a plain text answer means
+_SHIPPED_PHRASES = {phrase: intent for intent, phrases in SHIPPED_INTENTS.items() for phrase in phrases}
+
+
+def _fault_answers(answer: AnswerFile, base: Path) -> list[FaultAnswers]:
+    spoken = [SpokenAnswer(wav=(base / wav).resolve()) for wav in answer.wav or ()]
+    for item in answer.say or ():
+        item = item if isinstance(item, SpokenFile) else SpokenFile.model_construct(say=item, voice=None, rate=None, means=None)
+        spoken.append(SpokenAnswer(text=item.say, voice=item.voice or answer.voice, rate=item.rate or answer.rate,
+                                   means=item.means or _SHIPPED_PHRASES.get(normal_phrase(item.say))))
+    return [FaultAnswers(answer.object, answer.issue, spoken) for _ in range(answer.times)]

@@ -28,7 +28,7 @@ from pathlib import Path
 from types import UnionType
 from typing import Annotated, Any, Literal, Union, get_args, get_origin
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
 from pydantic_core import PydanticCustomError
 
 from kit.errors import InputError
@@ -301,7 +301,7 @@ def one_line(err: ValidationError, data: Any, lines: dict[tuple, int], source: s
         problem = (error.get("ctx") or {}).get("error")
         if isinstance(problem, Problem):
             loc += problem.path
-        path = _path_in(data, loc, error["type"] == "missing")
+        path = _path_in(data, loc, error["type"] == "missing" or isinstance(problem, Problem))
         if error["type"] == "unknown_field":
             path += (error["ctx"]["field"],)
         elif error["type"] in ("union_tag_invalid", "union_tag_not_found"):
@@ -319,13 +319,16 @@ def one_line(err: ValidationError, data: Any, lines: dict[tuple, int], source: s
     return " ".join(text.split())
 
 
-def validate(model: type[BaseModel], data: Any, source: str, lines: dict[tuple, int] | None = None,
+def validate(model: type[BaseModel] | TypeAdapter, data: Any, source: str, lines: dict[tuple, int] | None = None,
              error: type[InputError] = InputError, context: dict | None = None):
-    """``data`` as ``model``, or ``error`` with one line naming ``source``, the line and the field."""
+    """``data`` as ``model`` (a schema or a TypeAdapter), or ``error`` with one line naming ``source``, the line and the field."""
     try:
+        if isinstance(model, TypeAdapter):
+            return model.validate_python(data, context=context)
         return model.model_validate(data, context=context)
     except ValidationError as err:
-        raise error(one_line(err, data, lines or {}, source, model)) from None
+        schema = model if isinstance(model, type) else None
+        raise error(one_line(err, data, lines or {}, source, schema)) from None
     except RecursionError:
         raise error(f"{source}: nested too deeply; flatten the YAML") from None
 

@@ -31,9 +31,10 @@ import numpy as np
 from sim.bullet import pb
 
 from kit.errors import InputError
-from architecture.messages import DIALOGUE_TOPIC, RESOLUTIONS
-from kit.validation import number_problem, unknown_field
+from architecture.messages import DIALOGUE_TOPIC
+from kit.schema import validate
 
+from .human_rules import ACTION_ARGS, ACTIONS, EVENTS, HumanRuleFile, HumanRules  # noqa: F401 (the rules' schema)
 from .world import TOOL_LINK, World
 
 HAND_FORCE = 300.0  # N: enough to pull a part out of the squeezing fingers
@@ -268,16 +269,6 @@ class SimulatedHuman:
         self.log.append((round(self.world.now, 3), action, part))
 
 
-#: each action and the arguments it takes (required ones first in the tuple, see REQUIRED_ARGS)
-ACTION_ARGS = {"take_from_gripper": ("xyz",), "move_part": ("xyz",), "put_back": ("xyz",), "take_away": ("xyz",),
-               "hand_over": (), "place": (), "hold": ()}
-REQUIRED_ARGS = {"move_part": ("xyz",)}
-ACTIONS = tuple(ACTION_ARGS)
-EVENTS = ("step", "resolution", "issue")
-WHEN_FIELDS = ("object", "event", "step", "resolution", "issue")
-TIMES_RANGE = (1, 20)  # how often one rule may fire
-
-
 @dataclass
 class Rule:
     """When ``object``'s behaviour reaches ``step`` (or a resolution / issue about it arrives), do
@@ -312,9 +303,10 @@ class HumanScript:
 
     @classmethod
     def from_data(cls, human: SimulatedHuman, data, bus=None, source: str = "human script") -> "HumanScript":
-        if not isinstance(data, list):
-            raise ScriptError(f"{source}: expected a list of rules, got {type(data).__name__}")
-        return cls(human, [_parse_rule(item, i, source, human.world) for i, item in enumerate(data)], bus)
+        """Rules checked by the schema (a scenario's, already checked, or plain data checked here against the world)."""
+        if not all(isinstance(rule, HumanRuleFile) for rule in data or ()):
+            data = validate(HumanRules, data, source, error=ScriptError, context={"parts": list(human.world.parts)})
+        return cls(human, [_rule(rule) for rule in data], bus)
 
     def observe(self, behavior) -> None:
         """Call once per control cycle with the running PickAndPlace."""
@@ -346,54 +338,8 @@ def _about(payload: dict, part: str) -> bool:
     return payload.get("object") == part
 
 
-def _parse_rule(item, index: int, source: str, world: World) -> Rule:
-    where = f"{source}: rule {index + 1}"
-    if not isinstance(item, dict):
-        raise ScriptError(f"{where}: expected a mapping with 'when' and 'do'")
-    when = item.get("when")
-    if not isinstance(when, dict):
-        raise ScriptError(f"{where}.when: missing or not a mapping (object, event, step/resolution/issue)")
-    unknown = unknown_field(when, WHEN_FIELDS)
-    if unknown is not None:
-        raise ScriptError(f"{where}.when.{unknown}: unknown field; allowed: {', '.join(WHEN_FIELDS)}")
-    part = when.get("object")
-    if not isinstance(part, str) or part not in world.parts:
-        raise ScriptError(f"{where}.when.object: {part!r} is not a part of the scene ({', '.join(world.parts)})")
-    event = when.get("event", "step")
-    if event not in EVENTS:
-        raise ScriptError(f"{where}.when.event: {event!r}; expected one of {', '.join(EVENTS)}")
-    action = item.get("do")
-    if action not in ACTIONS:
-        raise ScriptError(f"{where}.do: {action!r}; expected one of {', '.join(ACTIONS)}")
-    times = item.get("times", 1)
-    if number_problem(times, *TIMES_RANGE, whole=True):
-        raise ScriptError(f"{where}.times: {number_problem(times, *TIMES_RANGE, whole=True)}")
-    target = item.get("part", part)
-    if not isinstance(target, str) or target not in world.parts:
-        raise ScriptError(f"{where}.part: {target!r} is not a part of the scene ({', '.join(world.parts)})")
-    args = {k: v for k, v in item.items() if k not in ("when", "do", "times", "part")}
-    for name in args:
-        if name not in ACTION_ARGS[action]:
-            raise ScriptError(f"{where}.{name}: {action} takes {', '.join(ACTION_ARGS[action]) or 'no arguments'}")
-    for name in REQUIRED_ARGS.get(action, ()):
-        if name not in args:
-            raise ScriptError(f"{where}.{name}: missing; {action} needs it")
-    rule = Rule(object=part, event=event, action=action, part=target, times=times, args=args)
-    if event == "step":
-        step = when.get("step")
-        if not isinstance(step, int) or isinstance(step, bool) or not 0 <= step <= 8:
-            raise ScriptError(f"{where}.when.step: {step!r}; expected a step 0-8")
-        rule.step = step
-    elif event == "resolution":
-        rule.resolution = when.get("resolution")
-        if rule.resolution not in RESOLUTIONS:
-            raise ScriptError(f"{where}.when.resolution: {rule.resolution!r}; expected one of {', '.join(RESOLUTIONS)}")
-    else:
-        rule.issue = when.get("issue")
-        if not isinstance(rule.issue, str):
-            raise ScriptError(f"{where}.when.issue: missing (unreachable, missed, dropped, positioning)")
-    xyz = rule.args.get("xyz")
-    if "xyz" in rule.args and not (isinstance(xyz, (list, tuple)) and len(xyz) in (2, 3)
-                                   and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in xyz)):
-        raise ScriptError(f"{where}.xyz: expected [x, y] or [x, y, z] in metres")
-    return rule
+def _rule(rule: HumanRuleFile) -> Rule:
+    when = rule.when
+    return Rule(object=when.object, event=when.event, action=rule.do, part=rule.part or when.object, step=when.step,
+                resolution=when.resolution, issue=when.issue, times=rule.times,
+                args={} if rule.xyz is None else {"xyz": list(rule.xyz)})

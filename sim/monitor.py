@@ -32,14 +32,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Literal
 
 import numpy as np
 
+from pydantic import Field, field_validator, model_validator
+
 from kit.errors import InputError
-from kit.validation import Checker
-from kit.yaml_lines import read_yaml
-from architecture.messages import Issue
+from kit.schema import Bounds, Flag, Name, Problem, Schema, Text, load, number
+from architecture.messages import FAILURE_ISSUE, Issue
 from perception.held import GraspWatch, HeldCheck
 
 DEFAULT_FAULTS = Path(__file__).with_name("faults.yaml")
@@ -59,6 +60,9 @@ class FaultSpec:
     check: str
     pauses: bool = True
     gripper_closed: bool = False
+    frames: int | None = None      # frames in a row the check must see; None: the file's confirm / lost frames
+    dialogue: str | None = None    # the dialogue that handles it; None: the one named like the fault
+    description: str = ""
 
     def watches(self, step: int, gripper_closed: bool) -> bool:
         return self.from_step <= step <= self.to_step and (gripper_closed or not self.gripper_closed)
@@ -74,27 +78,35 @@ class FaultConfig:
     drop_ratio: float = 0.8
     path: Path | None = None
 
+    def names(self) -> list[str]:
+        return [fault.name for fault in self.faults]
+
+    def dialogue_of(self, name: str) -> str:
+        """The dialogue that talks fault ``name`` through."""
+        fault = next((f for f in self.faults if f.name == name), None)
+        return (fault.dialogue if fault else None) or name
+
 
 # -- the checks a fault can name -------------------------------------------
 
-def _beyond_reach(monitor: "FaultMonitor", pnp) -> bool:
+def _beyond_reach(monitor: "FaultMonitor", pnp, fault: FaultSpec) -> bool:
     distance = monitor.perceived_reach_distance()
     return distance is not None and distance > monitor.reach_radius
 
 
-def _never_held(monitor: "FaultMonitor", pnp) -> bool:
-    return not monitor.grasp.seen_held and monitor.not_held_streak >= monitor.config.confirm_frames
+def _never_held(monitor: "FaultMonitor", pnp, fault: FaultSpec) -> bool:
+    return not monitor.grasp.seen_held and monitor.not_held_streak >= (fault.frames or monitor.config.confirm_frames)
 
 
-def _lost_from_gripper(monitor: "FaultMonitor", pnp) -> bool:
-    return monitor.grasp.seen_held and monitor.lost_streak >= monitor.config.lost_frames
+def _lost_from_gripper(monitor: "FaultMonitor", pnp, fault: FaultSpec) -> bool:
+    return monitor.grasp.seen_held and monitor.lost_streak >= (fault.frames or monitor.config.lost_frames)
 
 
-def _needs_human(monitor: "FaultMonitor", pnp) -> bool:
+def _needs_human(monitor: "FaultMonitor", pnp, fault: FaultSpec) -> bool:
     return monitor.object_name in monitor.needs_human
 
 
-CHECKS: dict[str, Callable[["FaultMonitor", object], bool]] = {
+CHECKS: dict[str, Callable[["FaultMonitor", object, FaultSpec], bool]] = {
     "beyond_reach": _beyond_reach,
     "never_held": _never_held,
     "lost_from_gripper": _lost_from_gripper,
@@ -102,70 +114,84 @@ CHECKS: dict[str, Callable[["FaultMonitor", object], bool]] = {
 }
 #: checks that look at the forearm camera
 FOREARM_CHECKS = ("never_held", "lost_from_gripper")
+#: what each check observes, for the faults file's reference
+CHECK_DESCRIPTIONS = {
+    "beyond_reach": "(head camera) the part's first clear sighting is farther from r_shoulder_pan_link than the scene's reach_radius",
+    "never_held": "(forearm camera) the part has not been at the tool point in any frame since the gripper closed",
+    "lost_from_gripper": "(forearm camera) the part was seen held and is no longer at the tool point, or its coverage "
+                         "fell under drop_ratio of its level",
+    "needs_human": "the part is on the needs_human list",
+}
 
 
 # -- the faults file --------------------------------------------------------
 
+STEP = Bounds(0, MAX_STEP, whole=True)
+FRAMES = Bounds(1, 10, whole=True)
+FOREARM_PERIOD_S = Bounds(0.0, 1.0, low_open=True)
+DROP_RATIO = Bounds(0.0, 1.0, low_open=True, high_open=True)
+
+
+class FaultFile(Schema):
+    """One fault type: what the monitor watches, when, and what it means."""
+
+    name: Name = Field(description="the fault's name: the `issue` of its messages, scenario answers and dialogue")
+    description: Text = Field("", description="what happened, for people")
+    from_step: number(STEP) = STEP.field(description="first step watched (0 started, 1 above pick, 2 to pick, 3 close "
+                                         "gripper, 4 back above pick, 5 above place, 6 to place, 7 open gripper, 8 back up)")
+    to_step: number(STEP) = STEP.field(description="last step watched (inclusive)")
+    check: Literal[tuple(CHECK_DESCRIPTIONS)] = Field(
+        description="what the monitor observes: " + "; ".join(f"`{k}` {v}" for k, v in CHECK_DESCRIPTIONS.items()))
+    gripper_closed: Flag = Field(False, description="watched only once the gripper has closed")
+    pauses: Flag = Field(True, description="true: a major fault, the leaf holds until the dialogue resolves it; "
+                         "false: minor, talk while the task goes on")
+    frames: number(FRAMES) | None = FRAMES.field(
+        default=None, description="forearm frames in a row the check must see (default: `confirm_frames` for "
+        "`never_held`, `lost_frames` for `lost_from_gripper`)")
+    dialogue: Name | None = Field(None, description="the dialogue that handles it (default: the one whose `issue` is "
+                                  "the fault's name)")
+
+    @model_validator(mode="after")
+    def _steps_in_order(self) -> "FaultFile":
+        if self.to_step < self.from_step:
+            raise Problem(("to_step",), f"step {self.to_step} comes before from_step {self.from_step}; "
+                          "give to_step >= from_step")
+        return self
+
+
+class FaultsFile(Schema):
+    """The faults a PickAndPlace's monitor watches for (`sim/faults.yaml`; a scenario's `faults:` or `hrc run --faults`)."""
+
+    faults: list[FaultFile] = Field(min_length=1, max_length=100, description="the fault types")
+    needs_human: list[Name] = Field([], max_length=100, description="parts a human aligns while the robot places them "
+                                    "(what `needs_human` observes)")
+    forearm_period_s: number(FOREARM_PERIOD_S) = FOREARM_PERIOD_S.field(
+        default=0.02, description="the forearm camera is checked at most this often, simulated s")
+    confirm_frames: number(FRAMES) = FRAMES.field(default=2, description="not-held frames in a row before `never_held` fires")
+    lost_frames: number(FRAMES) = FRAMES.field(default=1, description="lost frames in a row before `lost_from_gripper` fires")
+    drop_ratio: number(DROP_RATIO) = DROP_RATIO.field(
+        default=0.8, description="`lost_from_gripper`: coverage under this share of its running level counts as lost")
+
+    @field_validator("faults")
+    @classmethod
+    def _unique(cls, faults: list[FaultFile]) -> list[FaultFile]:
+        names = [fault.name for fault in faults]
+        for index, name in enumerate(names):
+            if name in names[:index]:
+                raise Problem((index, "name"), f"fault {name!r} is declared twice; keep one")
+            if name == FAILURE_ISSUE:
+                raise Problem((index, "name"), f"{FAILURE_ISSUE!r} is the issue of a failed motion; choose another name")
+        return faults
+
+
 def load_faults(path: str | Path | None = None) -> FaultConfig:
     """Read and validate a faults YAML file (sim/faults.yaml by default)."""
     path = Path(path) if path else DEFAULT_FAULTS
-    data = read_yaml(path, "faults file", FaultsFileError)
-    return _read_config(path, data)
-
-
-def _read_config(path: Path, data) -> FaultConfig:
-    checker = Checker(path, FaultsFileError)
-    fail = checker.fail
-    if not isinstance(data, dict) or not isinstance(data.get("faults"), list) or not data["faults"]:
-        raise fail("faults", "expected a list of faults")
-    checker.known_fields(data, ("faults", "needs_human", "forearm_period_s", "confirm_frames", "lost_frames", "drop_ratio"))
-    faults = []
-    for i, entry in enumerate(data["faults"]):
-        where = f"faults[{i}]"
-        if not isinstance(entry, dict):
-            raise fail(where, "expected a mapping with name, from_step, to_step, check")
-        checker.known_fields(entry, ("name", "from_step", "to_step", "check", "pauses", "gripper_closed"), where)
-        name = entry.get("name")
-        if not isinstance(name, str) or not name:
-            raise fail(f"{where}.name", "expected a fault name")
-        steps = []
-        for key in ("from_step", "to_step"):
-            value = entry.get(key)
-            if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_STEP:
-                raise fail(f"{where}.{key}", f"expected a step 0..{MAX_STEP}, got {value!r}")
-            steps.append(value)
-        if steps[0] > steps[1]:
-            raise fail(f"{where}.to_step", f"step {steps[1]} comes before from_step {steps[0]}")
-        check = entry.get("check")
-        if check not in CHECKS:
-            raise fail(f"{where}.check", f"unknown check {check!r}; expected one of {', '.join(CHECKS)}")
-        flags = {}
-        for key, default in (("pauses", True), ("gripper_closed", False)):
-            value = entry.get(key, default)
-            if not isinstance(value, bool):
-                raise fail(f"{where}.{key}", f"expected true or false, got {value!r}")
-            flags[key] = value
-        faults.append(FaultSpec(name, steps[0], steps[1], check, **flags))
-    names = [f.name for f in faults]
-    if len(set(names)) != len(names):
-        raise fail("faults", f"fault {next(n for n in names if names.count(n) > 1)!r} is declared twice")
-    needs_human = data.get("needs_human", [])
-    if not isinstance(needs_human, list) or not all(isinstance(n, str) for n in needs_human):
-        raise fail("needs_human", "expected a list of part names")
-    period = data.get("forearm_period_s", 0.02)
-    if isinstance(period, bool) or not isinstance(period, (int, float)) or not 0 < period <= 1:
-        raise fail("forearm_period_s", f"expected seconds in (0, 1], got {period!r}")
-    frames = {}
-    for key, default in (("confirm_frames", 2), ("lost_frames", 1)):
-        value = data.get(key, default)
-        if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 10:
-            raise fail(key, f"expected a whole number 1..10, got {value!r}")
-        frames[key] = value
-    ratio = data.get("drop_ratio", 0.8)
-    if isinstance(ratio, bool) or not isinstance(ratio, (int, float)) or not 0 < ratio < 1:
-        raise fail("drop_ratio", f"expected a fraction in (0, 1), got {ratio!r}")
-    return FaultConfig(tuple(faults), tuple(needs_human), float(period), frames["confirm_frames"],
-                       frames["lost_frames"], float(ratio), path)
+    data = load(FaultsFile, path, "faults file", FaultsFileError)
+    faults = tuple(FaultSpec(f.name, f.from_step, f.to_step, f.check, f.pauses, f.gripper_closed, f.frames, f.dialogue,
+                             f.description) for f in data.faults)
+    return FaultConfig(faults, tuple(data.needs_human), data.forearm_period_s, data.confirm_frames, data.lost_frames,
+                       data.drop_ratio, path)
 
 
 # -- the monitor -------------------------------------------------------------
@@ -221,10 +247,10 @@ class FaultMonitor:
         if any(f.check in FOREARM_CHECKS for f in watched):
             self._observe_forearm(step)
         for fault in watched:
-            if CHECKS[fault.check](self, pnp):
+            if CHECKS[fault.check](self, pnp, fault):
                 self.fired.add(fault.name)
                 issue = Issue(issue=fault.name, object=self.object_name, step=step, pauses=fault.pauses,
-                              detail=self._evidence(fault.check))
+                              detail=self._evidence(fault.check), dialogue=fault.dialogue or "")
                 self.issues.append((self.world.now, issue))
                 if self.report is not None:
                     self.report(issue)

@@ -86,7 +86,7 @@ def test_the_other_top_wins_when_it_is_better(capsys):
 @pytest.mark.parametrize("args, expected", [
     (["--faults", "pink_bar:dropped"], "LEAF:ISSUE:RESOLUTION"),
     (["--faults", "pink_bar:exploded:robot_retry"], "unknown issue"),
-    (["--faults", "pink_bar:dropped:give_up"], "unknown resolution"),
+    (["--faults", "pink_bar:dropped:explode"], "unknown resolution"),
     (["--potentials", "nobody=1"], "LEAF=VALUE"),
     (["--potentials", "pink_bar=lots"], "not a number"),
 ])

@@ -54,7 +54,7 @@ MIXED_KEYS_TREE = ("root:\n  type: THEN\n  name: r\n  1: one\n  zz: two\n  child
     ("tree", TREE.read_text().replace("name: eket\n", "name: eket\nname: other\n"), ":4: key 'name' is given twice; keep one"),
     ("scenario", f"tree: {TREE}\ncycle_s: 0.05\ncycle_s: 0.02\n", ":3: key 'cycle_s' is given twice"),
     ("tree", MIXED_KEYS_TREE, ":4: root.1: unknown field; allowed: children, name, type"),
-    ("scenario", f"tree: {TREE}\n1: one\nzz: two\n", ".yaml: 1: unknown field"),
+    ("scenario", f"tree: {TREE}\n1: one\nzz: two\n", ".yaml:2: 1: unknown field"),
     ("dialogue", "issue: missed\n? [a, b]\n: 1\n", ":2: a key must be a plain word or number"),
 ])
 def test_duplicate_mixed_type_and_unhashable_keys_get_one_line(tmp_path, capsys, kind, text, expected):
@@ -83,15 +83,15 @@ def test_scene_and_faults_files_use_the_same_checks(tmp_path, name, text, expect
 
 
 def test_human_rules_refuse_unknown_when_fields_and_absurd_repeats():
-    from sim.human import ScriptError, _parse_rule
+    from kit.schema import validate
+    from sim.human import HumanRules, ScriptError
 
-    class World:
-        parts = ["green_leg"]
-
-    with pytest.raises(ScriptError, match=r"rule 1.when.stepp: unknown field"):
-        _parse_rule({"when": {"object": "green_leg", "stepp": 2}, "do": "hold"}, 0, "s.yaml", World())
-    with pytest.raises(ScriptError, match=r"rule 1.times: 1000000000 is outside 1..20"):
-        _parse_rule({"when": {"object": "green_leg", "step": 2}, "do": "hold", "times": 10**9}, 0, "s.yaml", World())
+    context = {"parts": ["green_leg"]}
+    with pytest.raises(ScriptError, match=r"s.yaml: \[0\].when.stepp: unknown field"):
+        validate(HumanRules, [{"when": {"object": "green_leg", "stepp": 2}, "do": "hold"}], "s.yaml", error=ScriptError, context=context)
+    with pytest.raises(ScriptError, match=r"\[0\].times: 1000000000 is outside 1..20"):
+        validate(HumanRules, [{"when": {"object": "green_leg", "step": 2}, "do": "hold", "times": 10**9}], "s.yaml",
+                 error=ScriptError, context=context)
 
 
 def test_the_loader_still_reads_plain_yaml_with_lines():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -82,7 +83,7 @@ def test_a_bad_faults_file_names_file_and_field(tmp_path, text, field):
     with pytest.raises(FaultsFileError) as err:
         load_faults(path)
     message = str(err.value)
-    assert message.startswith(f"{path}: {field}:") and "\n" not in message
+    assert re.match(rf"{re.escape(str(path))}:\d+: {re.escape(field)}:", message) and "\n" not in message, message
 
 
 def test_unreachable_before_step_1_agrees_with_the_reach_and_with_ik(run_of):

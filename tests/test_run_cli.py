@@ -29,9 +29,9 @@ def tree_line():
 
 @pytest.mark.parametrize("text, expected", [
     ("name: x\n", "tree: missing"),
-    ("tree: nowhere.yaml\n", "tree: nowhere.yaml does not exist"),
+    ("tree: nowhere.yaml\n", "tree: nowhere.yaml is no file"),
     ("{tree: [\n", "YAML syntax error"),
-    ("TREE\nanswers: [{object: pink_bar, issue: dropped, wav: [gone.wav]}]\n", "answers[0].wav: gone.wav does not exist"),
+    ("TREE\nanswers: [{object: pink_bar, issue: dropped, wav: [gone.wav]}]\n", "answers[0].wav[0]: gone.wav is no file"),
     ("TREE\nanswers: [{object: pink_bar}]\n", "answers[0].issue: missing"),
     ("TREE\nspeed: 3\n", "speed: unknown field"),
     ("TREE\ncycle_s: fast\n", "cycle_s: 'fast' is not a number; give a number in 0.01..0.1"),
@@ -53,7 +53,7 @@ def test_invalid_tree_named_by_the_scenario(tmp_path, capsys):
     tree = write(tmp_path, "root: {type: XOR, name: r}\n", "tree.yaml")
     path = write(tmp_path, f"tree: {tree}\n")
     assert main(["run", str(path)]) == 2
-    assert "unknown node type 'XOR'" in one_error_line(capsys)
+    assert "root.type: 'XOR' is not one of" in one_error_line(capsys)
 
 
 def test_invalid_scene_named_by_the_scenario(tmp_path, capsys):
@@ -113,13 +113,13 @@ def test_shipped_scenarios_load():
 
 @pytest.mark.parametrize("text, expected", [
     ("TREE\nanswers: [{object: pink_bar, issue: dropped, say: [yes], rate: fast}]\n", "answers[0].rate: 'fast' is not a whole number; give a whole number in 80..450"),
-    ("TREE\nexpect: [1]\n", "expect: must be a mapping"),
-    ("TREE\nexpect: {faults: 3}\n", "must be a list"),
+    ("TREE\nexpect: [1]\n", "expect: expected a mapping of fields"),
+    ("TREE\nexpect: {faults: 3}\n", "expect.faults: expected a list"),
     ("TREE\nexpect: {placd: [green_leg]}\n", "expect.placd: unknown field"),
-    ("TREE\nneeds_human: pink_bar\n", "needs_human: must be a list"),
-    ("TREE\ncycle_s: .nan\n", "cycle_s: nan is outside 0.01..0.1"),
+    ("TREE\nneeds_human: pink_bar\n", "needs_human: expected a list, got text"),
+    ("TREE\ncycle_s: .nan\n", "cycle_s: nan is not a finite number; give a number in 0.01..0.1"),
     ("TREE\ncycle_s: true\n", "is not a number"),
-    ("TREE\nanswers: {object: pink_bar}\n", "answers: must be a list"),
+    ("TREE\nanswers: {object: pink_bar}\n", "answers: expected a list, got a mapping"),
 ])
 def test_more_bad_scenario_fields(tmp_path, capsys, text, expected):
     path = write(tmp_path, text.replace("TREE\n", tree_line()))
@@ -130,7 +130,7 @@ def test_more_bad_scenario_fields(tmp_path, capsys, text, expected):
 def test_needs_human_names_scene_parts(tmp_path, capsys):
     path = write(tmp_path, tree_line() + "needs_human: [pink_barr]\n")
     assert main(["run", str(path), "--out", str(tmp_path / "r")]) == 2
-    assert "needs_human: 'pink_barr' is not a part" in one_error_line(capsys)
+    assert "needs_human[0]: 'pink_barr' is not a part" in one_error_line(capsys)
 
 
 def test_out_must_not_overwrite_an_existing_folder(tmp_path, capsys):
@@ -154,7 +154,7 @@ def test_a_half_built_run_closes_the_simulator(tmp_path):
 
 @pytest.mark.parametrize("rule, expected", [
     ("{when: {object: pink_bar, event: resolution, resolution: human_finsh}, do: place}", "when.resolution: 'human_finsh'"),
-    ("{when: {object: blue_leg, event: step, step: 2}, do: move_part, xyz: [a, b]}", "xyz: expected [x, y]"),
+    ("{when: {object: blue_leg, event: step, step: 2}, do: move_part, xyz: [a, b]}", "xyz[0]: 'a' is not a number"),
 ])
 def test_bad_human_rules(tmp_path, capsys, rule, expected):
     path = write(tmp_path, tree_line() + f"human: [{rule}]\n")

@@ -7,6 +7,7 @@ import argparse
 from transport.zenoh_bus import ZenohEndpoints
 from hrc.commands import options
 from hrc.commands.asr import add_recogniser_option
+from hrc.commands.run import add_extension_options
 
 
 def register(commands) -> None:
@@ -40,6 +41,7 @@ def register(commands) -> None:
     node.add_argument("--mic", action="store_true", help="dialogue: answer at the microphone")
     node.add_argument("--device", help="dialogue: sound device for --mic")
     add_recogniser_option(node)
+    add_extension_options(node)
     node.add_argument("--realtime", action="store_true", help="tree: simulated time no faster than the wall clock (on with --mic)")
     node.add_argument("--quiet", action="store_true", help="tree: no progress lines")
     node.set_defaults(func=node_command)
@@ -49,7 +51,7 @@ def node_command(args) -> int:
     from hrc.commands.run import resolve_scenario
     from hrc.distributed import DEFAULT_ENDPOINT, NodeOptions, check_run_id, read_secret, run_node
 
-    scenario = resolve_scenario(args.scenario)
+    scenario = resolve_scenario(args.scenario, args.faults, args.dialogues)
     listen = args.listen or (DEFAULT_ENDPOINT if args.role == "tree" and not args.connect else None)
     endpoints = ZenohEndpoints(listen=[listen] if listen else [], connect=[] if listen else [args.connect or DEFAULT_ENDPOINT],
                                config_file=args.zenoh_config)

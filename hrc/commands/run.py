@@ -30,6 +30,7 @@ def register(commands) -> None:
     run.add_argument("--out", metavar="DIR", help="report folder (default runs/<time>/)")
     run.add_argument("--json", action="store_true", help="print only the summary as JSON")
     add_recogniser_option(run)
+    add_extension_options(run)
     run.add_argument("--transport", choices=["inprocess", "zenoh"], default="inprocess",
                      help="inprocess: one process, one bus (default); zenoh: tree, robot and dialogue as three "
                      "processes over Zenoh on loopback, in lock-step, with the same report")
@@ -47,16 +48,40 @@ def register(commands) -> None:
     run.set_defaults(func=run_command)
 
 
-def resolve_scenario(name: str | None):
+def add_extension_options(parser) -> None:
+    """--faults and --dialogues: fault types and dialogues as data, over the scenario's own."""
+    parser.add_argument("--faults", metavar="FILE", help="a faults file declaring the fault types the monitors watch "
+                        "for (over the scenario's faults:; default sim/faults.yaml; see docs/formats.md)")
+    parser.add_argument("--dialogues", metavar="DIR", help="a folder of dialogue configs, one per issue, over the "
+                           "scenario's dialogues:; one that replaces a shipped dialogue is named in a warning")
+
+
+def resolve_scenario(name: str | None, faults: str | None = None, dialogues: str | None = None, warn=None):
+    """The scenario (a file or a shipped name) with --faults / --dialogues applied, its dialogues checked."""
+    from pathlib import Path
+
+    from hrc.parts import dialogue_library, replacement_warnings
+
     if name and not os.path.exists(name) and (SCENARIOS / f"{name}.yaml").is_file():
         name = str(SCENARIOS / f"{name}.yaml")
-    return load_scenario(name)
+    if faults is not None and not Path(faults).is_file():
+        raise InputError(f"--faults {faults}: no such file; give a faults YAML file (see docs/formats.md)")
+    if dialogues is not None and not Path(dialogues).is_dir():
+        raise InputError(f"--dialogues {dialogues}: no such folder; give a folder of dialogue configs")
+    scenario = load_scenario(name, faults=faults)
+    if dialogues is not None:
+        scenario.dialogues = Path(dialogues).resolve()
+    for line in replacement_warnings(dialogue_library(scenario)):
+        if warn:
+            warn(line)
+    return scenario
 
 
 def run_command(args) -> int:
     from hrc.run import RunOptions, run_scenario
 
-    scenario = resolve_scenario(args.scenario)
+    scenario = resolve_scenario(args.scenario, args.faults, args.dialogues,
+                                warn=lambda line: print(f"hrc: {line}", file=sys.stderr, flush=True))
     if args.gui and not os.environ.get("DISPLAY"):
         raise InputError("--gui: no display here (DISPLAY is not set); run headless without --gui, or under a desktop / xvfb-run")
     if args.gui and args.transport == "zenoh":

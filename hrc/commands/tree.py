@@ -40,7 +40,7 @@ def register(commands) -> None:
     run.add_argument("file")
     run.add_argument("--potentials", metavar="LEAF=VALUE,...", help="the potential each leaf reports (default 1.0)")
     run.add_argument("--faults", metavar="LEAF:ISSUE:RESOLUTION,...",
-                     help="issues: unreachable, missed, dropped, positioning; resolutions: human_finish, robot_finish, collab_finish, robot_retry")
+                     help="issues: unreachable, missed, dropped, positioning; resolutions: human_finish, robot_finish, collab_finish, robot_retry, give_up")
     run.add_argument("--max-cycles", type=positive_int, default=100_000, help="give up after this many cycles (default 100000)")
     run.add_argument("--json", action="store_true", help="print only the result as JSON")
     run.set_defaults(func=run_command)
