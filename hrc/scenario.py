@@ -24,12 +24,13 @@ means that intent without saying so.
 
 from __future__ import annotations
 
+import re
 import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, Union
 
-from pydantic import BeforeValidator, Field, ValidationInfo, field_validator, model_validator
+from pydantic import BeforeValidator, Discriminator, Field, Tag, ValidationInfo, field_validator, model_validator
 
 from kit.errors import InputError
 from kit.schema import Bounds, Name, Problem, Schema, Text, load, number
@@ -132,9 +133,27 @@ def _word(value: Any) -> Any:
     return ("yes" if value else "no") if isinstance(value, bool) else value
 
 
-Said = Annotated[str, BeforeValidator(_word), Field(min_length=1, max_length=200, pattern=r"\S")]
-Voice = Annotated[str, Field(pattern=r"^[A-Za-z0-9_+-]{1,40}$")]
-Intent = Annotated[str, BeforeValidator(_word), Field(pattern=INTENT_NAME.pattern)]
+def _said(value: Any) -> str:
+    value = _word(value)
+    if not isinstance(value, str) or not value.strip():
+        raise ValueError('must be the words the human says, e.g. "sure, go ahead"')
+    return value
+
+
+Said = Annotated[str, BeforeValidator(_said), Field(min_length=1, max_length=200)]
+def _named(check, what: str):
+    def validate(value: Any) -> str:
+        value = _word(value)
+        if not isinstance(value, str) or not check(value):
+            raise ValueError(f"{value!r} is not {what}")
+        return value
+    return BeforeValidator(validate)
+
+
+VOICE_NAME = r"^[A-Za-z0-9_+-]{1,40}$"
+Voice = Annotated[str, _named(lambda v: re.match(VOICE_NAME, v), "an espeak-ng voice name; list them with "
+                              "'espeak-ng --voices'"), Field(pattern=VOICE_NAME)]
+Intent = Annotated[str, _named(INTENT_NAME.match, "an intent name, e.g. yes, no, repeat"), Field(pattern=INTENT_NAME.pattern)]
 
 
 class SpokenFile(Schema):
@@ -171,7 +190,9 @@ class AnswerFile(Schema):
 
     object: Name = Field(description="the part the fault is about (a leaf's object in the tree)")
     issue: Name = Field(description="the fault's name (one the faults file declares, or `failure`)")
-    say: Annotated[list[Said | SpokenFile], BeforeValidator(_listed)] | None = Field(
+    say: Annotated[list[Annotated[Union[Annotated[Said, Tag("text")], Annotated[SpokenFile, Tag("spoken")]],
+                                  Discriminator(lambda item: "spoken" if isinstance(item, dict) else "text")]],
+                   BeforeValidator(_listed)] | None = Field(
         None, max_length=20, description="answers as text (`yes`, `no`, `yeah`, any words) spoken by `voice` at "
         "`rate`, each a plain text or `{say, voice, rate, means}`")
     wav: Annotated[list[Annotated[str, Field(min_length=1, max_length=4096)]], BeforeValidator(_listed)] | None = Field(
@@ -294,6 +315,14 @@ class ScenarioFile(Schema):
         if value is not None:
             _file(value, info, folder=True)
         return value
+
+    @field_validator("robot_voice")
+    @classmethod
+    def _robot_voice_exists(cls, voice: str | None) -> str | None:
+        problem = voice_problem(voice) if voice else None
+        if problem:
+            raise ValueError(problem)
+        return voice
 
     @field_validator("needs_human")
     @classmethod

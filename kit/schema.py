@@ -196,6 +196,7 @@ _MESSAGES = {
     "too_long": "{value} has too many items; give at most {max_length}",
     "string_too_long": "text longer than {max_length} characters; shorten it",
     "string_too_short": "empty; give a value",
+    "string_pattern_mismatch": "{value} does not have the form {pattern}",
     "union_tag_invalid": "{tag!r} is not one of {expected_tags}",
     "union_tag_not_found": "missing {discriminator}; add it",
 }

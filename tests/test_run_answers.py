@@ -49,7 +49,7 @@ def test_an_answer_may_be_a_phrase_with_its_own_voice_rate_and_meaning(tmp_path)
     ('{say: "sure", voice: vulcan}', "answers[0].say[0].voice: espeak-ng has no voice 'vulcan'"),
     ('{say: "sure", rate: 9}', "answers[0].say[0].rate: 9 is outside 80..450"),
     ('{say: "sure", loud: 1}', "answers[0].say[0].loud: unknown field"),
-    ('{say: ""}', "answers[0].say[0]: must be the words the human says"),
+    ('{say: ""}', "answers[0].say[0].say: must be the words the human says"),
 ])
 def test_a_bad_spoken_answer_is_one_line_naming_it(tmp_path, item, expected):
     with pytest.raises(ScenarioError, match=re.escape(expected)):
