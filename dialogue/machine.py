@@ -31,7 +31,7 @@ from typing import Callable
 from transitions import Machine
 
 from transport.clock import SimClock
-from dialogue.answers import NOT_UNDERSTOOD, REPEAT, WAIT, Answer, Context, Listener, Speaker
+from dialogue.answers import NO_SPEECH, NOT_UNDERSTOOD, REPEAT, WAIT, Answer, Context, Listener, Speaker
 from dialogue.config import NEXT, RETRY_TRIGGERS, DialogueConfig, PromptFields
 
 BEGIN = "begin"
@@ -41,13 +41,19 @@ IDLE = "idle_before_dialogue"
 
 @dataclass
 class Turn:
-    """What the robot said, then what it heard (None: nothing was asked)."""
+    """What the robot said, then the intent it heard (None: nothing was asked).
+
+    In JSON, ``decoded`` (the recogniser's raw hypothesis) is left out when
+    there was none, and ``end_of_speech_to_decision_ms`` (wall time from the
+    end of the human's speech to the recogniser's decision) when no speech
+    was heard.
+    """
 
     robot: str
     heard: str | None
     confidence: float = 0.0
-    latency_ms: float = 0.0
-    text: str = ""                       # the recogniser's raw hypothesis
+    end_of_speech_to_decision_ms: float | None = None
+    decoded: str = ""
     state: str = ""
     robot_wavs: list[str] = field(default_factory=list)
     answer_wav: str | None = None
@@ -57,9 +63,14 @@ class Turn:
     def to_json(self) -> dict:
         data = asdict(self)
         data["confidence"] = round(self.confidence, 4)
-        data["latency_ms"] = round(self.latency_ms, 2)
         data["sim_t"] = round(self.sim_t, 4)
         data["waited_s"] = round(self.waited_s, 4)
+        if self.end_of_speech_to_decision_ms is None:
+            del data["end_of_speech_to_decision_ms"]
+        else:
+            data["end_of_speech_to_decision_ms"] = round(self.end_of_speech_to_decision_ms, 2)
+        if not self.decoded:
+            del data["decoded"]
         return data
 
 
@@ -251,8 +262,8 @@ class DialogueSession:
             robot=" ".join(self._spoken),
             heard=answer.intent if answer else None,
             confidence=answer.confidence if answer else 0.0,
-            latency_ms=answer.latency_ms if answer else 0.0,
-            text=answer.heard if answer else "",
+            end_of_speech_to_decision_ms=answer.latency_ms if answer and answer.intent != NO_SPEECH else None,
+            decoded=answer.heard if answer else "",
             state=self.state,
             robot_wavs=list(self._spoken_wavs),
             answer_wav=answer.wav_path if answer else None,

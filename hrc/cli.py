@@ -14,14 +14,17 @@ from hrc.stopping import describe, exit_code, stopping_on_signals
 COMMAND_MODULES = ["tree", "dialogue", "asr", "talk", "perception", "sim", "bench", "run", "view", "campaign", "node"]
 
 
-def build_parser() -> OneLineParser:
+def build_parser(only: str | None = None) -> OneLineParser:
+    """The whole command line, or with ``only`` one command of it: importing
+    every command's module takes seconds on a busy machine (the simulator,
+    OpenCV, Zenoh), and ``hrc talk`` must be listening before then."""
     parser = OneLineParser(
         prog="hrc",
         description="A PR2 that recovers from faults on a hierarchical task by talking them through with a human.",
         epilog="Run 'hrc COMMAND --help' for the options of each command.",
     )
     commands = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in COMMAND_MODULES:
+    for name in [only] if only in COMMAND_MODULES else COMMAND_MODULES:
         try:
             module = importlib.import_module(f"hrc.commands.{name}")
         except ModuleNotFoundError as err:
@@ -33,7 +36,8 @@ def build_parser() -> OneLineParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
+    parser = build_parser(only=argv[0] if argv else None)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()

@@ -14,6 +14,7 @@ either way, so the run is the same either way.
 
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 
@@ -327,7 +328,8 @@ class DialoguePart:
         if mic:
             from speech.listener import MicrophoneListener
 
-            listener = MicrophoneListener(device, recognizer=self.recognizer, record_dir=report.file("audio/answers")).open()
+            listener = MicrophoneListener(device, recognizer=self.recognizer, record_dir=report.file("audio/answers"),
+                                          cue=sys.stdout).open()
             self.closers.append(listener.close)
             self.microphone = listener
             return human_at_mic(listener, scenario) if human_at_mic else listener

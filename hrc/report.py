@@ -87,8 +87,9 @@ class Report:
             for turn in session["turns"]:
                 lines.append(f"  [{turn.get('sim_t', 0):7.2f} s] robot said: {turn['robot']}")
                 if turn["heard"] is not None:
-                    lines.append(f"             heard as:   {turn['heard']} (confidence {turn['confidence']:.2f}, "
-                                 f"{turn['latency_ms']:.0f} ms after end of speech)")
+                    delay = turn.get("end_of_speech_to_decision_ms")
+                    when = "" if delay is None else f", decided {delay:.0f} ms after the end of speech"
+                    lines.append(f"             heard as:   {turn['heard']} (confidence {turn['confidence']:.2f}{when})")
             if session.get("failed"):
                 lines.append(f"  FAILED: {session['failed']}")
             lines.append("")

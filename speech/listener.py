@@ -11,11 +11,11 @@ from __future__ import annotations
 import time
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterable, Iterator
+from typing import Iterable, Iterator, TextIO
 
-from dialogue.answers import NO_SPEECH, Answer, Context
+from dialogue.answers import NO_SPEECH, YES_NO, Answer, Context
 from .asr import YesNoRecognizer
-from .audio_source import MicrophoneSource, WavSource, dithered, read_wav, write_wav
+from .audio_source import AlsaMessages, MicrophoneSource, WavSource, dithered, read_wav, write_wav
 from .endpoint import Endpointing
 
 
@@ -100,22 +100,43 @@ class ReplayListener(FrameListener):
 
 
 class MicrophoneListener(FrameListener):
-    """Answers spoken at the microphone (sounddevice, 16 kHz mono)."""
+    """Answers spoken at the microphone (sounddevice, 16 kHz mono).
+
+    With a ``cue`` stream, each time listening starts a line there says so
+    and what the question understands, so a person can see when to speak;
+    on closing, one line says what ALSA reported (counted, not printed).
+    """
 
     def __init__(self, device: str | int | None = None, recognizer: YesNoRecognizer | None = None,
                  endpointing: Endpointing | None = None, source: MicrophoneSource | None = None,
-                 record_dir: str | Path | None = None) -> None:
+                 record_dir: str | Path | None = None, cue: TextIO | None = None) -> None:
         super().__init__(recognizer, endpointing, record_dir)
         self.source = source or MicrophoneSource(device)
+        self.cue = cue
 
-    def open(self) -> "MicrophoneListener":
-        """Open the device and start the decoder now: errors surface before any question."""
+    def open(self, hear_from_now: bool = False) -> "MicrophoneListener":
+        """Open the device and start the decoder now: errors surface before any question.
+
+        ``hear_from_now``: the first answer may be given from this moment on,
+        before the question is asked or while the decoder starts (``hrc
+        talk``): the device opens first and what it hears is kept.
+        """
         self.source.open()
+        if hear_from_now:
+            self.source.keep_backlog()
         self.recognizer.warm_up()
         return self
 
     def listen(self, context: Context | None = None) -> Answer:
+        if self.cue is not None:
+            answers = " / ".join((context or YES_NO).answers)
+            print(f"[listening: say {answers}; or 'say that again', 'wait']", file=self.cue, flush=True)
         return self.hear(self.source.frames(), context)
+
+    def pause(self, seconds: float) -> None:
+        """Let a wait the human asked for pass in wall time; what is said meanwhile is not an answer."""
+        time.sleep(seconds)
+        self.source.drain()
 
     def muted(self):
         return self.source.muted()
@@ -123,4 +144,7 @@ class MicrophoneListener(FrameListener):
     def close(self) -> None:
         self.source.close()
         super().close()
+        if self.cue is not None and AlsaMessages.summary():
+            print(f"note: {AlsaMessages.summary()}", file=self.cue, flush=True)
+            AlsaMessages.counts.clear()
 

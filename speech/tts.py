@@ -143,6 +143,7 @@ class TtsSpeaker:
         else:
             utterance = self._render(text)
             if self.live and utterance.wav_path:
+                self._print(text)       # spoken aloud, and shown: a person may not catch every word
                 self.play(utterance.wav_path)
         self.utterances.append(utterance)
         return utterance
@@ -192,6 +193,9 @@ class TtsSpeaker:
         Bounded: a device that takes more than the prompt's length plus
         ``PLAY_MARGIN_S`` is stopped and the prompt counts as failed.
         """
+        from .audio_source import AlsaMessages
+
+        AlsaMessages.install()       # ALSA's underrun lines are counted, not printed between the prompts
         import sounddevice
 
         with wave.open(wav_path, "rb") as wav:

@@ -70,11 +70,55 @@ def test_frames_captured_while_muted_are_dropped_not_zeroed():
             mic._on_audio(loud, 480, None, None)
     after = np.full(480, 7, np.int16).tobytes()
     mic._on_audio(after, 480, None, None)
-    queued = []
-    while not mic._frames.empty():
-        queued.append(mic._frames.get_nowait())
-    assert queued == [after]                       # nothing of the muted time, not even zeros
+    assert list(mic._frames) == [after]            # nothing of the muted time, not even zeros
     assert mic.dropped_frames == 10
+
+
+def test_an_answer_given_before_the_first_question_is_kept_through_the_robot_speaking():
+    """hrc talk's "no deaf seconds": what was said after the device opened, the robot's own voice excepted.
+
+    Red if muted() drains the backlog even when keep_backlog() was asked for, or frames() does.
+    """
+    mic = MicrophoneSource(device="FakeDeviceNotOpened")
+    mic.open = lambda: None
+    early = np.full(480, 1000, np.int16).tobytes()
+    mic.keep_backlog()
+    mic._on_audio(early, 480, None, None)          # the human answers while the robot is still starting
+    with mic.muted():
+        mic._on_audio(np.full(480, 3, np.int16).tobytes(), 480, None, None)   # the robot's question
+    frames = mic.frames()
+    assert next(frames) == early
+    mic._on_audio(early, 480, None, None)
+    with mic.muted():
+        pass
+    assert list(mic._frames) == []                 # kept once only: later listens start fresh
+
+
+def test_the_backlog_nobody_listens_to_is_bounded():
+    mic = MicrophoneSource(device="FakeDeviceNotOpened")
+    block = np.zeros(480, np.int16).tobytes()
+    for _ in range(int(2 * MicrophoneSource.BACKLOG_S * 16000 / 480)):
+        mic._on_audio(block, 480, None, None)
+    assert len(mic._frames) * 0.03 == pytest.approx(MicrophoneSource.BACKLOG_S, abs=0.05)
+
+
+def test_alsa_error_lines_are_counted_not_printed(capfd):
+    """A real libasound error (an unknown PCM) reaches the counting handler, not stderr.
+
+    Red if AlsaMessages.install() stops installing the handler (libasound would print "ALSA lib ... Unknown PCM").
+    """
+    import ctypes
+
+    from speech.audio_source import AlsaMessages
+
+    assert AlsaMessages.install()
+    before = sum(AlsaMessages.counts.values())
+    asound = ctypes.CDLL(ctypes.util.find_library("asound"))
+    handle = ctypes.c_void_p()
+    assert asound.snd_pcm_open(ctypes.byref(handle), b"hrc_no_such_pcm", 0, 0) < 0
+    assert sum(AlsaMessages.counts.values()) > before
+    assert "ALSA lib" not in capfd.readouterr().err
+    assert "ALSA reported" in AlsaMessages.summary()
 
 
 class FakeNoSoundCardStream:

@@ -94,7 +94,9 @@ def test_run_json_follows_the_issue_examples(capsys, issue, obj, wavs, resolutio
     result = json.loads(out)
     assert (result["issue"], result["object"], result["resolution"]) == (issue, obj, resolution)
     for turn in result["turns"]:
-        assert {"robot", "heard", "confidence", "latency_ms"} <= set(turn)
+        assert {"robot", "heard", "confidence"} <= set(turn)
+        assert ("end_of_speech_to_decision_ms" in turn) == (turn["heard"] not in (None, "no_speech"))
+        assert turn.get("decoded", "x") != ""             # no empty decoded '' fields
     assert len([t for t in result["turns"] if t["heard"]]) == len(wavs)
 
 
@@ -155,3 +157,17 @@ def test_a_prompt_that_cannot_be_rendered_is_one_line_and_exit_1(capsys, tmp_pat
     assert main(["dialogue", "run", "positioning", "--object", "yellow_bar"]) == 1
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and err.startswith("hrc: the dialogue failed: espeak-ng could not render")
+
+
+def test_hrc_talk_imports_only_its_own_command():
+    """Importing every command (the simulator, OpenCV, Zenoh) took seconds before talk could listen.
+
+    Red if hrc.cli.main builds the whole parser again for one command.
+    """
+    import subprocess
+    import sys
+
+    probe = ("import sys; from hrc.cli import build_parser; build_parser('talk'); "
+             "print(sorted(m for m in ('cv2', 'pybullet', 'zenoh', 'architecture.loader') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert done.stdout.strip() == "[]", done.stderr

@@ -56,7 +56,7 @@ def test_the_papers_scenario_over_the_bus_with_real_audio(tmp_path):
     assert len(manager.sessions) == len(SCENARIO) and manager.warnings == []
     assert clock.now > 20  # the conversation took simulated time: prompts and answers
     turns = bus.on(TURN_TOPIC)
-    assert {"node", "issue", "object", "robot", "heard", "confidence", "latency_ms"} <= set(turns[0].payload)
+    assert {"node", "issue", "object", "robot", "heard", "confidence"} <= set(turns[0].payload)
     assert [t.payload["heard"] for t in turns if t.payload["node"] == "pick_pink_bar"] == ["no", "yes", None]
 
 

@@ -160,3 +160,29 @@ def test_heard_answers_are_kept_as_wavs_when_asked(null_sink, microphone, tmp_pa
     assert answer.word == NO
     assert Path(answer.wav_path) == tmp_path / "answer_001.wav"
     assert 0.3 < len(read_wav(answer.wav_path)) / 16000 < 3.0
+
+
+def test_hrc_talk_hears_an_answer_given_before_the_question_is_asked(null_sink, monkeypatch, capsys):
+    """No deaf seconds at start: the human says "no" while the recogniser is still loading.
+
+    The answer is played, to its end, the moment the microphone is open and before the question.
+    Red if hrc talk stops keeping the backlog (MicrophoneSource.keep_backlog) or opens the
+    microphone after the recogniser: the answer would be drained and heard as no_speech.
+    """
+    import json
+
+    from speech import audio_source
+    from hrc.cli import main
+
+    original = audio_source.MicrophoneSource.keep_backlog
+
+    def answer_at_once(self):
+        original(self)
+        play(null_sink, FIXTURES / "no_us_150.wav").wait(10)
+
+    monkeypatch.setattr(audio_source.MicrophoneSource, "keep_backlog", answer_at_once)
+    assert main(["talk", "--device", "pulse", "--text-only", "--json", "--wait", "3"]) == 0
+    captured = capsys.readouterr()
+    result = json.loads(captured.out.strip().splitlines()[-1])
+    assert result["heard"] == NO and result["end_of_speech_to_decision_ms"] > 0
+    assert "[listening: say yes / no" in captured.err and "[microphone pulse on" in captured.err

@@ -25,9 +25,9 @@ def messages() -> list[Message]:
         Message(1.0, 0.1, "pink_leaf/state", {"node": "pink_leaf", "event": "started"}),
         Message(2.5, 0.2, "dialogue", {"node": "pink_leaf", "object": "pink_bar", "issue": "dropped", "step": 5, "pauses": True}),
         Message(3.0, 0.3, "dialogue/turn", {"node": "pink_leaf", "object": "pink_bar", "issue": "dropped",
-                                            "robot": "Should I do it?", "heard": "no", "confidence": 0.91, "latency_ms": 280.0}),
+                                            "robot": "Should I do it?", "heard": "no", "confidence": 0.91, "end_of_speech_to_decision_ms": 280.0}),
         Message(5.0, 0.4, "dialogue/turn", {"node": "pink_leaf", "object": "pink_bar", "issue": "dropped",
-                                            "robot": "Will you do it?", "heard": "yes", "confidence": 0.95, "latency_ms": 290.0}),
+                                            "robot": "Will you do it?", "heard": "yes", "confidence": 0.95, "end_of_speech_to_decision_ms": 290.0}),
         Message(6.0, 0.5, "pink_leaf/resolution", {"node": "pink_leaf", "resolution": "human_finish", "issue": "dropped", "turns": 2}),
     ]
 

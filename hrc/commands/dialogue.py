@@ -116,13 +116,14 @@ def _answer_paths(answers: str) -> list[str]:
     return paths
 
 
-def _listener(args, recognizer):
+def _listener(args, recognizer, cues):
     from speech.listener import MicrophoneListener, ReplayListener
+
 
     if args.mic:
         if args.answers:
             raise InputError("--answers and --mic both given; answer from WAV files or at the microphone, not both")
-        return MicrophoneListener(device=args.device, recognizer=recognizer).open()
+        return MicrophoneListener(device=args.device, recognizer=recognizer, cue=cues).open(hear_from_now=True)
     return ReplayListener(_answer_paths(args.answers), recognizer=recognizer)
 
 
@@ -139,11 +140,11 @@ def run_command(args) -> int:
         usable_folder(args.record, "--record")
     prompts_out = sys.stderr if args.json else sys.stdout
     with contextlib.ExitStack() as stack:
-        listener = stack.enter_context(_listener(args, stack.enter_context(build_recognizer(args.recogniser))))
+        listener = stack.enter_context(_listener(args, stack.enter_context(build_recognizer(args.recogniser)), prompts_out))
         record = args.record or stack.enter_context(tempfile.TemporaryDirectory(prefix="hrc-prompts-"))
         speaker = TtsSpeaker(voice=args.voice, rate=args.rate, out_dir=record, live=args.mic, device=args.speaker_device,
                              text_only=args.text_only, mute=listener.muted if args.mic else None, stream=prompts_out)
-        on_turn = None if args.json else _turn_printer(args.text_only)
+        on_turn = None if args.json else _turn_printer(prompts_already_printed=args.text_only or args.mic)
         try:
             result = run_dialogue(config, args.object, speaker, listener, clock=SimClock(), on_turn=on_turn)
         except SpeechFailed as err:               # not the user's input: one line, and the dialogue failed
@@ -171,6 +172,11 @@ def _turn_printer(prompts_already_printed: bool):
         if not prompts_already_printed:
             print(f"robot: {turn.robot}")
         if turn.heard is not None:
-            text = "" if not turn.text else f", heard {turn.text!r}" if turn.heard in ("yes", "no") else f", best guess {turn.text!r} rejected"
-            print(f"human: {turn.heard} (confidence {turn.confidence:.2f}, {turn.latency_ms:.0f} ms{text})")
+            details = [f"confidence {turn.confidence:.2f}"]
+            if turn.end_of_speech_to_decision_ms is not None:
+                details.append(f"decided {turn.end_of_speech_to_decision_ms:.0f} ms after the end of speech")
+            if turn.decoded:
+                rejected = turn.heard in ("not_understood", "no_speech")
+                details.append(f"best guess {turn.decoded!r} rejected" if rejected else f"decoded {turn.decoded!r}")
+            print(f"human: {turn.heard} ({', '.join(details)})")
     return show

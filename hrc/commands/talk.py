@@ -1,8 +1,15 @@
-"""``hrc talk``: one live question and answer at the microphone."""
+"""``hrc talk``: one live question and answer at the microphone.
+
+The microphone opens first, before the recogniser loads and before the
+question is asked, and what it hears from then on counts: an answer given
+a second after the command starts is heard, not lost to start-up.  A cue
+says when the robot listens and what it understands.
+"""
 
 from __future__ import annotations
 
 import json
+import sys
 
 from kit.errors import InputError
 from hrc.commands import options
@@ -49,21 +56,51 @@ def _list(devices: list[dict]) -> int:
 
 
 def _ask(args) -> int:
+    from speech.audio_source import MicrophoneSource
     from speech.endpoint import Endpointing
     from speech.listener import MicrophoneListener
     from speech.tts import TtsSpeaker
 
     device = args.device
-    with build_recognizer(args.recogniser) as recognizer, \
-            MicrophoneListener(device=device, endpointing=Endpointing(max_wait_s=args.wait), recognizer=recognizer) as listener:
-        listener.open()
-        speaker = TtsSpeaker(live=not args.text_only, text_only=args.text_only, device=device, mute=listener.muted)
-        speaker.say(args.question)
-        answer = listener.listen()
-    if args.json:
-        print(json.dumps({"question": args.question, "heard": answer.intent, "decoded": answer.heard,
-                          "confidence": round(answer.confidence, 3), "latency_ms": round(answer.latency_ms, 1)}))
-    else:
-        print(f"heard: {answer.intent} (confidence {answer.confidence:.2f}, decoder said {answer.heard!r}, "
-              f"{answer.latency_ms:.0f} ms after the end of speech)")
+    cues = sys.stderr if args.json else sys.stdout
+    source = MicrophoneSource(device)
+    try:
+        source.open()                              # first: from here on, what is said is heard
+        source.keep_backlog()
+        print(f"[microphone {device or 'default'} on: answer whenever you like]", file=cues, flush=True)
+        with build_recognizer(args.recogniser) as recognizer, \
+                MicrophoneListener(source=source, endpointing=Endpointing(max_wait_s=args.wait), recognizer=recognizer,
+                                   cue=cues) as listener:
+            listener.open()
+            speaker = TtsSpeaker(live=not args.text_only, text_only=args.text_only, device=device, mute=listener.muted)
+            speaker.say(args.question)
+            answer = listener.listen()
+    finally:
+        source.close()
+    print(answer_line(args.question, answer, args.json))
     return 0
+
+
+def answer_line(question: str, answer, as_json: bool) -> str:
+    """What was heard, naming the delay it reports; no empty fields for what was not there."""
+    heard_speech = "speech_end_s" in answer.timings
+    if as_json:
+        data = {"question": question, "heard": answer.intent, "confidence": round(answer.confidence, 3)}
+        if answer.heard:
+            data["decoded"] = answer.heard
+        if heard_speech:
+            data["end_of_speech_to_decision_ms"] = round(answer.latency_ms, 1)
+        return json.dumps(data)
+    details = [f"confidence {answer.confidence:.2f}"]
+    if answer.heard:
+        details.append(f"decoder said {answer.heard!r}")
+    if heard_speech:
+        details.append(f"decided {answer.latency_ms:.0f} ms after the end of speech")
+    else:
+        details.append(f"no speech within {_waited(answer)}")
+    return f"heard: {answer.intent} ({', '.join(details)})"
+
+
+def _waited(answer) -> str:
+    waited = answer.timings.get("waited_s")
+    return f"{waited:g} s" if waited is not None else "the wait"

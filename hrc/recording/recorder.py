@@ -8,7 +8,7 @@ PyBullet: the samplers hand it plain arrays.  Entities:
 - ``world/<camera>`` (pinhole), ``world/<camera>/image`` and ``.../image/blobs`` (detections as 2D boxes);
 - ``tree/activation|potential|state/<node>`` time series and ``tree/status``, a text panel of the tree;
 - ``events/faults``, ``events/resolutions``, ``events/nodes``: text logs;
-- ``dialogue/turns`` (prompt, what was heard, confidence, latency), ``dialogue/confidence``, ``dialogue/latency_ms``.
+- ``dialogue/turns`` (prompt, what was heard, confidence, latency), ``dialogue/confidence``, ``dialogue/end_of_speech_to_decision_ms``.
 """
 
 from __future__ import annotations
@@ -102,9 +102,12 @@ class RunRecorder:
             self.counts["turns"] += 1
             text = f"[{p.get('object')} {p.get('issue')}] robot: {p.get('robot')}"
             if p.get("heard") is not None:
-                text += f"  |  heard: {p['heard']} (confidence {p['confidence']:.2f}, {p['latency_ms']:.0f} ms after speech)"
+                delay = p.get("end_of_speech_to_decision_ms")
+                text += f"  |  heard: {p['heard']} (confidence {p['confidence']:.2f}"
+                text += ")" if delay is None else f", decided {delay:.0f} ms after the end of speech)"
                 self.stream.log("dialogue/confidence", rr.Scalars(float(p["confidence"])))
-                self.stream.log("dialogue/latency_ms", rr.Scalars(float(p["latency_ms"])))
+                if delay is not None:
+                    self.stream.log("dialogue/end_of_speech_to_decision_ms", rr.Scalars(float(delay)))
             self.stream.log("dialogue/turns", rr.TextLog(text, level=rr.TextLogLevel.INFO))
         elif topic == DIALOGUE_TOPIC:
             self.counts["faults"] += 1
