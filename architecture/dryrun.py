@@ -15,6 +15,7 @@ from .behavior import Behavior, ReportIssue, Status
 from transport.bus import InProcessBus
 from .checker import check_run, events_from_messages
 from kit.errors import InputError
+from kit.schema import Bounds
 from .loader import TreeSpec, build_tree
 from .messages import COLLAB_FINISH, DIALOGUE_TOPIC, RESOLUTIONS, ROBOT_RETRY, Issue, IssuePublisher, resolution_topic
 from .tree import TaskTree
@@ -23,6 +24,8 @@ from .tree import TaskTree
 FAULT_STEPS = {"unreachable": 0, "missed": 3, "dropped": 4, "positioning": 5}
 MINOR_ISSUES = {"positioning"}
 PICK_AND_PLACE_STEPS = 8
+#: a leaf's potential in a dry run: a finite utility, as the tree reads it
+POTENTIAL = Bounds(0.0, 1e6)
 
 
 @dataclass(frozen=True)
@@ -144,9 +147,13 @@ def parse_potentials(text: str | None, leaves: set[str]) -> dict[str, float]:
         if not sep or name not in leaves:
             raise InputError(f"--potentials: {item!r} is not LEAF=VALUE with a leaf of the tree ({', '.join(sorted(leaves))})")
         try:
-            potentials[name] = float(value)
+            number = float(value)
         except ValueError:
             raise InputError(f"--potentials: {value!r} for {name} is not a number") from None
+        problem = POTENTIAL.problem(number)
+        if problem:  # nan, inf or below 0 would be taken as 0 by the tree, silently
+            raise InputError(f"--potentials: {name}: {problem}")
+        potentials[name] = number
     return potentials
 
 

@@ -96,3 +96,13 @@ def test_a_scene_error_is_one_line_on_stderr_and_nothing_on_stdout(tmp_path):
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 2 and done.stdout == ""
     assert len(done.stderr.splitlines()) == 1 and done.stderr.startswith(f"hrc: {scene}:1: "), done.stderr
+
+
+@pytest.mark.parametrize("value, expected", [("nan", "nan is not a finite number"), ("inf", "inf is not a finite number"),
+                                             ("-1", "-1.0 is outside 0..1e+06")])
+def test_a_potential_that_is_no_utility_is_refused_not_taken_as_zero(capsys, value, expected):
+    """Seen: --potentials pink_bar=nan ran, the tree silently reading the potential as 0."""
+    assert main(["tree", "run", str(EKET), "--potentials", f"pink_bar={value}"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and len(captured.err.splitlines()) == 1
+    assert captured.err.startswith(f"hrc: --potentials: pink_bar: {expected}")
