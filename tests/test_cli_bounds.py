@@ -30,6 +30,7 @@ EKET = ROOT / "data" / "trees" / "eket.yaml"
     (["node", "tree", "--run", "r", "--wait", "nan"], "argument --wait: nan is not a finite number"),
     (["node", "tree", "--run", "r", "--wait", "inf"], "argument --wait: inf is not a finite number"),
     (["node", "tree", "--run", "r", "--wait", "0"], "argument --wait: 0.0 is outside 0.1..3600"),
+    (["dialogue", "run", "missed", "--object", "pink_bar", "--rate", "99999"], "--rate: 99999 is outside 80..450"),
     (["node", "tree", "--run", "r", "--dialogue-timeout", "-1"], "--dialogue-timeout: -1.0 is outside 1..3600"),
 ])
 def test_a_flag_out_of_its_range_is_one_line_and_exit_2_before_any_work(tmp_path, monkeypatch, capsys, argv, expected):

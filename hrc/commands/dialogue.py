@@ -10,6 +10,7 @@ from pathlib import Path
 
 from kit.errors import InputError
 from hrc.commands import options
+from hrc.scenario import RATE
 
 from .asr import add_recogniser_option, build_recognizer
 
@@ -42,7 +43,7 @@ def register(subparsers) -> None:
                      help="input device for --mic: a name, or an index from 'hrc talk --list-devices'")
     run.add_argument("--speaker-device", default=None, metavar="DEV", type=options.device, help="output device the prompts are played on with --mic (default: the system's)")
     run.add_argument("--voice", default=None, help="TTS voice (id, name or language; see 'hrc dialogue voices')")
-    run.add_argument("--rate", type=int, default=None, help="TTS rate in words per minute")
+    run.add_argument("--rate", type=RATE.argtype, default=None, help=f"TTS rate in words per minute, {RATE.text}")
     run.add_argument("--text-only", action="store_true", help="print the prompts instead of synthesising them")
     run.add_argument("--record", default=None, metavar="DIR", help="keep the robot's rendered prompts (WAVs) in DIR")
     run.add_argument("--json", action="store_true", help="print the result as JSON")
