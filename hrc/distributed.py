@@ -314,8 +314,8 @@ def run_distributed(scenario, options):
     from .run import RunResult
 
     if not is_key_word(scenario.name):  # the run's id is made from it: say so here, not as a --run the user never gave
-        raise InputError(f"{scenario.path}: name {scenario.name!r}: over Zenoh the name is part of every key of the "
-                         "run; give a name of letters, digits, '-' or '_'")
+        raise InputError(f"{scenario.path}: name {scenario.name!r} (its name: field, or the file's name without one): "
+                         "over Zenoh the name is part of every key of the run; give a name: of letters, digits, '-' or '_'")
     report = Report(options.out, options.runs_dir)
     run_id = f"{scenario.name}-{secrets.token_hex(3)}"
     env = {**os.environ, SECRET_ENV: secrets.token_hex(16), "PYTHONPATH": str(Path(__file__).resolve().parents[1])}

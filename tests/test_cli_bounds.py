@@ -107,3 +107,13 @@ def test_a_potential_that_is_no_utility_is_refused_not_taken_as_zero(capsys, val
     captured = capsys.readouterr()
     assert captured.out == "" and len(captured.err.splitlines()) == 1
     assert captured.err.startswith(f"hrc: --potentials: pink_bar: {expected}")
+
+
+def test_a_scenario_name_that_cannot_be_a_key_is_named_as_such_not_as_a_run_flag(tmp_path, capsys):
+    """Seen: a name with a space worked in-process and failed over Zenoh as '--run ...', a flag never given."""
+    scenario = tmp_path / "my run.yaml"  # no name: field, so the file's name is the scenario's
+    scenario.write_text(f"tree: {EKET}\n")
+    assert main(["run", str(scenario), "--transport", "zenoh", "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{scenario}: name 'my run' (its name: field, or the file's name" in err
+    assert "--run" not in err and sorted(p.name for p in tmp_path.iterdir()) == ["my run.yaml"]
