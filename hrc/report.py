@@ -19,14 +19,20 @@ from kit.errors import InputError
 class Report:
     def __init__(self, out: str | Path | None = None, runs_dir: str | Path = "runs") -> None:
         if out:
-            self.final = Path(out).resolve()
-            if self.final.exists() and (not self.final.is_dir() or any(self.final.iterdir())):
-                raise InputError(f"--out {out}: already exists and is not an empty folder; choose a new folder for the report")
+            self.final = self.check_out(out)
             self.path = self._claim(self.final)
         else:
             self.path = self._claim_next(Path(runs_dir), time.strftime("%Y%m%d-%H%M%S"))
         for sub in ("snapshots", "audio/prompts", "audio/answers"):
             (self.path / sub).mkdir(parents=True, exist_ok=True)
+
+    @staticmethod
+    def check_out(out: str | Path) -> Path:
+        """``--out`` as a report folder to be: new, or an empty folder (checked before any work)."""
+        final = Path(out).resolve()
+        if final.exists() and (not final.is_dir() or any(final.iterdir())):
+            raise InputError(f"--out {out}: already exists and is not an empty folder; choose a new folder for the report")
+        return final
 
     @classmethod
     def existing(cls, partial: str | Path, final: str | Path | None = None) -> "Report":

@@ -113,3 +113,15 @@ def test_asr_calibrate_out_is_checked_before_any_work_and_never_overwritten(tmp_
     assert out.read_text() == "my calibration"
     assert main(["asr", "calibrate", str(tmp_path / "no-such-clips"), "--out", str(tmp_path / "mine.txt")]) == 2
     assert "give a file name ending in .yaml or .yml" in capsys.readouterr().err
+
+
+def test_a_nodes_out_is_checked_before_it_waits_for_the_others(tmp_path, monkeypatch, capsys):
+    """It was checked only once the other nodes had joined (up to --wait later)."""
+    out = tmp_path / "report"
+    out.mkdir()
+    (out / "mine.txt").write_text("mine")
+    monkeypatch.setenv("HRC_RUN_SECRET", "k")
+    assert main(["node", "tree", "--run", "r1", "--out", str(out), "--wait", "600"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "already exists and is not an empty folder" in err
+    assert list(out.iterdir()) == [out / "mine.txt"]

@@ -52,6 +52,10 @@ def node_command(args) -> int:
     from hrc.distributed import DEFAULT_ENDPOINT, NodeOptions, check_run_id, read_secret, run_node
 
     scenario = resolve_scenario(args.scenario, args.faults, args.dialogues)
+    if args.out:
+        from hrc.report import Report
+
+        Report.check_out(args.out)  # before the wait for the other nodes, not after
     listen = args.listen or (DEFAULT_ENDPOINT if args.role == "tree" and not args.connect else None)
     endpoints = ZenohEndpoints(listen=[listen] if listen else [], connect=[] if listen else [args.connect or DEFAULT_ENDPOINT],
                                config_file=args.zenoh_config)
