@@ -5,6 +5,8 @@ state; an arrow labelled by its trigger joins each transition's ends; a
 final state shows its resolution; each question box says how many tries
 it allows before the fallback state (dashed border when nothing else leads
 there), so the picture is the whole machine without a tangle of arrows.
+Below the machine: what repeat and wait do in every question, and the
+dialogue's own intents with their phrases.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from matplotlib.patches import FancyBboxPatch  # noqa: E402
 
 from kit.errors import InputError  # noqa: E402
 from kit.outputs import write_atomically  # noqa: E402
+from dialogue.answers import REPEAT, WAIT  # noqa: E402
 from dialogue.config import NEXT, DialogueConfig  # noqa: E402
 
 FORMATS = (".png", ".svg")
@@ -128,6 +131,25 @@ def draw_dialogue(config: DialogueConfig, out_path: str | Path) -> Path:
     return out_path
 
 
+def _notes(config: DialogueConfig) -> list[str]:
+    """The lines under the machine: the generated transitions, then the dialogue's own intents."""
+    if not any(map(config.listens, config.states)):
+        return ["no question: the robot speaks and goes on; nothing waits for an answer"]
+    notes = [
+        f"not understood / no speech: re-prompt and ask again, up to {config.retry.max_tries} tries per question, "
+        f"then '{config.retry.fallback}' ({config.fallback_resolution}); at most {config.max_turns} answers in all",
+        f"every question: repeat ({_quoted(config.intents[REPEAT], 3)}) says it again, up to {config.repeat.max} times; "
+        f"wait ({_quoted(config.intents[WAIT], 3)}) waits {config.wait.seconds:g} s, then asks again, up to "
+        f"{config.wait.max} times; neither is a try",
+    ]
+    return notes + [f"{name}: {_quoted(phrases, 5)}" for name, phrases in config.own_intents.items()]
+
+
+def _quoted(phrases: tuple[str, ...], most: int) -> str:
+    shown = ", ".join(f'"{p}"' for p in phrases[:most])
+    return shown + (", ..." if len(phrases) > most else "")
+
+
 def _figure(config: DialogueConfig, centres: dict):
     xs = [c[0] for c in centres.values()]
     ys = [c[1] for c in centres.values()]
@@ -146,15 +168,13 @@ def _figure(config: DialogueConfig, centres: dict):
         x, y = centres[state]
         ax.text(x, y + BOX_H / 2 + 0.2, f"{', '.join(labels)}: back to {state}", ha="center", va="center",
                 fontsize=9, color="#a50f15", fontweight="bold")
-    fallback = config.retry.fallback
-    policy = "no question: the robot speaks and goes on; nothing waits for an answer" if not any(map(config.listens, config.states)) else (
-        f"not understood / no speech: re-prompt and ask again, up to {config.retry.max_tries} tries per question, "
-        f"then '{fallback}' ({config.fallback_resolution}); at most {config.max_turns} answers in all"
-    )
+    notes = _notes(config)
     ax.set_title(f"dialogue '{config.issue}': {config.description}", fontsize=12, fontweight="bold")
-    ax.text((max(xs) + min(xs)) / 2, min(ys) - BOX_H / 2 - 0.5, policy, ha="center", va="center", fontsize=8.5, color="dimgrey")
+    for row, note in enumerate(notes):
+        ax.text((max(xs) + min(xs)) / 2, min(ys) - BOX_H / 2 - 0.5 - 0.4 * row, note, ha="center", va="center", fontsize=8.5,
+                color="dimgrey")
     ax.set_xlim(min(xs) - BOX_W / 2 - 0.3, max(xs) + BOX_W / 2 + 0.3)
-    ax.set_ylim(min(ys) - BOX_H / 2 - 0.9, max(ys) + BOX_H / 2 + (0.5 if loops else 0.3))
+    ax.set_ylim(min(ys) - BOX_H / 2 - 0.5 - 0.4 * len(notes), max(ys) + BOX_H / 2 + (0.5 if loops else 0.3))
     ax.set_aspect("equal")
     ax.axis("off")
     return fig

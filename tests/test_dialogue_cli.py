@@ -72,6 +72,15 @@ def test_draw_svg_names_states_triggers_and_resolutions(capsys, tmp_path):
         assert text in svg, text
 
 
+def test_draw_shows_a_dialogue_s_own_intents_and_what_repeat_and_wait_do(capsys, tmp_path):
+    out_file = tmp_path / "which_part.svg"
+    assert hrc(capsys, "dialogue", "draw", ROOT / "data/dialogues_examples/which_part.yaml", "--out", out_file)[0] == 0
+    svg = out_file.read_text()
+    for text in (">pink<", ">either<", "pink: \"the pink one\"", "repeat (\"say that again\"",
+                 "waits 5 s, then asks again, up to 2 times"):
+        assert text in svg, text
+
+
 def test_draw_refuses_an_unknown_format_and_writes_nothing(capsys, tmp_path):
     code, _, err = hrc(capsys, "dialogue", "draw", "missed", "--out", tmp_path / "missed.jpg")
     assert code == 2 and "give a file name ending in .png or .svg" in err
