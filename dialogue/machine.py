@@ -199,12 +199,19 @@ class DialogueSession:
             self.warnings.append(f"gave up after {self.config.max_turns} answers (max_turns)")
             self.trigger(GIVE_UP)
             return
-        answer = self.listener.listen(self.context())
+        context = self.context()
+        answer = self.listener.listen(context)
         self._advance(answer.audio_s)
         self._record(answer)
-        if answer.intent in RETRY_TRIGGERS:
+        intent = answer.intent
+        if intent not in context.intents and intent not in RETRY_TRIGGERS:
+            # a listener that does not restrict itself to the context (the yes/no recogniser asked which part)
+            self.warnings.append(f"heard {intent!r} in state {self.state!r}, which does not understand it; "
+                                 f"taken as not understood")
+            intent = NOT_UNDERSTOOD
+        if intent in RETRY_TRIGGERS:
             self._count_try()
-        self.trigger(answer.intent)
+        self.trigger(intent)
 
     def proceed(self, event=None) -> None:
         self.trigger(NEXT)

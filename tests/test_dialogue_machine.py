@@ -262,6 +262,17 @@ OWN = textwrap.dedent("""\
     """)
 
 
+def test_an_answer_outside_the_question_s_context_is_not_understood():
+    """A listener that ignores the context (the yes/no recogniser asked "which part?") must not stall the machine.
+
+    Red if DialogueSession.listen fires the out-of-context intent: no transition takes it, and the dialogue
+    would end in state 'which' without a resolution.
+    """
+    result = run_dialogue(parse_config(OWN), "x", FakeSpeaker(), FakeAnswers(YES, "pink"))
+    assert result.final_state == "pink_it" and [t.heard for t in result.turns if t.heard] == [YES, "pink"]
+    assert "heard 'yes' in state 'which'" in result.warnings[0]
+
+
 def test_a_dialogue_s_own_intents_drive_it_with_no_code():
     clock = SimClock()
     answers = FakeAnswers(WAIT, WAIT, "yellow")
