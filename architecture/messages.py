@@ -12,6 +12,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 DIALOGUE_TOPIC = "dialogue"
+#: what the human did about a part, one message per action (a simulated human's fired rule)
+HUMAN_ACTION_TOPIC = "human/action"
 
 #: the issue a leaf raises when its behaviour reports FAILURE (a motion it could not finish)
 FAILURE_ISSUE = "failure"

@@ -11,7 +11,8 @@ import signal
 import time
 from pathlib import Path
 
-from hrc.campaign import Campaign, format_table
+from hrc.campaign import Campaign
+from hrc.campaign_tally import format_table
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -23,9 +24,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--json", action="store_true", help="print only the JSON line")
     args = parser.parse_args(argv if argv is not None else [])
     out = Path(args.out or f"campaigns/bench-{time.strftime('%Y%m%d-%H%M%S')}")
-    progress = (lambda line: None) if args.json else (lambda line: print(line, flush=True))
     signal.signal(signal.SIGTERM, _interrupt)  # 'as many runs as time allows': stop it, and the finished runs count
-    result = Campaign(args.runs, args.seed, out, jobs=args.jobs, progress=progress).run()
+    from hrc.campaign_progress import CampaignProgress
+
+    with CampaignProgress(args.runs) as progress:
+        result = Campaign(args.runs, args.seed, out, jobs=args.jobs, progress=progress).run()
     if not args.json:
         print(format_table(result))
     goal_met = not result["interrupted"] and (result["totals"]["constraint_violations"] == 0 and not result["failing"])

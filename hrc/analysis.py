@@ -15,7 +15,7 @@ from pathlib import Path
 from transport.bus import REFUSED_TOPIC, Message
 from architecture.checker import check_run, events_from_messages
 from architecture.loader import NodeSpec
-from architecture.messages import DIALOGUE_TOPIC
+from architecture.messages import DIALOGUE_TOPIC, HUMAN_ACTION_TOPIC
 from dialogue.manager import FAILURE_TOPIC, TURN_TOPIC, WARNING_TOPIC
 
 #: the tree's last word: whether the task completed, and the outcome in one line
@@ -68,6 +68,7 @@ def summarise(messages, scenario_name: str, root: NodeSpec, wall_s: float) -> di
         "snapshots": list(final.payload.get("snapshots", [])) if final else [],
         "warnings": [m.payload["warning"] for m in messages if m.topic in (WARNING_TOPIC, RUN_WARNING_TOPIC)],
         "failures": failures,
+        "human_actions": [m.payload for m in messages if m.topic == HUMAN_ACTION_TOPIC],
         "refused": [m.payload for m in messages if m.topic == REFUSED_TOPIC],
         "report": "",
     }

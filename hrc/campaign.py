@@ -2,247 +2,189 @@
 
 Each run is drawn by :mod:`hrc.campaign_draw` into an ordinary scenario
 file and played by ``hrc run FILE --json`` in a process of its own (the
-same code path a user runs), under a wall-clock bound: a run past it is
-killed and counted as a hang, a run that ends without a summary is a
-crash.  A run that finishes is judged from its summary and its final
-world, never from the scenario's intent: completed, gave up (with the
-reason the robot declared), not done by the simulated-time bound, a
-dialogue that broke, constraint violations, parts lost (fallen off the
-table without the human taking them) or placed twice.
+same code path a user runs) under a wall-clock bound
+(:mod:`hrc.campaign_play`), then judged from its summary and final world
+(:mod:`hrc.campaign_judge`): completed, gave up (with the reason the
+robot declared), not as drawn, not done, a dialogue that broke, a hang, a
+crash; constraint violations, parts lost or placed twice.
 
-Every run keeps its scenario file, its answers' audio and its report in
-the campaign's folder; the failing ones are listed with the command that
-plays them again.
+Runs are played ``jobs`` at a time in this process's threads, or as Ray
+tasks (:mod:`hrc.campaign_ray`).  Every finished run is appended to
+``runs.jsonl`` and rewrites ``campaign.json`` (atomically: a reader never
+sees half a file), so an interrupted campaign keeps what finished and
+``resume`` goes on from there: the runs that finished are not played
+again, those cut off are.  Every run keeps its scenario file, its
+answers' audio and its report in the campaign's folder; the failing ones
+are listed in ``failing.txt`` with the command that plays them again,
+from any folder.
 """
 
 from __future__ import annotations
 
+import io
 import json
-import os
-import signal
 import subprocess
-import sys
+import threading
 import time
+from collections.abc import Iterable, Iterator
 from concurrent.futures import ThreadPoolExecutor, as_completed
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
-from .campaign_draw import Draw, FAULTS, TAKEN_AWAY, draw_scenario
-from .scenario import REPO
+from kit.errors import InputError
+from kit.outputs import write_atomically
 
-#: a part whose centre ends below this height (m) has fallen off the table
-FLOOR_Z = 0.3
-DEFAULT_WALL_BOUND_S = 600.0
-#: the outcomes of a run; the first two are the goal, every other one is a finding
-COMPLETED, GAVE_UP = "completed", "gave_up"
-NOT_DONE, DIALOGUE_FAILED, HANG, CRASH = "not_done", "dialogue_failed", "hang", "crash"
-OUTCOMES = (COMPLETED, GAVE_UP, NOT_DONE, DIALOGUE_FAILED, HANG, CRASH)
-TOTAL_KEYS = ("runs", "completed", "gave_up", "constraint_violations", "lost_parts", "hangs", "crashes",
-              "not_done", "dialogue_failures")
-FAULT_ROWS = (*FAULTS, TAKEN_AWAY, "none")
+from .campaign_draw import PARTS
+from .campaign_judge import WORKER_LOST, RunRecord
+from .campaign_play import DEFAULT_WALL_BOUND_S, RunPlan, kill_group, play_run
+from .campaign_progress import CampaignProgress
+from .campaign_tally import tally
+
+RESULT = "campaign.json"
 
 
-@dataclass
-class RunRecord:
-    index: int
-    scenario: str
-    faults: list[str]
-    drawn: dict
-    outcome: str = CRASH
-    reason: str = ""
-    constraint_violations: int = 0
-    violation_details: list[str] = field(default_factory=list)
-    lost_parts: list[str] = field(default_factory=list)
-    placed_twice: list[str] = field(default_factory=list)
-    wall_s: float = 0.0
-    sim_s: float = 0.0
-    report: str = ""
+class ThreadRuns:
+    """Plays runs ``jobs`` at a time on this machine, each in a process of its own."""
 
-    @property
-    def failing(self) -> bool:
-        return (self.outcome not in (COMPLETED, GAVE_UP) or self.constraint_violations > 0
-                or bool(self.lost_parts) or bool(self.placed_twice))
+    def __init__(self, plan: RunPlan, jobs: int) -> None:
+        self.plan = plan
+        self.jobs = jobs
+        self.playing: set[subprocess.Popen] = set()
+        self.stopping = threading.Event()
+        self.pool = ThreadPoolExecutor(max_workers=jobs)
 
-    def to_json(self) -> dict:
-        return {**self.__dict__, "failing": self.failing}
+    def play(self, indices: Iterable[int]) -> Iterator[RunRecord]:
+        futures = [self.pool.submit(self._one, index) for index in indices]
+        for future in as_completed(futures):
+            record = future.result()
+            if record is not None:
+                yield record
+
+    def _one(self, index: int) -> RunRecord | None:
+        if self.stopping.is_set():
+            return None
+        record = play_run(self.plan, index, started=self.playing.add, finished=self.playing.discard)
+        return None if self.stopping.is_set() else record
+
+    def stop(self) -> None:
+        self.stopping.set()
+        for process in list(self.playing):
+            kill_group(process)
+        self.pool.shutdown(wait=True, cancel_futures=True)
 
 
 class Campaign:
-    """``runs`` drawn scenarios seeded ``seed``, ``jobs`` at a time, everything kept under ``out``."""
+    """``runs`` drawn scenarios seeded ``seed``, everything kept under ``out``.
 
-    def __init__(self, runs: int, seed: int, out: Path, jobs: int = 1, wall_bound_s: float = DEFAULT_WALL_BOUND_S,
-                 progress: Callable[[str], None] | None = None) -> None:
+    ``jobs`` at a time here, or with ``ray`` (``"local"`` or a cluster's
+    address) as Ray tasks on at most ``jobs`` CPUs of a local instance.
+    ``parts`` limits the draw (and the tree) to those parts.  With
+    ``resume`` the folder holds a campaign already: its seed and parts are
+    kept, ``runs`` (None: as before) may only raise its count, and its
+    finished runs are not played again.
+    """
+
+    def __init__(self, runs: int | None, seed: int, out: Path, jobs: int = 1, wall_bound_s: float = DEFAULT_WALL_BOUND_S,
+                 parts: tuple[str, ...] = PARTS, ray: str | None = None, progress: CampaignProgress | None = None,
+                 resume: bool = False) -> None:
+        self.out = Path(out).resolve()
+        self.records: list[RunRecord] = []
+        if resume:
+            saved = load_campaign(self.out)
+            runs = saved["options"]["runs"] if runs is None else max(runs, saved["options"]["runs"])
+            seed, parts = saved["options"]["seed"], tuple(saved["options"]["parts"])
+            self.records = [RunRecord.from_json(r) for r in saved["runs"] if r["outcome"] != WORKER_LOST]
         self.runs = runs
         self.seed = seed
-        self.out = Path(out)
+        self.parts = parts
         self.jobs = jobs
-        self.wall_bound_s = wall_bound_s
-        self.progress = progress or (lambda line: None)
-        self.records: list[RunRecord] = []
-        self._playing: set[subprocess.Popen] = set()
-        self._stopping = False
+        self.ray = ray
+        self.plan = RunPlan(seed, str(self.out), wall_bound_s, parts)
+        self.progress = progress or CampaignProgress(runs, stream=io.StringIO(), live=False)
+        self.stopped_by: KeyboardInterrupt | None = None       # Ctrl-C, or the signal (hrc.stopping)
+        self.started = time.perf_counter()
+
+    @property
+    def options(self) -> dict:
+        return {"runs": self.runs, "seed": self.seed, "parts": list(self.parts), "wall_bound_s": self.plan.wall_bound_s}
 
     def run(self) -> dict:
-        """Every run, or those finished when interrupted (Ctrl-C / SIGTERM): the runs still going are killed
-        and left out, and the result says ``interrupted``."""
-        (self.out / "scenarios").mkdir(parents=True, exist_ok=True)
-        (self.out / "reports").mkdir(exist_ok=True)
-        self.progress(f"campaign: {self.runs} runs, seed {self.seed}, {self.jobs} at a time, "
-                      f"wall bound {self.wall_bound_s:.0f} s per run, in {self.out}")
-        started = time.perf_counter()
-        interrupted = not self._play_all()
-        self.records.sort(key=lambda r: r.index)
-        result = tally(self.records)
-        result.update(seed=self.seed, planned_runs=self.runs, interrupted=interrupted,
-                      wall_s=round(time.perf_counter() - started, 1))
-        result["failing"] = [r.scenario for r in self.records if r.failing]
-        self._write(result)
+        """Every run, or those finished when interrupted (Ctrl-C / SIGTERM): the runs still going are stopped
+        and left out (a resume plays them), and the result says ``interrupted``."""
+        for folder in ("scenarios", "reports", "workers"):
+            (self.out / folder).mkdir(parents=True, exist_ok=True)
+        finished = {r.index for r in self.records}
+        todo = [i for i in range(self.runs) if i not in finished]
+        where = f"on Ray ({self.ray})" if self.ray else f"{self.jobs} at a time"
+        self.progress.total, self.progress.done = self.runs, len(self.records)
+        self.progress.already(self.records)
+        self.progress.note(f"campaign: {self.runs} runs, seed {self.seed}, {where}, wall bound "
+                           f"{self.plan.wall_bound_s:.0f} s per run, in {self.out}"
+                           + (f"; {len(finished)} finished before, {len(todo)} to go" if finished else ""))
+        interrupted = not self._play_all(todo)
+        result = self._write(interrupted)
+        if interrupted:
+            self.progress.note(f"campaign: interrupted; {len(self.records)} of {self.runs} runs finished "
+                               f"(go on with: hrc campaign --resume {self.out})")
         return result
 
-    def _play_all(self) -> bool:
-        """Play the runs ``jobs`` at a time, recording each as it ends; False if interrupted."""
-        pool = ThreadPoolExecutor(max_workers=self.jobs)
+    def _runner(self):
+        if self.ray:
+            from .campaign_ray import RayRuns
+
+            return RayRuns(self.plan, self.ray, cpus=self.jobs)
+        return ThreadRuns(self.plan, self.jobs)
+
+    def _play_all(self, todo: list[int]) -> bool:
+        """Play the runs, recording each as it ends; False if interrupted."""
+        runner = None
         try:
-            futures = [pool.submit(self._one, index) for index in range(self.runs)]
-            for future in as_completed(futures):
-                record = future.result()
-                if record is None:
-                    continue
+            runner = self._runner()
+            for record in runner.play(todo):
                 self.records.append(record)
                 with (self.out / "runs.jsonl").open("a") as log:
                     log.write(json.dumps(record.to_json()) + "\n")
-                self.progress(_progress_line(record, len(self.records), self.runs))
+                self._write(interrupted=False, final=False)
+                self.progress.finished(record)
             return True
-        except KeyboardInterrupt:
-            self._stopping = True
-            for process in list(self._playing):
-                _kill_group(process)
-            self.progress(f"campaign: interrupted; {len(self.records)} of {self.runs} runs finished, the rest left out")
+        except KeyboardInterrupt as err:
+            self.stopped_by = err
             return False
         finally:
-            pool.shutdown(wait=True, cancel_futures=True)
+            if runner is not None:
+                runner.stop()
 
-    def _write(self, result: dict) -> None:
-        """campaign.json, failing.txt and campaign.png in the campaign's folder."""
-        from .campaign_chart import draw_outcomes
+    def _write(self, interrupted: bool, final: bool = True) -> dict:
+        """campaign.json (every time a run finishes), and at the end failing.txt and campaign.png."""
+        self.records.sort(key=lambda r: r.index)
+        result = tally(self.records)
+        result.update(seed=self.seed, planned_runs=self.runs, options=self.options, finished=final,
+                      interrupted=interrupted, wall_s=round(time.perf_counter() - self.started, 1),
+                      failing=[r.scenario for r in self.records if r.failing],
+                      chart=str(self.out / "campaign.png"))
+        _write_text(self.out / RESULT, json.dumps(result, indent=2))
+        if final:
+            from .campaign_chart import draw_outcomes
 
-        result["chart"] = str(self.out / "campaign.png")
-        (self.out / "campaign.json").write_text(json.dumps(result, indent=2))
-        (self.out / "failing.txt").write_text("".join(f"hrc run {path}\n" for path in result["failing"]))
-        draw_outcomes(result["by_fault"], self.out / "campaign.png",
-                      title=f"hrc campaign --runs {len(self.records)} --seed {self.seed}: outcomes by fault type")
-
-    def _one(self, index: int) -> RunRecord | None:
-        if self._stopping:
-            return None
-        path, draw = draw_scenario(self.seed, index, self.out / "scenarios")
-        record = RunRecord(index, str(path), draw.fault_types or ["none"], draw.faults)
-        report = self.out / "reports" / path.stem
-        record.report = str(report)
-        started = time.perf_counter()
-        code, out, err = self._play(path, report)
-        if self._stopping:
-            return None
-        record.wall_s = round(time.perf_counter() - started, 1)
-        if code is None:
-            record.outcome, record.reason = HANG, f"still running after {self.wall_bound_s:.0f} s wall; killed"
-            return record
-        try:
-            summary = json.loads(out)
-        except ValueError:
-            last = (err.strip().splitlines() or [f"exit {code}, no summary"])[-1]
-            record.outcome, record.reason = CRASH, f"exit {code}: {last[:300]}"
-            return record
-        judge(record, summary, draw)
-        return record
-
-    def _play(self, scenario: Path, report: Path) -> tuple[int | None, str, str]:
-        """``hrc run SCENARIO --json`` in its own process group; exit code None if it outlived the wall bound."""
-        command = [sys.executable, "-m", "hrc.cli", "run", str(scenario), "--json", "--no-record", "--out", str(report)]
-        process = subprocess.Popen(command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                   start_new_session=True)
-        self._playing.add(process)
-        try:
-            out, err = process.communicate(timeout=self.wall_bound_s)
-            return process.returncode, out, err
-        except subprocess.TimeoutExpired:
-            _kill_group(process)
-            out, err = process.communicate(timeout=30)
-            return None, out, err
-        finally:
-            self._playing.discard(process)
+            _write_text(self.out / "failing.txt", "".join(f"hrc run {path}\n" for path in result["failing"]))
+            draw_outcomes(result["by_fault"], self.out / "campaign.png",
+                          title=f"hrc campaign: {len(self.records)} runs of seed {self.seed}, outcomes by fault type")
+        return result
 
 
-def _kill_group(process: subprocess.Popen) -> None:
-    """The run and its decoder workers."""
+def load_campaign(out: Path) -> dict:
+    """A campaign folder's campaign.json, for ``--resume``; one clear line if it is not one."""
+    path = Path(out) / RESULT
     try:
-        os.killpg(process.pid, signal.SIGKILL)
-    except ProcessLookupError:
-        pass
+        saved = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"--resume {out}: no {RESULT} there; name the folder of a campaign that started") from None
+    except ValueError:
+        saved = None
+    options = saved.get("options") if isinstance(saved, dict) else None
+    if not isinstance(options, dict) or not {"runs", "seed", "parts"} <= set(options) or not isinstance(saved.get("runs"), list):
+        raise InputError(f"--resume {out}: {path} is not a campaign's result; name the folder of a campaign")
+    return saved
 
 
-def judge(record: RunRecord, summary: dict, draw: Draw) -> None:
-    """What a finished run came to, from its summary and final world."""
-    record.sim_s = summary.get("sim_s", 0.0)
-    record.constraint_violations = summary["constraint_violations"]
-    record.violation_details = summary["violation_details"]
-    positions = summary.get("part_positions", {})
-    record.lost_parts = sorted(p for p, xyz in positions.items() if xyz[2] < FLOOR_Z and p not in draw.taken_away)
-    order = summary["order"]
-    record.placed_twice = sorted({leaf for leaf in order if order.count(leaf) > 1})
-    outcome = summary["outcome"]
-    if summary.get("failures"):
-        record.outcome, record.reason = DIALOGUE_FAILED, "; ".join(summary["failures"])
-    elif summary["completed"]:
-        record.outcome = COMPLETED
-    elif outcome.startswith("stopped: gave up"):
-        record.outcome, record.reason = GAVE_UP, outcome.removeprefix("stopped: ")
-    else:
-        record.outcome, record.reason = NOT_DONE, outcome.removeprefix("stopped: ")
-
-
-def tally(records: list[RunRecord]) -> dict:
-    """The issue's shape: totals, the same counts by fault type, and every run."""
-    def counts(rows: list[RunRecord]) -> dict:
-        return {
-            "runs": len(rows),
-            "completed": sum(r.outcome == COMPLETED for r in rows),
-            "gave_up": sum(r.outcome == GAVE_UP for r in rows),
-            "constraint_violations": sum(r.constraint_violations for r in rows),
-            "lost_parts": sum(len(r.lost_parts) + len(r.placed_twice) for r in rows),
-            "hangs": sum(r.outcome == HANG for r in rows),
-            "crashes": sum(r.outcome == CRASH for r in rows),
-            "not_done": sum(r.outcome == NOT_DONE for r in rows),
-            "dialogue_failures": sum(r.outcome == DIALOGUE_FAILED for r in rows),
-        }
-
-    by_fault = {kind: counts([r for r in records if kind in r.faults]) for kind in FAULT_ROWS}
-    return {"totals": counts(records), "by_fault": {k: v for k, v in by_fault.items() if v["runs"]},
-            "gave_up_reasons": sorted({r.reason for r in records if r.outcome == GAVE_UP}),
-            "runs": [r.to_json() for r in records]}
-
-
-def _progress_line(record: RunRecord, done: int, total: int) -> str:
-    extra = f"  {record.reason}" if record.reason else ""
-    if record.constraint_violations:
-        extra += f"  {record.constraint_violations} violation(s): {record.violation_details[0]}"
-    if record.lost_parts or record.placed_twice:
-        extra += f"  lost {record.lost_parts}, placed twice {record.placed_twice}"
-    return (f"[{done:3d}/{total}] run {record.index:3d}  {record.outcome:<15} {record.wall_s:6.1f} s wall "
-            f"{record.sim_s:6.1f} s sim  faults: {', '.join(record.faults)}{extra}")
-
-
-def format_table(result: dict) -> str:
-    """The final table: one row of totals, then one per fault type."""
-    columns = ("runs", "completed", "gave_up", "not_done", "dialogue_failures", "constraint_violations",
-               "lost_parts", "hangs", "crashes")
-    heads = ("runs", "completed", "gave up", "not done", "dialogue failed", "violations", "lost/twice", "hangs", "crashes")
-    widths = [max(len(h), 4) + 2 for h in heads]
-    lines = [f"{'':<13}" + "".join(f"{h:>{w}}" for h, w in zip(heads, widths))]
-    rows = [("all runs", result["totals"])] + [(kind, row) for kind, row in result["by_fault"].items()]
-    for name, row in rows:
-        lines.append(f"{name:<13}" + "".join(f"{row[c]:>{w}}" for c, w in zip(columns, widths)))
-    for reason in result["gave_up_reasons"]:
-        lines.append(f"gave up: {reason}")
-    return "\n".join(lines)
+def _write_text(path: Path, text: str) -> None:
+    write_atomically(path, lambda temporary: temporary.write_text(text))

@@ -1,4 +1,5 @@
-"""The campaign's picture: outcomes by fault type, one stacked bar per type."""
+"""The campaign's picture: outcomes by fault type (one stacked bar per type), and beside it the faults drawn
+against those the robot reported, with the drawn ones that never fired as drawn."""
 
 from __future__ import annotations
 
@@ -10,11 +11,16 @@ from kit.outputs import write_atomically
 SEGMENTS = {
     "completed": ("completed", "#59a14f"),
     "gave_up": ("gave up (declared)", "#4e79a7"),
+    "not_as_drawn": ("not as drawn", "#9c755f"),
     "not_done": ("not done by max_sim_s", "#f28e2b"),
     "dialogue_failures": ("dialogue failed", "#edc948"),
     "hangs": ("hang (wall bound)", "#b07aa1"),
     "crashes": ("crash", "#e15759"),
+    "workers_lost": ("worker lost (Ray)", "#bab0ac"),
 }
+#: the second panel: count -> (label, colour)
+FAULT_COUNTS = {"drawn": ("drawn", "#a0cbe8"), "reported": ("reported by the robot", "#4e79a7"),
+                "not_fired": ("drawn, not fired as drawn", "#e15759")}
 
 
 def draw_outcomes(by_fault: dict, path: Path, title: str = "") -> Path:
@@ -24,10 +30,22 @@ def draw_outcomes(by_fault: dict, path: Path, title: str = "") -> Path:
     import matplotlib.pyplot as plt
 
     kinds = list(by_fault)
-    fig, ax = plt.subplots(figsize=(1.6 + 1.3 * max(len(kinds), 1), 4.2))
+    width = 1.6 + 1.3 * max(len(kinds), 1)
+    fig, (outcomes, faults) = plt.subplots(1, 2, figsize=(2 * width, 4.4))
+    _outcome_bars(outcomes, by_fault, kinds)
+    _fault_bars(faults, by_fault, kinds)
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    try:
+        return write_atomically(Path(path), lambda temporary: fig.savefig(temporary, dpi=110))
+    finally:
+        plt.close(fig)
+
+
+def _outcome_bars(ax, by_fault: dict, kinds: list[str]) -> None:
     bottoms = [0] * len(kinds)
     for key, (label, colour) in SEGMENTS.items():
-        heights = [by_fault[k][key] for k in kinds]
+        heights = [by_fault[k].get(key, 0) for k in kinds]
         if any(heights):
             ax.bar(kinds, heights, bottom=bottoms, color=colour, label=label, edgecolor="white", width=0.6)
             bottoms = [b + h for b, h in zip(bottoms, heights)]
@@ -39,13 +57,27 @@ def draw_outcomes(by_fault: dict, path: Path, title: str = "") -> Path:
         if row["lost_parts"]:
             marks.append(f"{row['lost_parts']} lost/twice")
         ax.text(x, bottoms[x] + 0.3, "\n".join(marks) or f"{row['runs']}", ha="center", va="bottom", fontsize=8)
-    ax.set_ylabel("runs with this fault")
+    ax.set_ylabel("runs with this fault (drawn or reported)")
     ax.set_ylim(0, max(bottoms + [1]) * 1.25 + 1)
-    ax.set_title(title, fontsize=9)
+    ax.set_title("outcome of the runs", fontsize=9)
+    _tidy(ax)
+
+
+def _fault_bars(ax, by_fault: dict, kinds: list[str]) -> None:
+    step = 0.27
+    top = 1
+    for n, (key, (label, colour)) in enumerate(FAULT_COUNTS.items()):
+        heights = [by_fault[k].get(key, 0) for k in kinds]
+        top = max(top, *heights) if heights else top
+        ax.bar([x + (n - 1) * step for x in range(len(kinds))], heights, width=step, color=colour, label=label)
+    ax.set_xticks(range(len(kinds)), kinds)
+    ax.set_ylabel("faults")
+    ax.set_ylim(0, top * 1.3 + 1)
+    ax.set_title("faults drawn and reported", fontsize=9)
+    _tidy(ax)
+
+
+def _tidy(ax) -> None:
     ax.legend(fontsize=7, loc="upper right", frameon=False)
     ax.spines[["top", "right"]].set_visible(False)
-    fig.tight_layout()
-    try:
-        return write_atomically(Path(path), lambda temporary: fig.savefig(temporary, dpi=110))
-    finally:
-        plt.close(fig)
+    ax.tick_params(axis="x", labelsize=8)

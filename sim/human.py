@@ -19,7 +19,10 @@ following physics steps, while the robot runs or while the tree is paused.
 
 evaluated every control cycle against the running PickAndPlace and on the
 bus messages ``*/resolution`` (event ``resolution``) and ``dialogue``
-(event ``issue``).
+(event ``issue``).  Every rule that fires is told on ``human/action``
+({rule, action, part, object, event, its step / resolution / issue, sim_t}), so a
+run's summary says what the human really did (a campaign judges a drawn
+fault by whether its rule fired).
 """
 
 from __future__ import annotations
@@ -31,7 +34,7 @@ import numpy as np
 from sim.bullet import pb
 
 from kit.errors import InputError
-from architecture.messages import DIALOGUE_TOPIC
+from architecture.messages import DIALOGUE_TOPIC, HUMAN_ACTION_TOPIC
 from kit.schema import validate
 
 from .human_rules import ACTION_ARGS, ACTIONS, EVENTS, HumanRuleFile, HumanRules  # noqa: F401 (the rules' schema)
@@ -297,6 +300,7 @@ class HumanScript:
         self.human = human
         self.rules = rules
         self.fired: list[tuple[float, str, str]] = []
+        self.bus = bus
         if bus is not None:
             bus.subscribe("*/resolution", self._on_resolution)
             bus.subscribe(DIALOGUE_TOPIC, self._on_dialogue)
@@ -330,8 +334,14 @@ class HumanScript:
     def _fire(self, rule: Rule) -> None:
         rule.fired += 1
         target = rule.part or rule.object
-        self.fired.append((round(self.human.world.now, 3), rule.action, target))
+        now = round(self.human.world.now, 3)
+        self.fired.append((now, rule.action, target))
         getattr(self.human, rule.action)(target, **rule.args)
+        if self.bus is not None:
+            trigger = {"step": rule.step, "resolution": rule.resolution, "issue": rule.issue}[rule.event]
+            self.bus.publish(HUMAN_ACTION_TOPIC, {"rule": self.rules.index(rule), "action": rule.action, "part": target,
+                                            "object": rule.object, "event": rule.event, rule.event: trigger,
+                                            "sim_t": now})
 
 
 def _about(payload: dict, part: str) -> bool:

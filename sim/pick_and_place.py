@@ -17,7 +17,11 @@ open.  ``resolve`` waits for the part the human is handling to come to
 rest, then carries on: if it is between the fingers (handed over) from
 closing the gripper and carrying it to the place, otherwise from step 1 at
 the part's newly perceived position.  A positioning issue is minor: it
-only slows steps 5-6, back to normal speed at step 8.
+only slows steps 5-6, back to normal speed at step 8.  An attempt after a
+``robot_retry`` (the robot has asked the human to put the part back)
+first waits, fault watching off, for the part to lie still where the
+robot can see it, so that it never picks at a place the part is being
+carried away from; then it starts as any attempt does, at step 0.
 """
 
 from __future__ import annotations
@@ -178,8 +182,10 @@ class WaitForHuman:
     makes this fail at its deadline.
     """
 
-    def __init__(self, behavior: "PickAndPlace") -> None:
+    def __init__(self, behavior: "PickAndPlace", before_attempt: bool = False) -> None:
         self.behavior = behavior
+        #: before a new attempt (after a retry) rather than to carry on after a resolution
+        self.before_attempt = before_attempt
         self.elapsed = 0.0
         self.still = 0
         self.touching = 0
@@ -201,7 +207,9 @@ class WaitForHuman:
         if self._lying_still(b):
             return Progress.DONE
         if self.elapsed > HUMAN_WAIT_S:
-            self.failure = f"{b.object_name} was neither handed over nor put down within {HUMAN_WAIT_S:.0f} s"
+            self.failure = (f"{b.object_name} did not come to rest where it can be seen within {HUMAN_WAIT_S:.0f} s"
+                            if self.before_attempt else
+                            f"{b.object_name} was neither handed over nor put down within {HUMAN_WAIT_S:.0f} s")
             return Progress.FAILED
         return Progress.MOVING
 
@@ -247,6 +255,7 @@ class PickAndPlace(Behavior):
         self._pick_xyz: np.ndarray | None = None
         self._pick_yaw = 0.0
         self._grasp_yaw_offset = 0.0  # tool yaw minus part yaw while held
+        self._retried = False  # the last attempt was abandoned: the human may still be putting the part back
 
     # -- what the tree and the monitor read ----------------------------
 
@@ -285,7 +294,8 @@ class PickAndPlace(Behavior):
         self.paused = False
         self.failure = ""
         self._plan = [LOOK, *FULL_PLAN]
-        self._motion = None
+        self._motion = WaitForHuman(self, before_attempt=True) if self._retried else None
+        self._retried = False
         self._slow_positioning = False
         self._closed = False
 
@@ -333,6 +343,7 @@ class PickAndPlace(Behavior):
         self._motion = None
         self._slow_positioning = False
         self._closed = False
+        self._retried = True
 
     # -- faults ---------------------------------------------------------
 
@@ -370,6 +381,8 @@ class PickAndPlace(Behavior):
             self._closed = True
         if self.step_index == 8:
             self._slow_positioning = False
+        if isinstance(finished, WaitForHuman) and finished.before_attempt:
+            return  # the part lies still: next cycle the attempt starts at step 0, its faults watched
         if isinstance(finished, WaitForHuman):
             # start the next step at once: the monitor must never see "step 0" again in this run
             self._resume_after_human(finished.in_hand)

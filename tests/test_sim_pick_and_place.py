@@ -147,6 +147,26 @@ def test_reset_lets_go_returns_to_neutral_and_forgets_progress(world):
     assert status is Status.SUCCESS, behavior.failure
 
 
+def test_after_a_retry_the_robot_waits_for_the_part_to_lie_still_before_it_picks(world):
+    """Campaign finding: on robot_retry the human puts the part back, and the next attempt began at once,
+    located the part in the human's hand and closed on nothing (a second 'missed' nobody drew).  Deleting
+    the wait in PickAndPlace.start() makes the pick go where the part was, and this test fails."""
+    human = SimulatedHuman(world)
+    behavior = PickAndPlace(world, "green_leg")
+    behavior.start()
+    behavior.run_to_step(4)
+    human.take_from_gripper("green_leg", xyz=(0.52, -0.66))   # as if dropped
+    behavior.reset()
+    world.advance_to(world.now + 3.0)                           # the dialogue: the arm waits at neutral
+    assert np.linalg.norm(world.tool_position() - NEUTRAL_TOOL_POSITION) < 0.03
+    human.put_back("green_leg")                                 # still on its way when the robot tries again
+    behavior.start()
+    status, trace = run(behavior)
+    assert status is Status.SUCCESS, behavior.failure
+    assert [s for s, _ in trace][-8:] == [1, 2, 3, 4, 5, 6, 7, 8]
+    assert not human.busy("green_leg") and place_error(world, "green_leg") < 0.01
+
+
 def test_positioning_slows_steps_five_and_six_only(world):
     normal = PickAndPlace(world, "blue_leg")
     normal.start()

@@ -14,6 +14,13 @@ from hrc.recording.run_recording import RecordingOptions
 from hrc.scenario import DEFAULT_SCENARIO, SCENARIOS, load_scenario
 
 
+#: what ``hrc run`` exits with
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_NOT_AS_EXPECTED = 0, 1, 2, 3
+EXIT_CODES = ("exit status: 0 the task completed with no constraint broken and no dialogue failed (and the scenario's "
+              "expect, if any, was met); 1 it did not; 2 bad input; 3 the scenario's expect was not met "
+              "(with or without --json)")
+
+
 def register(commands) -> None:
     run = commands.add_parser(
         "run", help="run a scenario end to end: tree, PR2 world, simulated human, spoken dialogue",
@@ -21,7 +28,7 @@ def register(commands) -> None:
         f"({DEFAULT_SCENARIO.relative_to(DEFAULT_SCENARIO.parents[2])}); the human's answers are replayed as audio "
         "through the real recogniser. Each run writes a report folder (events, transcript, timeline.png, "
         "snapshots, audio, summary.json, and run.rrd: the run for the Rerun viewer, see 'hrc view').",
-        epilog=f"shipped scenarios: {', '.join(sorted(p.stem for p in SCENARIOS.glob('*.yaml')))}",
+        epilog=f"shipped scenarios: {', '.join(sorted(p.stem for p in SCENARIOS.glob('*.yaml')))}. {EXIT_CODES}",
     )
     run.add_argument("scenario", nargs="?", help="scenario YAML file, or the name of a shipped one (default: paper)")
     run.add_argument("--mic", action="store_true", help="answer at the microphone; prompts play on the speaker")
@@ -115,7 +122,16 @@ def run_command(args) -> int:
     finally:
         if viewer:
             viewer.stop()
-    return 0 if summary["completed"] and summary["constraint_violations"] == 0 and not summary["failures"] else 1
+    return exit_code(summary)
+
+
+def exit_code(summary: dict) -> int:
+    """3 if the scenario's expectations were checked and not met, else 0 for a clean run and 1 for any other."""
+    expected = summary.get("expected", {})
+    if expected.get("checked") and not expected.get("met"):
+        return EXIT_NOT_AS_EXPECTED
+    clean = summary["completed"] and summary["constraint_violations"] == 0 and not summary["failures"]
+    return EXIT_OK if clean else EXIT_FAILED
 
 
 def _notes(args):
