@@ -287,6 +287,7 @@ class Rule:
     args: dict = field(default_factory=dict)
     times: int = 1
     fired: int = 0
+    fired_in: tuple | None = None    # the attempt a step rule last fired in
 
     @property
     def spent(self) -> bool:
@@ -313,10 +314,13 @@ class HumanScript:
         return cls(human, [_rule(rule) for rule in data], bus)
 
     def observe(self, behavior) -> None:
-        """Call once per control cycle with the running PickAndPlace."""
+        """Call once per control cycle with the running PickAndPlace.  A step rule fires once per attempt
+        (the behaviour's ``activation``), however many cycles the step lasts: ``times: 2`` is two attempts."""
+        attempt = (behavior.object_name, getattr(behavior, "activation", None))
         for rule in self.rules:
             if (rule.event == "step" and not rule.spent and rule.object == behavior.object_name
-                    and behavior.step_index == rule.step):
+                    and behavior.step_index == rule.step and rule.fired_in != attempt):
+                rule.fired_in = attempt
                 self._fire(rule)
 
     def _on_resolution(self, topic: str, payload: dict) -> None:

@@ -141,6 +141,18 @@ def test_script_rules_fire_on_steps_and_on_bus_messages(world):
     assert np.linalg.norm(world.part_pose("blue_leg")[0] - world.scene.start_xyz("blue_leg")) < 0.01
 
 
+def test_a_step_rule_fires_once_per_attempt_however_long_the_step(world):
+    """Campaign finding: 'times: 2' on a step fired on two cycles of the same step, so the second drop of a
+    repeated fault was spent before the retry and the robot reported one of two drawn."""
+    human = SimulatedHuman(world)
+    script = HumanScript.from_data(human, [
+        {"when": {"object": "green_leg", "event": "step", "step": 1}, "do": "move_part", "xyz": [0.5, -0.64],
+         "times": 2}])
+    for activation in (1, 1, 1, 2, 2, 3):
+        script.observe(SimpleNamespace(object_name="green_leg", step_index=1, activation=activation))
+    assert [a for _, a, _ in human.log] == ["move_part", "move_part"]
+
+
 @pytest.mark.parametrize("rules, field", [
     ({"when": {"object": "blue_leg", "step": 2}}, "rule 1.do"),
     ([{"when": {"object": "red_door", "step": 2}, "do": "put_back"}], "rule 1.when.object"),
