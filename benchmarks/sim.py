@@ -18,7 +18,6 @@ from sim.bullet import pb
 import pybullet_data
 
 from architecture.behavior import Status
-from sim.ik import arm_kinematics
 from sim.pick_and_place import PickAndPlace
 from sim.world import DT, RIGHT_ARM_JOINTS, World
 
@@ -66,7 +65,7 @@ def load_seconds() -> float:
 
 
 def ik_ms(world: World) -> float:
-    kinematics = arm_kinematics(world)
+    kinematics = world.kinematics
     seed = [world.joint_position(n) for n in RIGHT_ARM_JOINTS]
     rng = np.random.default_rng(0)
     times = []

@@ -38,7 +38,8 @@ from architecture.messages import DIALOGUE_TOPIC, HUMAN_ACTION_TOPIC
 from kit.schema import validate
 
 from .human_rules import ACTION_ARGS, ACTIONS, EVENTS, HumanRuleFile, HumanRules  # noqa: F401 (the rules' schema)
-from .world import TOOL_LINK, World
+from .pr2 import TOOL_LINK
+from .world import World
 
 HAND_FORCE = 300.0  # N: enough to pull a part out of the squeezing fingers
 HAND_SPEED = 0.5  # m/s along the path
@@ -297,9 +298,11 @@ class Rule:
 class HumanScript:
     """Rules for the simulated human, loaded from data and fired by steps and bus messages."""
 
-    def __init__(self, human: SimulatedHuman, rules: list[Rule], bus=None) -> None:
+    def __init__(self, human: SimulatedHuman, rules: list[Rule], bus=None, mine=None) -> None:
         self.human = human
         self.rules = rules
+        #: which bus messages are about this human's robot (a team gives each robot a script over shared rules)
+        self.mine = mine or (lambda payload: True)
         self.fired: list[tuple[float, str, str]] = []
         self.bus = bus
         if bus is not None:
@@ -309,9 +312,7 @@ class HumanScript:
     @classmethod
     def from_data(cls, human: SimulatedHuman, data, bus=None, source: str = "human script") -> "HumanScript":
         """Rules checked by the schema (a scenario's, already checked, or plain data checked here against the world)."""
-        if not all(isinstance(rule, HumanRuleFile) for rule in data or ()):
-            data = validate(HumanRules, data, source, error=ScriptError, context={"parts": list(human.world.parts)})
-        return cls(human, [_rule(rule) for rule in data], bus)
+        return cls(human, parse_rules(data, human.world, source), bus)
 
     def observe(self, behavior) -> None:
         """Call once per control cycle with the running PickAndPlace.  A step rule fires once per attempt
@@ -326,13 +327,13 @@ class HumanScript:
     def _on_resolution(self, topic: str, payload: dict) -> None:
         for rule in self.rules:
             if (rule.event == "resolution" and not rule.spent and _about(payload, rule.object)
-                    and payload.get("resolution") == rule.resolution):
+                    and payload.get("resolution") == rule.resolution and self.mine(payload)):
                 self._fire(rule)
 
     def _on_dialogue(self, topic: str, payload: dict) -> None:
         for rule in self.rules:
             if (rule.event == "issue" and not rule.spent and _about(payload, rule.object)
-                    and payload.get("issue") == rule.issue):
+                    and payload.get("issue") == rule.issue and self.mine(payload)):
                 self._fire(rule)
 
     def _fire(self, rule: Rule) -> None:
@@ -346,6 +347,13 @@ class HumanScript:
             self.bus.publish(HUMAN_ACTION_TOPIC, {"rule": self.rules.index(rule), "action": rule.action, "part": target,
                                             "object": rule.object, "event": rule.event, rule.event: trigger,
                                             "sim_t": now})
+
+
+def parse_rules(data, world: World, source: str = "human script") -> list[Rule]:
+    """The rules of a human script: a scenario's (already checked), or plain data checked against the world's parts."""
+    if not all(isinstance(rule, HumanRuleFile) for rule in data or ()):
+        data = validate(HumanRules, data, source, error=ScriptError, context={"parts": list(world.parts)})
+    return [_rule(rule) for rule in data]
 
 
 def _about(payload: dict, part: str) -> bool:

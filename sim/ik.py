@@ -7,7 +7,8 @@ is checked on a private kinematic copy of the robot: joint limits respected
 and the tool frame within tolerance of the goal, else re-seeded with the
 shoulder pan aimed at the target and the upper-arm roll at -1.57, 0 or -3.
 The copy lives in its own PyBullet client so checking never disturbs the
-physics of the real world.
+physics of the real world; it stands where its robot stands, so goals are
+world points.  Each :class:`~sim.robot.Robot` builds its own twin and owns it.
 """
 
 from __future__ import annotations
@@ -18,14 +19,14 @@ from dataclasses import dataclass
 import numpy as np
 from sim.bullet import pb
 
-from .pr2 import prepared_urdf
+from .pr2 import RIGHT_ARM_JOINTS, TOOL_LINK, prepared_urdf
 
 ARM_DAMPING = 0.01
 OTHER_DAMPING = 1e4
 POSITION_TOLERANCE = 0.002  # m
 ANGLE_TOLERANCE = 0.05  # rad between the tool's pointing axis and straight down
 UPPER_ARM_ROLL_SEEDS = (-1.57, 0.0, -3.0)
-#: where the tool waits, pointing down, between jobs: right of the table, out of the head camera's view of the parts
+#: where the tool waits, pointing down, between jobs (robot base frame): right of the table, out of the head camera's view of the parts
 NEUTRAL_TOOL_POSITION = (0.35, -0.65, 0.80)
 LIMIT_MARGIN = 1e-3
 RESTARTS = 8
@@ -44,22 +45,22 @@ class IKSolution:
 
 
 class ArmKinematics:
-    """A kinematic twin of the world's PR2 (same posture) for solving and checking IK."""
+    """A kinematic twin of one robot's PR2 (same base pose, same posture) for solving and checking IK."""
 
-    def __init__(self, world) -> None:
-        from .world import RIGHT_ARM_JOINTS, TOOL_LINK
-
-        self.world = world
+    def __init__(self, robot) -> None:
+        self.robot_of = robot
         self.client = pb.connect(pb.DIRECT)
-        self.robot = pb.loadURDF(str(prepared_urdf()), useFixedBase=True, flags=pb.URDF_USE_INERTIA_FROM_FILE,
-                                 physicsClientId=self.client)
+        base = robot.base
+        self.robot = pb.loadURDF(str(prepared_urdf()), basePosition=(base.x, base.y, 0.0),
+                                 baseOrientation=pb.getQuaternionFromEuler((0, 0, base.yaw)), useFixedBase=True,
+                                 flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=self.client)
         self.arm_names = RIGHT_ARM_JOINTS
-        self.arm = [world.joint_index(n) for n in RIGHT_ARM_JOINTS]
-        self.tool = world.link_index(TOOL_LINK)
-        self.movable = [j for j in range(world.num_joints)
+        self.arm = [robot.joint_index(n) for n in RIGHT_ARM_JOINTS]
+        self.tool = robot.link_index(TOOL_LINK)
+        self.movable = [j for j in range(robot.num_joints)
                         if pb.getJointInfo(self.robot, j, physicsClientId=self.client)[2] != pb.JOINT_FIXED]
         self.damping = [ARM_DAMPING if j in self.arm else OTHER_DAMPING for j in self.movable]
-        self.limits = [world.joint_limits(n) for n in RIGHT_ARM_JOINTS]
+        self.limits = [robot.joint_limits(n) for n in RIGHT_ARM_JOINTS]
         self.neutral: tuple[float, ...] | None = None
         self.mirror_posture()
 
@@ -70,13 +71,13 @@ class ArmKinematics:
     def mirror_posture(self) -> None:
         """Copy every joint position from the world's robot (torso, head, left arm)."""
         for j in self.movable:
-            q = pb.getJointState(self.world.robot, j, physicsClientId=self.world.client)[0]
+            q = pb.getJointState(self.robot_of.robot, j, physicsClientId=self.robot_of.client)[0]
             pb.resetJointState(self.robot, j, q, physicsClientId=self.client)
 
     def _mirror_torso(self) -> None:
         """The torso moves the whole arm; keep the twin's where the world's is."""
-        j = self.world.joint_index("torso_lift_joint")
-        q = pb.getJointState(self.world.robot, j, physicsClientId=self.world.client)[0]
+        j = self.robot_of.joint_index("torso_lift_joint")
+        q = pb.getJointState(self.robot_of.robot, j, physicsClientId=self.robot_of.client)[0]
         pb.resetJointState(self.robot, j, q, physicsClientId=self.client)
 
     def forward(self, joints) -> tuple[np.ndarray, np.ndarray]:
@@ -90,7 +91,7 @@ class ArmKinematics:
         self._mirror_torso()
         position = np.asarray(position, dtype=float)
         orientation = gripper_down(yaw)
-        seed = list(seed) if seed is not None else [pb.getJointState(self.world.robot, j, physicsClientId=self.world.client)[0] for j in self.arm]
+        seed = list(seed) if seed is not None else [pb.getJointState(self.robot_of.robot, j, physicsClientId=self.robot_of.client)[0] for j in self.arm]
         best = None
         for start in self._seeds(seed, position):
             candidate = self._solve_from(start, position, orientation, seed)
@@ -102,10 +103,23 @@ class ArmKinematics:
                 best = candidate
         return None
 
+    def neutral_configuration(self) -> tuple[float, ...]:
+        """Arm joints holding the tool at the neutral pose (in its robot's base frame); solved once."""
+        if self.neutral is None:
+            robot = self.robot_of
+            seed = [-0.6, 0.3, -1.57, -1.6, 0.0, -1.0, 0.0]
+            solution = self.solve(robot.to_world(NEUTRAL_TOOL_POSITION), robot.yaw_to_world(0.0), seed=seed)
+            if solution is None:
+                raise RuntimeError(f"no IK solution for the neutral tool position {NEUTRAL_TOOL_POSITION}")
+            self.neutral = solution.joints
+        return self.neutral
+
     def _seeds(self, seed, position):
         yield seed
         shoulder = np.array(pb.getLinkState(self.robot, self.arm[0], physicsClientId=self.client)[4])
         pan = math.atan2(position[1] - shoulder[1], position[0] - shoulder[0])
+        if not self.robot_of.at_origin:  # the pan joint turns in the robot's base frame
+            pan = math.remainder(pan - self.robot_of.base.yaw, 2 * math.pi)
         pan = min(max(pan, self.limits[0][0]), self.limits[0][1])
         for roll in UPPER_ARM_ROLL_SEEDS:
             yield [pan, 0.3, roll, -1.2, seed[4], -1.0, seed[6]]
@@ -142,24 +156,3 @@ class ArmKinematics:
 
     def _within_limits(self, joints) -> bool:
         return all(low - LIMIT_MARGIN <= q <= high + LIMIT_MARGIN for q, (low, high) in zip(joints, self.limits))
-
-
-def neutral_arm_configuration(world) -> tuple[float, ...]:
-    """Arm joints holding the tool at the neutral pose; solved once per world."""
-    kinematics = arm_kinematics(world)
-    if kinematics.neutral is None:
-        seed = [-0.6, 0.3, -1.57, -1.6, 0.0, -1.0, 0.0]
-        solution = kinematics.solve(NEUTRAL_TOOL_POSITION, 0.0, seed=seed)
-        if solution is None:
-            raise RuntimeError(f"no IK solution for the neutral tool position {NEUTRAL_TOOL_POSITION}")
-        kinematics.neutral = solution.joints
-    return kinematics.neutral
-
-
-def arm_kinematics(world) -> ArmKinematics:
-    """The world's kinematic twin, built on first use."""
-    twin = getattr(world, "_arm_kinematics", None)
-    if twin is None:
-        twin = ArmKinematics(world)
-        world._arm_kinematics = twin
-    return twin

@@ -35,8 +35,8 @@ import numpy as np
 from architecture.behavior import Behavior, Status
 from architecture.messages import COLLAB_FINISH, ROBOT_FINISH, Issue
 
-from .ik import NEUTRAL_TOOL_POSITION, arm_kinematics, neutral_arm_configuration
-from .world import MAX_OPENING, RIGHT_ARM_JOINTS, World
+from .pr2 import MAX_OPENING, RIGHT_ARM_JOINTS
+from .world import World
 
 STEP_NAMES = {
     0: "back to neutral to look", 1: "above pick", 2: "to pick", 3: "close gripper", 4: "back above pick",
@@ -88,7 +88,7 @@ class CartesianMotion:
 
     def __init__(self, world: World, goal, goal_yaw: float, speed: float, reason: str) -> None:
         self.world = world
-        self.kinematics = arm_kinematics(world)
+        self.kinematics = world.kinematics
         self.start = world.tool_position()
         self.goal = np.asarray(goal, dtype=float)
         self.start_yaw = world.tool_yaw()
@@ -360,7 +360,7 @@ class PickAndPlace(Behavior):
             self._back_to_neutral()
 
     def _back_to_neutral(self) -> None:
-        neutral = neutral_arm_configuration(self.world)
+        neutral = self.world.kinematics.neutral_configuration()
         self.world.set_joint_targets(dict(zip(RIGHT_ARM_JOINTS, neutral)), max_velocity=NEUTRAL_SPEED)
 
     # -- the eight steps ------------------------------------------------
@@ -394,7 +394,7 @@ class PickAndPlace(Behavior):
             self._finish()
             return False
         self.step_index = self._plan.pop(0)
-        if self.step_index == LOOK and np.linalg.norm(self.world.tool_position() - NEUTRAL_TOOL_POSITION) <= LOOK_DISTANCE:
+        if self.step_index == LOOK and np.linalg.norm(self.world.tool_position() - self.world.neutral_tool_position) <= LOOK_DISTANCE:
             return self._start_next_step()
         if self.step_index in (1, 7):
             self._closed = False
@@ -416,7 +416,7 @@ class PickAndPlace(Behavior):
         name = self.object_name
         reason = f"step {step} ({STEP_NAMES[step]}) of {name}"
         if step == LOOK:
-            return CartesianMotion(self.world, NEUTRAL_TOOL_POSITION, self.world.tool_yaw(), SPEED, reason)
+            return CartesianMotion(self.world, self.world.neutral_tool_position, self.world.tool_yaw(), SPEED, reason)
         if step == 1:
             seen = self.locate(name)
             if seen is None:

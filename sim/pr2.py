@@ -6,11 +6,16 @@ each 1 kg, about 4 kg of phantom mass on the hand), and several STLs have
 all-zero normals that render pure black.  :func:`prepared_urdf` writes a
 fixed copy (URDF and meshes) once into a cache directory and returns its
 path; the package itself is never modified.
+
+The PR2's own numbers (joint and link names, holding forces, finger
+geometry) live here too, so a world, its robots and their kinematics all
+read them from one place.
 """
 
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import shutil
 import struct
@@ -25,6 +30,42 @@ PACKAGE_PREFIX = "package://example-robot-data/"
 CACHE_FORMAT = "4"  # bump when the preparation below changes
 TINY_MASS = 0.001
 TINY_INERTIA = 1e-7
+
+
+RIGHT_ARM_JOINTS = (
+    "r_shoulder_pan_joint", "r_shoulder_lift_joint", "r_upper_arm_roll_joint", "r_elbow_flex_joint",
+    "r_forearm_roll_joint", "r_wrist_flex_joint", "r_wrist_roll_joint",
+)
+RIGHT_FINGER_JOINTS = (
+    "r_gripper_l_finger_joint", "r_gripper_r_finger_joint", "r_gripper_l_finger_tip_joint", "r_gripper_r_finger_tip_joint",
+)
+TOOL_LINK = "r_gripper_tool_frame"
+SHOULDER_LINK = "r_shoulder_pan_link"
+#: tucked left arm, out of the head camera's view of the table
+LEFT_ARM_TUCK = {
+    "l_shoulder_pan_joint": 0.06, "l_shoulder_lift_joint": 1.25, "l_upper_arm_roll_joint": 1.79,
+    "l_elbow_flex_joint": -1.68, "l_forearm_roll_joint": -1.73, "l_wrist_flex_joint": -0.10, "l_wrist_roll_joint": -0.09,
+}
+#: the shoulder lift needs 33-45 Nm against gravity (the real PR2 has a counterbalance spring);
+#: the torso carries the whole upper body
+ARM_FORCE = {"r_shoulder_lift_joint": 150.0, "l_shoulder_lift_joint": 150.0, "torso_lift_joint": 10000.0}
+DEFAULT_FORCE = 100.0
+UNCAPPED_VELOCITY = 10.0  # rad/s (m/s for the torso): far above what any motion asks
+FINGER_FORCE = 20.0
+
+
+#: finger geometry of the PR2 gripper (URDF): knuckle offset, finger length, tip pad offset
+_KNUCKLE_Y, _FINGER_LENGTH, _PAD_OFFSET = 0.01, 0.09137, 0.00495
+_FINGER_ANGLE0 = math.asin((0.015 - _KNUCKLE_Y) / _FINGER_LENGTH)
+MAX_OPENING = 0.09
+GRASP_SQUEEZE = 0.002  # close to the part's width minus this, per the notes
+GRASP_FORCE = 200.0
+
+
+def finger_angle(gap: float) -> float:
+    """Finger joint angle that leaves ``gap`` metres between the pads (0 = closed)."""
+    gap = min(max(gap, 0.0), MAX_OPENING)
+    return max(0.0, math.asin((gap / 2 + 0.015 - _KNUCKLE_Y) / _FINGER_LENGTH) - _FINGER_ANGLE0)
 
 
 class PR2ModelMissing(RuntimeError):

@@ -19,7 +19,7 @@ from typing import Annotated, Callable, Literal
 from pydantic import Field, field_validator, model_validator
 
 from kit.errors import InputError
-from kit.schema import Bounds, Problem, Schema, load, number
+from kit.schema import Bounds, Name, Problem, Schema, load, number
 from perception.colours import HSV_BANDS
 
 DEFAULT_SCENE = Path(__file__).with_name("scenes") / "eket.yaml"
@@ -28,6 +28,9 @@ DEFAULT_SCENE = Path(__file__).with_name("scenes") / "eket.yaml"
 #: from perception's measured bands: a part's colour must fall inside its own band
 COLOR_BANDS: dict[str, tuple[int, int, int]] = {part.split("_", 1)[0]: band[:3] for part, band in HSV_BANDS.items()}
 KNOWN_PARTS = tuple(HSV_BANDS)
+#: the one robot of a scene without a ``robots`` section, standing at the origin
+DEFAULT_ROBOT = "A"
+MAX_ROBOTS = 4
 MAX_GRASP_WIDTH = 0.08  # the PR2 gripper opens to 0.09 m
 PLACE_CLEARANCE = 0.01  # free space required between two place targets
 
@@ -71,6 +74,8 @@ class Scene:
     head_tilt: float
     reach_radius: float
     parts: dict[str, PartSpec] = field(default_factory=dict)
+    #: where each robot stands (its base on the floor, world frame), in the order they are built
+    robots: dict[str, Pose2D] = field(default_factory=lambda: {DEFAULT_ROBOT: Pose2D(0.0, 0.0)})
 
     def part_z(self, name: str) -> float:
         """Height of a part's centre when it lies on the table."""
@@ -135,6 +140,12 @@ class PoseFile(Schema):
     yaw_deg: number(PART_YAW_DEG) = PART_YAW_DEG.field(default=0.0, description="the part's turn about z, degrees")
 
 
+class BaseFile(Schema):
+    x: number(POSITION) = POSITION.field(description="m forward of the first robot's base")
+    y: number(POSITION) = POSITION.field(description="m to the first robot's left")
+    yaw_deg: number(YAW_DEG) = YAW_DEG.field(default=0.0, description="which way the robot faces, degrees (0: as the first)")
+
+
 class PartFile(Schema):
     size: _triple(PART_SIZE, f"length, width across the fingers (at most {MAX_GRASP_WIDTH} m), height, m")
     color: _triple(COLOUR, "red, green, blue in 0..1; must fall in the part's own colour band (perception)")
@@ -156,6 +167,9 @@ class SceneFile(Schema):
     table: TableFile = Field(description="the table the parts lie on")
     robot: RobotFile = Field(default_factory=RobotFile, description="the robot's posture")
     parts: dict[PartName, PartFile] = Field(min_length=1, description="each part by name: its box, colour, start and place")
+    robots: dict[Name, BaseFile] | None = Field(None, min_length=1, max_length=MAX_ROBOTS, description=(
+        "a team: each robot by name (it names the robot's bus topics) and where its base stands, world frame; "
+        f"without it one robot, {DEFAULT_ROBOT}, stands at the origin"))
 
     @model_validator(mode="after")
     def _physically_sound(self) -> "SceneFile":
@@ -185,10 +199,12 @@ def _scene(path: Path, data: SceneFile) -> Scene:
                  reach_radius=robot.reach_radius,
                  parts={name: PartSpec(name=name, size=tuple(part.size), rgb=tuple(part.color), mass=part.mass,
                                        start=_pose(part.start), place=_pose(part.place))
-                        for name, part in data.parts.items()})
+                        for name, part in data.parts.items()},
+                 robots={name: _pose(base) for name, base in data.robots.items()} if data.robots else
+                 {DEFAULT_ROBOT: Pose2D(0.0, 0.0)})
 
 
-def _pose(pose: PoseFile) -> Pose2D:
+def _pose(pose) -> Pose2D:
     return Pose2D(pose.x, pose.y, math.radians(pose.yaw_deg))
 
 

@@ -11,7 +11,7 @@ import pytest
 
 from architecture.behavior import Status
 from sim.human import SimulatedHuman
-from sim.ik import NEUTRAL_TOOL_POSITION, arm_kinematics
+from sim.ik import NEUTRAL_TOOL_POSITION
 from sim.monitor import FaultMonitor, FaultsFileError, load_faults
 from sim.pick_and_place import PickAndPlace
 from sim.sensing import Sensing
@@ -93,7 +93,7 @@ def test_unreachable_before_step_1_agrees_with_the_reach_and_with_ik(run_of):
     assert "from the shoulder" in run.issues[0][1].detail
     truth = run.world.part_pose("purple_top")[0]
     assert not run.world.reachable(truth)
-    assert arm_kinematics(run.world).solve(truth + (0, 0, 0.1)) is None
+    assert run.world.kinematics.solve(truth + (0, 0, 0.1)) is None
     for part in ("green_leg", "orange_top"):  # reachable ones are not flagged
         other = FaultMonitor(run.world, part, cameras=run.sensing)
         assert other.perceived_reach_distance() <= other.reach_radius
@@ -107,7 +107,7 @@ REACH_GRID = [(0.45, -0.5), (0.55, -0.2), (0.6, 0.1), (0.5, 0.25), (0.65, -0.35)
 def test_the_perceived_reach_check_agrees_with_ik_over_the_table():
     """Part moved over a grid: the monitor flags it unreachable exactly where IK has no solution."""
     with World.load() as world:
-        kinematics = arm_kinematics(world)
+        kinematics = world.kinematics
         shoulder = world.link_pose("r_shoulder_pan_link")[0]
         verdicts = []
         for x, y in REACH_GRID:

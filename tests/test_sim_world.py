@@ -8,7 +8,6 @@ import pybullet as pb
 import pytest
 import yaml
 
-from sim.ik import arm_kinematics
 from sim.pr2 import prepared_urdf, source_urdf
 from sim.scene import DEFAULT_SCENE, SceneError
 from sim.world import PHYSICS_HZ, RIGHT_ARM_JOINTS, World
@@ -69,7 +68,7 @@ def test_time_is_simulated_and_the_robot_holds_its_posture(world):
 
 def test_reach_check_agrees_with_ik_on_a_grid(world):
     """Every point called reachable has an IK solution; points far beyond have none."""
-    kinematics = arm_kinematics(world)
+    kinematics = world.kinematics
     shoulder = world.link_pose("r_shoulder_pan_link")[0]
     seed = [world.joint_position(n) for n in RIGHT_ARM_JOINTS]
     rng = np.random.default_rng(4)
@@ -89,7 +88,7 @@ def test_reach_check_agrees_with_ik_on_a_grid(world):
 
 
 def test_ik_respects_joint_limits(world):
-    kinematics = arm_kinematics(world)
+    kinematics = world.kinematics
     solution = kinematics.solve((0.55, -0.2, 0.70), 0.3)
     assert solution is not None
     for q, (low, high) in zip(solution.joints, kinematics.limits):
