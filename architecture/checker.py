@@ -16,6 +16,7 @@ from .loader import LEAF_TYPE, NodeSpec
 class LeafEvent:
     leaf: str
     event: str  # started | done | reset
+    robot: str = ""  # which robot's arm, in a team; one robot: ""
 
 
 def is_complete(spec: NodeSpec, done: set[str]) -> bool:
@@ -30,22 +31,24 @@ def check_run(root: NodeSpec, events: list[LeafEvent], claimed_done: bool | None
     completeness or the one-arm rule; an empty list means none."""
     violations: list[str] = []
     done: set[str] = set()
-    running: str | None = None
+    running: dict[str, str] = {}  # robot -> the leaf holding its arm
     for event in events:
         if event.event == "started":
-            if running is not None:
-                violations.append(f"{event.leaf} started while {running} still held the arm")
+            if event.robot in running:
+                violations.append(f"{event.leaf} started while {running[event.robot]} still held the arm")
+            if event.leaf in running.values():
+                violations.append(f"{event.leaf} started by a second robot while it ran")
             if event.leaf in done:
                 violations.append(f"{event.leaf} started again after it was done")
             violations.extend(_then_order(root, event.leaf, done))
-            running = event.leaf
-        elif event.event == "done":
-            if event.leaf in done:
-                violations.append(f"{event.leaf} done twice")
-            done.add(event.leaf)
-            running = None if running == event.leaf else running
-        elif event.event == "reset":
-            running = None if running == event.leaf else running
+            running[event.robot] = event.leaf
+        elif event.event in ("done", "reset"):
+            if event.event == "done":
+                if event.leaf in done:
+                    violations.append(f"{event.leaf} done twice")
+                done.add(event.leaf)
+            if running.get(event.robot) == event.leaf:
+                del running[event.robot]
     violations.extend(_or_exclusive(root, done))
     if claimed_done is not None and claimed_done != is_complete(root, done):
         violations.append(f"run claims done={claimed_done} but the completed leaves make it {not claimed_done}")
@@ -83,7 +86,7 @@ def _or_exclusive(spec: NodeSpec, done: set[str]) -> list[str]:
 def events_from_messages(messages) -> list[LeafEvent]:
     """Leaf events from the bus record (``<leaf>/state`` messages)."""
     return [
-        LeafEvent(m.payload["node"], m.payload["event"])
+        LeafEvent(m.payload["node"], m.payload["event"], m.payload.get("robot") or "")
         for m in messages
         if m.topic.endswith("/state") and m.payload.get("event") in ("started", "done", "reset")
     ]

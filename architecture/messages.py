@@ -33,6 +33,11 @@ RESOLUTION_MEANINGS = {
     ROBOT_RETRY: "the leaf is reset to its state before it started; it may be chosen again later",
     GIVE_UP: "the leaf is given up: reset and never chosen again, so an OR takes another branch",
 }
+#: a team's robot-to-robot dialogues end in one of these: a teammate takes the leaf
+#: (a resolution the team tree applies), or nobody can help and the human is asked
+TEAMMATE_FINISH = "teammate_finish"
+ASK_HUMAN = "ask_human"
+TEAM_OUTCOMES = (TEAMMATE_FINISH, ASK_HUMAN)
 
 
 def issue_topic(node: str) -> str:
@@ -95,6 +100,6 @@ class IssuePublisher:
 
 
 def resolution_payload(node: str, resolution: str, **extra) -> dict:
-    if resolution not in RESOLUTIONS:
-        raise ValueError(f"unknown resolution {resolution!r}; expected one of {', '.join(RESOLUTIONS)}")
+    if resolution not in RESOLUTIONS + (TEAMMATE_FINISH,):
+        raise ValueError(f"unknown resolution {resolution!r}; expected one of {', '.join(RESOLUTIONS + (TEAMMATE_FINISH,))}")
     return {"node": node, "resolution": resolution, **extra}

@@ -21,26 +21,43 @@ from __future__ import annotations
 
 from .behavior import Behavior, Status
 
-SENSE_TOPIC = "robot/sense"
+SENSE_TOPIC = "robot/sense"  # the one robot's; a team robot's are sense_topic(role)
 POTENTIALS_TOPIC = "robot/potentials"
 COMMANDS = ("start", "step", "resolve", "reset", "stop")
 #: how long the tree waits for the robot's answer before it calls the robot lost (wall seconds)
 ANSWER_TIMEOUT_S = 20.0
 
 
-def command_topic(node: str) -> str:
-    return f"{node}/command"
+ROBOT_ROLE = "robot"
 
 
-def step_topic(node: str) -> str:
-    return f"{node}/step"
+def robot_prefix(robot: str) -> str:
+    """Where a robot's leaf topics live: at the top for the one robot, under ``robot/<name>/`` in a team."""
+    return "" if robot == ROBOT_ROLE else f"{robot}/"
+
+
+def command_topic(node: str, robot: str = ROBOT_ROLE) -> str:
+    return f"{robot_prefix(robot)}{node}/command"
+
+
+def step_topic(node: str, robot: str = ROBOT_ROLE) -> str:
+    return f"{robot_prefix(robot)}{node}/step"
+
+
+def sense_topic(robot: str = ROBOT_ROLE) -> str:
+    return f"{robot}/sense"
+
+
+def potentials_topic(robot: str = ROBOT_ROLE) -> str:
+    return f"{robot}/potentials"
 
 
 class RobotLink:
     """The tree's end of the robot: sends commands, waits for the answers that must come back."""
 
-    def __init__(self, bus, clock, nodes: list[str], timeout_s: float = ANSWER_TIMEOUT_S, robot: str = "robot") -> None:
+    def __init__(self, bus, clock, nodes: list[str], timeout_s: float = ANSWER_TIMEOUT_S, robot: str = ROBOT_ROLE) -> None:
         self.bus = bus
+        self.robot = robot
         self.clock = clock
         self.nodes = list(nodes)
         self.timeout_s = timeout_s
@@ -49,20 +66,20 @@ class RobotLink:
         self.potentials: dict[str, float] = {}
         self.potentials_t: float | None = None
         self._asked = -1
-        bus.subscribe(POTENTIALS_TOPIC, self._on_potentials)
+        bus.subscribe(potentials_topic(robot), self._on_potentials)
         bus.subscribe(f"{robot}/ready", self._on_ready)
         for node in self.nodes:
-            bus.subscribe(step_topic(node), self._on_step)
+            bus.subscribe(step_topic(node, robot), self._on_step)
 
     def command(self, node: str, command: str, **extra) -> int:
         self.sent += 1
-        self.bus.publish(command_topic(node), {"node": node, "command": command, "seq": self.sent, **extra})
+        self.bus.publish(command_topic(node, self.robot), {"node": node, "command": command, "seq": self.sent, **extra})
         return self.sent
 
     def step(self, node: str) -> dict:
         seq = self.command(node, "step")
         self.bus.spin_until(lambda: self.reports.get(node, {}).get("seq") == seq, self.timeout_s,
-                            waiting_for=f"the robot's report of {node}'s step", peer="robot")
+                            waiting_for=f"the robot's report of {node}'s step", peer=self.robot)
         return self.reports[node]
 
     def potential(self, node: str) -> float:
@@ -70,8 +87,8 @@ class RobotLink:
         if self.potentials_t != now:
             self.sent += 1
             asked = self.sent
-            self.bus.publish(SENSE_TOPIC, {"seq": asked, "nodes": self.nodes})
-            self.bus.spin_until(lambda: self._asked == asked, self.timeout_s, waiting_for="the robot's potentials", peer="robot")
+            self.bus.publish(sense_topic(self.robot), {"seq": asked, "nodes": self.nodes})
+            self.bus.spin_until(lambda: self._asked == asked, self.timeout_s, waiting_for="the robot's potentials", peer=self.robot)
             self.potentials_t = now
         return self.potentials.get(node, 0.0)
 
@@ -128,14 +145,17 @@ class RemoteBehavior(Behavior):
 class BehaviorHost:
     """The robot's end: the real behaviour of each hosted leaf, run on the tree's commands."""
 
-    def __init__(self, bus, behaviors: dict[str, Behavior]) -> None:
+    def __init__(self, bus, behaviors: dict[str, Behavior], robot: str = ROBOT_ROLE, bid=None) -> None:
         self.bus = bus
+        self.robot = robot
         self.behaviors = behaviors
+        #: what the robot says a leaf is worth to it (a team robot's bid); its behaviour's potential by default
+        self.bid = bid or (lambda node, behavior: behavior.potential())
         #: leaves started and not yet finished, reset or stopped, in the order they started
         self.running: dict[str, Behavior] = {}
-        bus.subscribe(SENSE_TOPIC, self._on_sense)
+        bus.subscribe(sense_topic(robot), self._on_sense)
         for node in behaviors:
-            bus.subscribe(command_topic(node), self._on_command)
+            bus.subscribe(command_topic(node, robot), self._on_command)
 
     def _on_command(self, topic: str, payload: dict) -> None:
         node, command = payload["node"], payload["command"]
@@ -147,7 +167,7 @@ class BehaviorHost:
             status = behavior.step()
             if status is Status.SUCCESS:
                 self.running.pop(node, None)
-            self.bus.publish(step_topic(node), {"node": node, "seq": payload["seq"], "status": status.value,
+            self.bus.publish(step_topic(node, self.robot), {"node": node, "seq": payload["seq"], "status": status.value,
                                                 "step_index": behavior.step_index, "failure": behavior.failure})
         elif command == "resolve":
             behavior.resolve(payload["resolution"])
@@ -158,11 +178,11 @@ class BehaviorHost:
             raise ValueError(f"{topic}: unknown command {command!r}; expected one of {', '.join(COMMANDS)}")
 
     def potentials(self, nodes) -> dict[str, float]:
-        return {node: self.behaviors[node].potential() for node in nodes if node in self.behaviors}
+        return {node: self.bid(node, self.behaviors[node]) for node in nodes if node in self.behaviors}
 
     def on_clock(self, clock_message: dict) -> dict | None:
         """With the robot's ready answer: the potentials, if the tree announced it wants them."""
         return {"potentials": self.potentials(clock_message["sense"])} if "sense" in clock_message else None
 
     def _on_sense(self, topic: str, payload: dict) -> None:
-        self.bus.publish(POTENTIALS_TOPIC, {"seq": payload["seq"], "potentials": self.potentials(payload["nodes"])})
+        self.bus.publish(potentials_topic(self.robot), {"seq": payload["seq"], "potentials": self.potentials(payload["nodes"])})

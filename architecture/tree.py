@@ -88,14 +88,19 @@ class TaskTree:
         leaf = self.root.nominee()
         if leaf is None or leaf.active or leaf.activation_level <= ACTIVATION_THRESHOLD:
             return
+        self._activate(leaf)
+
+    def _activate(self, leaf: Leaf) -> bool:
+        """Start ``leaf`` if its resource is free; says whether it started."""
         if not self.locks.acquire(leaf.behavior.resource, leaf.name):
-            return
+            return False
         leaf.state_at_activation = leaf.state()
         leaf.attempts += 1
         leaf.active = True
         self.running.append(leaf)
         self._publish_state(leaf, "started")
         leaf.behavior.start()
+        return True
 
     def _step_running_leaves(self) -> None:
         for leaf in [leaf for leaf in self.running if not leaf.paused]:
