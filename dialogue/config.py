@@ -21,7 +21,7 @@ from types import MappingProxyType
 from typing import Mapping
 
 from kit.errors import InputError
-from architecture.messages import RESOLUTIONS
+from architecture.messages import RESOLUTIONS, TEAM_OUTCOMES
 from kit.validation import number_problem
 from kit.yaml_lines import parse_yaml, read_text, value_lines
 from dialogue.answers import (COMMON_INTENTS, NO, NO_SPEECH, NOT_UNDERSTOOD, SHIPPED_INTENTS, SHIPPED_INTENTS_FILE, YES,
@@ -344,8 +344,9 @@ class _Validator:
                 self.fail(where, "needs a mapping with 'say' and, for a final state, 'resolution'", at)
             self._known_fields(body, _STATE_FIELDS, where, at)
             resolution = body.get("resolution")
-            if resolution is not None and resolution not in RESOLUTIONS:
-                self.fail(where, f"resolution {resolution!r} is not one of {', '.join(RESOLUTIONS)}", at + ("resolution",))
+            if resolution is not None and resolution not in RESOLUTIONS + TEAM_OUTCOMES:
+                self.fail(where, f"resolution {resolution!r} is not one of {', '.join(RESOLUTIONS + TEAM_OUTCOMES)}",
+                          at + ("resolution",))
             on_enter = self._callbacks(body["on_enter"], f"{where} on_enter", ACTION_CALLBACKS, at + ("on_enter",)) \
                 if "on_enter" in body else ()
             question = self._template(body["question"], f"{where} question", PROMPT_FIELDS, at + ("question",)) \

@@ -1,0 +1,27 @@
+# A robot of a team cannot reach a part (before step 1): it asks a teammate
+# first.  The teammate's answer is its reply on the bus (can it reach the
+# part and its place, is its arm free), not speech.  Yes: the teammate takes
+# the leaf.  No: the next teammate, then the human (ask_human).
+issue: unreachable
+description: Ask a teammate to take a part this robot cannot reach.
+initial: ask
+max_turns: 2
+retry:
+  max_tries: 1
+  fallback: human
+states:
+  ask:
+    say: "I cannot reach the {part}. Can you reach it?"
+    question: "Can you reach the {part}?"
+    on_enter: [say, listen]
+  take:
+    say: "Thank you. The {part} is yours."
+    resolution: teammate_finish
+    on_enter: [say, resolve]
+  human:
+    say: "Then I will ask the human."
+    resolution: ask_human
+    on_enter: [say, resolve]
+transitions:
+  - {trigger: yes, source: ask, dest: take}
+  - {trigger: no, source: ask, dest: human}
