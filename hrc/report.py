@@ -92,6 +92,8 @@ class Report:
             lines.append(f"== {session['object']}: {session['issue']} (step {session.get('step', '?')}) -> {session['resolution']}")
             for turn in session["turns"]:
                 lines.append(f"  [{turn.get('sim_t', 0):7.2f} s] robot said: {turn['robot']}")
+                if turn.get("waited_s"):
+                    lines.append(f"             (the human asked it to wait: it waited {turn['waited_s']:g} s before asking again)")
                 if turn["heard"] is not None:
                     delay = turn.get("end_of_speech_to_decision_ms")
                     when = "" if delay is None else f", decided {delay:.0f} ms after the end of speech"

@@ -282,3 +282,16 @@ def test_a_dialogue_s_own_intents_drive_it_with_no_code():
     # the second wait is beyond wait.max = 1: one try of two gone, then yellow
     assert result.final_state == "yellow_it" and len(result.warnings) == 1
     assert sum(t.waited_s for t in result.turns) == 2
+
+
+def test_repeat_and_wait_show_in_the_run_s_transcript(tmp_path):
+    """The turns of a wait and a repeat, through the report a run writes (hrc/report.py)."""
+    from hrc.report import Report
+
+    clock = SimClock()
+    result = run_dialogue(LIBRARY.require("missed"), "pink_bar", FakeSpeaker(), FakeAnswers(REPEAT, WAIT, YES), clock)
+    report = Report(tmp_path / "run")
+    report.write_transcript([{**result.to_json(), "step": 3}])
+    text = (report.path / "transcript.txt").read_text()
+    assert "heard as:   repeat" in text and "heard as:   wait" in text
+    assert "it waited 5 s before asking again" in text

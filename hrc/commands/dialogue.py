@@ -172,6 +172,8 @@ def _turn_printer(prompts_already_printed: bool):
     def show(turn) -> None:
         if not prompts_already_printed:
             print(f"robot: {turn.robot}")
+        if turn.waited_s:
+            print(f"(waited {turn.waited_s:g} s before asking again)")
         if turn.heard is not None:
             details = [f"confidence {turn.confidence:.2f}"]
             if turn.end_of_speech_to_decision_ms is not None:
