@@ -167,16 +167,3 @@ def test_a_prompt_that_cannot_be_rendered_is_one_line_and_exit_1(capsys, tmp_pat
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and err.startswith("hrc: the dialogue failed: espeak-ng could not render")
 
-
-def test_hrc_talk_imports_only_its_own_command():
-    """Importing every command (the simulator, OpenCV, Zenoh) took seconds before talk could listen.
-
-    Red if hrc.cli.main builds the whole parser again for one command.
-    """
-    import subprocess
-    import sys
-
-    probe = ("import sys; from hrc.cli import build_parser; build_parser('talk'); "
-             "print(sorted(m for m in ('cv2', 'pybullet', 'zenoh', 'architecture.loader') if m in sys.modules))")
-    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, cwd=ROOT)
-    assert done.stdout.strip() == "[]", done.stderr

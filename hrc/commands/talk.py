@@ -12,6 +12,7 @@ import json
 import sys
 
 from kit.errors import InputError
+from dialogue.answers import NO_SPEECH
 from hrc.commands import options
 
 from .asr import add_recogniser_option, build_recognizer
@@ -83,7 +84,7 @@ def _ask(args) -> int:
 
 def answer_line(question: str, answer, as_json: bool) -> str:
     """What was heard, naming the delay it reports; no empty fields for what was not there."""
-    heard_speech = "speech_end_s" in answer.timings
+    heard_speech = "speech_end_s" in answer.timings and answer.intent != NO_SPEECH
     if as_json:
         data = {"question": question, "heard": answer.intent, "confidence": round(answer.confidence, 3)}
         if answer.heard:
@@ -97,10 +98,11 @@ def answer_line(question: str, answer, as_json: bool) -> str:
     if heard_speech:
         details.append(f"decided {answer.latency_ms:.0f} ms after the end of speech")
     else:
-        details.append(f"no speech within {_waited(answer)}")
+        details.append(_no_speech(answer))
     return f"heard: {answer.intent} ({', '.join(details)})"
 
 
-def _waited(answer) -> str:
-    waited = answer.timings.get("waited_s")
-    return f"{waited:g} s" if waited is not None else "the wait"
+def _no_speech(answer) -> str:
+    if "waited_s" in answer.timings:
+        return f"no speech within {answer.timings['waited_s']:g} s"
+    return f"too quiet to be speech ({answer.timings.get('rejected_by', 'rejected')})"
