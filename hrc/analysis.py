@@ -70,7 +70,34 @@ def summarise(messages, scenario_name: str, root: NodeSpec, wall_s: float) -> di
         "failures": failures,
         "human_actions": [m.payload for m in messages if m.topic == HUMAN_ACTION_TOPIC],
         "refused": [m.payload for m in messages if m.topic == REFUSED_TOPIC],
+        "human_turns": sum(t.get("heard") is not None and not t.get("to") for t in turns),
+        **team_summary(messages, states, turns, final),
         "report": "",
+    }
+
+
+def team_summary(messages, states: list[dict], turns: list[dict], final) -> dict:
+    """Which robot did what, the claims and the exchanges between robots (nothing for one robot)."""
+    robots = sorted({p["robot"] for p in states if p.get("robot")})
+    if not robots:
+        return {}
+    held: dict[str, str] = {}
+    double = 0
+    for m in messages:
+        if m.topic == "claims/granted":
+            double += m.payload["node"] in held
+            held[m.payload["node"]] = m.payload["robot"]
+        elif m.topic == "claims/released" and held.get(m.payload["node"]) == m.payload["robot"]:
+            del held[m.payload["node"]]
+    return {
+        "robots": {robot: {"started": [p["node"] for p in states if p.get("robot") == robot and p["event"] == "started"],
+                           "done": [p["node"] for p in states if p.get("robot") == robot and p["event"] == "done"]}
+                   for robot in robots},
+        "claims": {event: sum(m.topic == f"claims/{event}" for m in messages) for event in ("granted", "refused", "released")},
+        "double_claims": double,
+        "robot_turns": sum(bool(t.get("to")) for t in turns),
+        "robots_closest_m": final.payload.get("robots_closest_m") if final else None,
+        "robot_contacts": final.payload.get("robot_contacts") if final else None,
     }
 
 
@@ -99,9 +126,10 @@ def _answered(pending: dict, node: str, issue: str | None):
 
 
 def _fault(issue, resolution: str, resolved_t: float, turns) -> dict:
+    robot = {"robot": issue.payload["robot"]} if issue.payload.get("robot") else {}
     return {"node": issue.payload["node"], "object": issue.payload["object"], "issue": issue.payload["issue"],
             "resolution": resolution, "step": issue.payload["step"], "sim_t": round(issue.sim_t, 2),
-            "resolved_sim_t": round(resolved_t, 2), "turns": turns}
+            "resolved_sim_t": round(resolved_t, 2), "turns": turns, **robot}
 
 
 def sessions_from(messages) -> list[dict]:
@@ -111,7 +139,8 @@ def sessions_from(messages) -> list[dict]:
         p = m.payload
         if m.topic == DIALOGUE_TOPIC:
             pending.setdefault((p["node"], p["issue"]), {"node": p["node"], "step": p["step"], "issue": p["issue"], "object": p["object"],
-                                                "resolution": None, "final_state": "", "turns": [], "warnings": []})
+                                                "resolution": None, "final_state": "", "turns": [], "warnings": [],
+                                                **({"robot": p["robot"]} if p.get("robot") else {})})
         elif m.topic == TURN_TOPIC and (p["node"], p["issue"]) in pending:
             pending[(p["node"], p["issue"])]["turns"].append(
                 {k: v for k, v in p.items() if k not in ("node", "issue", "object", "step")})

@@ -93,12 +93,12 @@ class TreePart:
         self.clock = clock
         self.timeout_s = timeout_s
         self.dialogue_timeout_s = dialogue_timeout_s
+        #: the follower whose process holds the world (and the simulated human)
+        self.world_role = followers[0] if followers else ROBOT
         self.spec = tree_spec(scenario, scene_parts(scenario))
-        self.link = RobotLink(bus, clock, [leaf.name for leaf in self.spec.root.leaves()], timeout_s)
-        root = build_tree(self.spec, behavior_of=lambda leaf: RemoteBehavior(self.link, leaf.name, leaf.object))
-        self.tree = TaskTree(root, bus, clock, scenario.cycle_s)
+        self.tree = self.build_tree()
         clock.attach(bus, followers)
-        clock.announce.append(lambda: self.link.announce(will_cycle=not self.tree.paused and not self.tree.done))
+        clock.announce.append(self.announcement)
         self.dialogue_lost_at: float | None = None
         self.asked: dict[tuple[str, str], float] = {}
         self.fell_back: set[tuple[str, str, float]] = set()
@@ -107,6 +107,16 @@ class TreePart:
         bus.subscribe(DIALOGUE_TOPIC, self._on_asked)
         bus.subscribe(LOST_TOPIC, self._on_lost)
         bus.subscribe(JOINED_TOPIC, self._on_joined)
+
+    def announcement(self) -> dict:
+        """What the next ``clock`` message asks the robot to bring: its potentials, if the tree will cycle."""
+        return self.link.announce(will_cycle=not self.tree.paused and not self.tree.done)
+
+    def build_tree(self):
+        """The tree, its leaves driven over the bus by the robot (:class:`RemoteBehavior`)."""
+        self.link = RobotLink(self.bus, self.clock, [leaf.name for leaf in self.spec.root.leaves()], self.timeout_s)
+        root = build_tree(self.spec, behavior_of=lambda leaf: RemoteBehavior(self.link, leaf.name, leaf.object))
+        return TaskTree(root, self.bus, self.clock, self.scenario.cycle_s)
 
     def run(self) -> bool:
         tree, clock, limit = self.tree, self.clock, self.scenario.max_sim_s
@@ -127,7 +137,7 @@ class TreePart:
     def still_going_on(self) -> bool:
         """Words the dialogue still holds (its last ready answer says), or a hand of the human still moving (the robot says now)."""
         held = DIALOGUE in self.clock.waiting_for and self.clock.ready[DIALOGUE].get("held")
-        return bool(held) or (ROBOT in self.clock.waiting_for and self.robot_status().get("human_busy", False))
+        return bool(held) or (self.world_role in self.clock.waiting_for and self.robot_status().get("human_busy", False))
 
     def robot_status(self) -> dict:
         """Asked, not taken from the last ready answer: the human may have been set going since (a resolution)."""
@@ -136,7 +146,7 @@ class TreePart:
         self.bus.publish(ASK_ROBOT_TOPIC, {"seq": asked})
         answer = lambda: next((m.payload for m in reversed(self.bus.messages)  # noqa: E731
                                if m.topic == ROBOT_STATUS_TOPIC and m.payload["seq"] == asked), None)
-        self.bus.spin_until(lambda: answer() is not None, self.timeout_s, waiting_for="the robot's status", peer=ROBOT)
+        self.bus.spin_until(lambda: answer() is not None, self.timeout_s, waiting_for="the robot's status", peer=self.world_role)
         return answer()
 
     # -- a dialogue that goes and comes back -------------------------------------
@@ -183,9 +193,9 @@ class TreePart:
         """Say how the run ended, and wait for the robot's account of the world (unless the robot is what was lost)."""
         completed = self.tree.done and outcome is None
         self.bus.publish(END_TOPIC, {"completed": completed, "outcome": outcome or self.outcome()})
-        if ROBOT in self.clock.waiting_for and ROBOT not in lost:
+        if self.world_role in self.clock.waiting_for and self.world_role not in lost:
             self.bus.spin_until(lambda: any(m.topic == ROBOT_FINAL_TOPIC for m in reversed(self.bus.messages)),
-                                self.timeout_s, waiting_for="the robot's final report", peer=ROBOT)
+                                self.timeout_s, waiting_for="the robot's final report", peer=self.world_role)
         else:
             self.bus.spin()
 
@@ -204,10 +214,6 @@ class RobotPart:
     """The robot's side: world, cameras, monitors, behaviours, human; its physics follows the run's clock."""
 
     def __init__(self, scenario: Scenario, bus, report, gui: bool = False) -> None:
-        from sim.human import HumanScript, SimulatedHuman
-        from sim.monitor import FaultMonitor, load_faults
-        from sim.pick_and_place import PickAndPlace
-        from sim.sensing import Sensing
         from sim.world import World
 
         self.bus = bus
@@ -215,25 +221,34 @@ class RobotPart:
         self.world = World.load(scenario.scene, gui=gui, cycle_s=scenario.cycle_s)
         try:
             self.spec = tree_spec(scenario, list(self.world.parts))
-            self.sensing = Sensing(self.world)
-            self.human = SimulatedHuman(self.world)
-            self.script = HumanScript.from_data(self.human, scenario.human, bus, source=f"{scenario.path}: human")
-            behaviors = {}
-            faults = load_faults(scenario.faults)
-            for leaf in self.spec.root.leaves():
-                monitor = FaultMonitor(self.world, leaf.object, faults, cameras=self.sensing, needs_human=scenario.needs_human,
-                                       report=IssuePublisher(bus, leaf.name))
-                behaviors[leaf.name] = PickAndPlace(self.world, leaf.object, monitor=monitor, locate=self.sensing.locate,
-                                                    steps_physics=False)
-            self.host = BehaviorHost(bus, behaviors)
-            self.clock = ClockFollower(bus, ROBOT, on_time=[self._catch_up, self.host.on_clock])
             self.snapshots: list[str] = []
+            self.build(scenario, bus)
             bus.subscribe(DIALOGUE_TOPIC, self._snapshot)
             bus.subscribe(END_TOPIC, self._on_end)
             bus.subscribe(ASK_ROBOT_TOPIC, self._on_ask)
         except BaseException:
             self.close()
             raise
+
+    def build(self, scenario: Scenario, bus) -> None:
+        """The robot's cameras, human, fault monitors and behaviours, on the bus and on the run's clock."""
+        from sim.human import HumanScript, SimulatedHuman
+        from sim.monitor import FaultMonitor, load_faults
+        from sim.pick_and_place import PickAndPlace
+        from sim.sensing import Sensing
+
+        self.sensing = Sensing(self.world)
+        self.human = SimulatedHuman(self.world)
+        self.script = HumanScript.from_data(self.human, scenario.human, bus, source=f"{scenario.path}: human")
+        behaviors = {}
+        faults = load_faults(scenario.faults)
+        for leaf in self.spec.root.leaves():
+            monitor = FaultMonitor(self.world, leaf.object, faults, cameras=self.sensing, needs_human=scenario.needs_human,
+                                   report=IssuePublisher(bus, leaf.name))
+            behaviors[leaf.name] = PickAndPlace(self.world, leaf.object, monitor=monitor, locate=self.sensing.locate,
+                                                steps_physics=False)
+        self.host = BehaviorHost(bus, behaviors)
+        self.clock = ClockFollower(bus, ROBOT, on_time=[self._catch_up, self.host.on_clock])
 
     def _catch_up(self, clock_message: dict) -> None:
         self.world.advance_to(clock_message["t"])
@@ -266,10 +281,13 @@ class RobotPart:
                 placed.append(name)
         return placed
 
-    def _on_end(self, topic: str, payload: dict) -> None:
+    def final_report(self) -> dict:
+        """The world at the end: what is placed, where every part is, the snapshots taken."""
         positions = {name: [round(float(v), 3) for v in self.world.part_pose(name)[0]] for name in self.world.parts}
-        self.bus.publish(ROBOT_FINAL_TOPIC, {"placed": self.placed_parts(), "snapshots": self.snapshots,
-                                             "part_positions": positions})
+        return {"placed": self.placed_parts(), "snapshots": self.snapshots, "part_positions": positions}
+
+    def _on_end(self, topic: str, payload: dict) -> None:
+        self.bus.publish(ROBOT_FINAL_TOPIC, self.final_report())
 
     def close(self) -> None:
         self.world.close()

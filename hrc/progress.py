@@ -10,7 +10,7 @@ class Progress:
         self.clock = clock
         self.stream = stream
         self.enabled = enabled
-        self.last_step: tuple[str, int] | None = None
+        self.last_step: dict[str, int] = {}  # node -> the step last printed (two robots step at once)
         if enabled:
             bus.subscribe("*/state", self._on_state)
             bus.subscribe("*/step", self._on_step)
@@ -25,19 +25,25 @@ class Progress:
             print(f"[{self.clock.now:7.2f} s] {text}", file=self.stream or sys.stdout, flush=True)
 
     def _on_step(self, topic, p) -> None:
-        step = (p["node"], p["step_index"])
-        if step != self.last_step and step[1] > 0:
-            self.last_step = step
-            self.line(f"{step[0]}: step {step[1]}")
+        node, step = p["node"], p["step_index"]
+        if step != self.last_step.get(node) and step > 0:
+            self.last_step[node] = step
+            self.line(f"{node}: step {step}")
 
     def _on_state(self, topic, p) -> None:
         extra = f" ({p['issue']})" if p.get("issue") else ""
-        self.line(f"{p['node']}: {p['event']}{extra}")
+        by = f" [robot {p['robot']}]" if p.get("robot") else ""
+        self.line(f"{p['node']}: {p['event']}{extra}{by}")
 
     def _on_issue(self, topic, p) -> None:
         self.line(f"{p['node']}: fault '{p['issue']}' at step {p['step']}{'' if p.get('pauses', True) else ' (minor, no pause)'}")
 
     def _on_turn(self, topic, p) -> None:
+        if p.get("to"):  # between robots: the teammate's reply, not speech
+            self.line(f"  robot {p['from']} to robot {p['to']}: {p['robot']}")
+            if p.get("heard") is not None:
+                self.line(f"  robot {p['to']}: {p['heard']} ({p.get('decoded', '')})")
+            return
         self.line(f"  robot: {p['robot']}")
         if p.get("heard") is not None:
             self.line(f"  human: heard as '{p['heard']}' (confidence {p['confidence']:.2f})")

@@ -89,8 +89,14 @@ class Report:
     def write_transcript(self, sessions: list[dict]) -> Path:
         lines = []
         for session in sessions:
-            lines.append(f"== {session['object']}: {session['issue']} (step {session.get('step', '?')}) -> {session['resolution']}")
+            by = f" [robot {session['robot']}]" if session.get("robot") else ""
+            lines.append(f"== {session['object']}: {session['issue']} (step {session.get('step', '?')}){by} -> {session['resolution']}")
             for turn in session["turns"]:
+                if turn.get("to"):  # between robots: the words are text on the bus, the answer the teammate's reply
+                    lines.append(f"  [{turn.get('sim_t', 0):7.2f} s] robot {turn['from']} to robot {turn['to']}: {turn['robot']}")
+                    if turn["heard"] is not None:
+                        lines.append(f"             robot {turn['to']} replied: {turn['heard']} ({turn.get('decoded', '')})")
+                    continue
                 lines.append(f"  [{turn.get('sim_t', 0):7.2f} s] robot said: {turn['robot']}")
                 if turn.get("waited_s"):
                     lines.append(f"             (the human asked it to wait: it waited {turn['waited_s']:g} s before asking again)")

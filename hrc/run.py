@@ -16,6 +16,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from kit.errors import InputError
 from transport.bus import InProcessBus, NoAnswer
 from transport.lockstep import ClockOwner
 
@@ -26,6 +27,7 @@ from .recording import RECORDING_FILE
 from .recording.run_recording import RecordingOptions
 from .report import Report
 from .scenario import Scenario
+from .team import team_robots
 
 
 @dataclass
@@ -72,6 +74,11 @@ class ScenarioRun:
     def execute(self) -> RunResult:
         if self.options.transport == "zenoh":
             from .distributed import run_distributed
+
+            robots = team_robots(self.scenario)
+            if len(robots) > 1:
+                raise InputError(f"{self.scenario.path}: a team run ({', '.join(robots)}) runs in one process only so far "
+                                 "(its robots share one simulated world); run it without --transport zenoh")
 
             return run_distributed(self.scenario, self.options)
         wall0 = time.perf_counter()
@@ -121,11 +128,15 @@ class _InProcessParts:
         self.parts = []
         self.recording = None
         try:
-            self.tree = TreePart(scenario, self.bus, self.clock)
-            robot = RobotPart(scenario, self.bus, report, gui=options.gui)
-            self.parts.append(robot)
-            self.parts.append(DialoguePart(scenario, self.bus, report, mic=options.mic, device=options.device,
-                                           human_at_mic=options.human_at_mic, recogniser=options.recogniser))
+            robots = team_robots(scenario)
+            if len(robots) > 1:
+                robot = self._team(scenario, options, report, robots)
+            else:
+                self.tree = TreePart(scenario, self.bus, self.clock)
+                robot = RobotPart(scenario, self.bus, report, gui=options.gui)
+                self.parts.append(robot)
+                self.parts.append(DialoguePart(scenario, self.bus, report, mic=options.mic, device=options.device,
+                                               human_at_mic=options.human_at_mic, recogniser=options.recogniser))
             if options.recording.enabled:
                 from .recording.run_recording import RunRecording
 
@@ -135,6 +146,18 @@ class _InProcessParts:
         except BaseException:
             self.close()  # a half-built run must not leave the simulator or the decoder running
             raise
+
+    def _team(self, scenario: Scenario, options: RunOptions, report: Report, robots: list[str]):
+        """A team's parts (:mod:`hrc.team`): one tree, the robots in their one world, one dialogue."""
+        from .team import TeamDialoguePart, TeamRobotPart, TeamTreePart
+
+        if options.mic:
+            raise InputError(f"{scenario.path}: a team run ({', '.join(robots)}) takes its answers from the scenario; --mic is for one robot")
+        self.tree = TeamTreePart(scenario, self.bus, self.clock, robots)
+        robot = TeamRobotPart(scenario, self.bus, report, gui=options.gui)
+        self.parts.append(robot)
+        self.parts.append(TeamDialoguePart(scenario, self.bus, report, robots, recogniser=options.recogniser))
+        return robot
 
     def close(self) -> None:
         for part in reversed(self.parts):

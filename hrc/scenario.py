@@ -109,6 +109,8 @@ class Scenario:
     scene: Path | None
     description: str = ""
     robot_voice: str | None = None
+    #: a team's robots each speak in a voice of their own (robot name -> espeak-ng voice)
+    robot_voices: dict[str, str] = field(default_factory=dict)
     robot_rate: int | None = None
     cycle_s: float = 0.05
     max_sim_s: float = 900.0
@@ -271,6 +273,8 @@ class ScenarioFile(Schema):
     dialogues: str | None = Field(None, description="a folder of extra dialogue configs, one per issue; a dialogue for an "
                                   "issue the shipped ones handle replaces it (with a warning)")
     robot_voice: Voice | None = Field(None, description="the espeak-ng voice the robot speaks with (default en-us)")
+    robot_voices: dict[Name, Voice] = Field({}, max_length=4, description="a team (a scene with robots): each robot's own "
+                                            "voice, e.g. {A: en-us, B: en-gb}; a robot not named speaks with robot_voice")
     robot_rate: number(RATE) | None = RATE.field(default=None, description="the robot's words per minute (default 150)")
     cycle_s: number(CYCLE_S) = CYCLE_S.field(default=0.05, description="the tree's cycle, simulated s (20 Hz = 0.05)")
     max_sim_s: number(MAX_SIM_S) = MAX_SIM_S.field(default=900.0, description="simulated s a run may take; past it the run stops, exit 1")
@@ -324,6 +328,15 @@ class ScenarioFile(Schema):
             raise ValueError(problem)
         return voice
 
+    @field_validator("robot_voices")
+    @classmethod
+    def _robot_voices_exist(cls, voices: dict[str, str]) -> dict[str, str]:
+        for name, voice in voices.items():
+            problem = voice_problem(voice)
+            if problem:
+                raise Problem((name,), problem)
+        return voices
+
     @field_validator("needs_human")
     @classmethod
     def _parts_of_the_scene(cls, names: list[str] | None, info: ValidationInfo) -> list[str] | None:
@@ -347,7 +360,8 @@ def _scenario(path: Path, base: Path, data: ScenarioFile, faults: str | Path | N
     resolved = lambda value: (base / value).resolve() if value else None  # noqa: E731
     return Scenario(
         name=data.name or path.stem, path=path, tree=resolved(data.tree), scene=resolved(data.scene),
-        description=data.description.strip(), robot_voice=data.robot_voice, robot_rate=data.robot_rate,
+        description=data.description.strip(), robot_voice=data.robot_voice, robot_voices=dict(data.robot_voices),
+        robot_rate=data.robot_rate,
         cycle_s=data.cycle_s, max_sim_s=data.max_sim_s, max_wall_s=data.max_wall_s, human=list(data.human),
         answers=[fault for answer in data.answers for fault in _fault_answers(answer, base)],
         dialogues=resolved(data.dialogues), needs_human=data.needs_human,

@@ -17,20 +17,22 @@ class Span:
     start: float
     end: float
     outcome: str  # done | reset | running
+    robot: str = ""  # which robot ran the attempt, in a team
 
 
 def spans_from(messages, end_t: float) -> list[Span]:
     """Each attempt of each leaf, from its start to its done or reset."""
     spans: list[Span] = []
-    open_spans: dict[str, float] = {}
+    open_spans: dict[str, tuple[float, str]] = {}
     for m in messages:
         if m.topic.endswith("/state"):
             leaf, event = m.payload["node"], m.payload["event"]
             if event == "started":
-                open_spans[leaf] = m.sim_t
+                open_spans[leaf] = (m.sim_t, m.payload.get("robot") or "")
             elif event in ("done", "reset") and leaf in open_spans:
-                spans.append(Span(leaf, open_spans.pop(leaf), m.sim_t, event))
-    return spans + [Span(leaf, start, end_t, "running") for leaf, start in open_spans.items()]
+                start, robot = open_spans.pop(leaf)
+                spans.append(Span(leaf, start, m.sim_t, event, robot))
+    return spans + [Span(leaf, start, end_t, "running", robot) for leaf, (start, robot) in open_spans.items()]
 
 
 def draw_timeline(messages, leaves: list[str], out: str | Path, title: str = "", end_t: float | None = None) -> Path:
@@ -56,6 +58,8 @@ def draw_timeline(messages, leaves: list[str], out: str | Path, title: str = "",
                 hatch="//" if span.outcome == "reset" else None)
         if span.outcome == "done":
             ax.plot(span.end, y, marker="D", color="#333333", ms=5)
+        if span.robot:  # a team: which robot ran this attempt
+            ax.annotate(f"robot {span.robot}", (span.start + 0.2, y + 0.08), fontsize=7, color="#333333")
     for fault in faults_from(messages, end_t):
         y = rows.get(fault["node"])
         if y is None:
