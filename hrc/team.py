@@ -140,10 +140,10 @@ class TeamMember:
             return
         if payload["issue"] == "positioning":
             can, why = False, "I cannot hold a part for another robot"
-        elif self.host.running:
-            can, why = False, f"my arm is busy with the {spoken(next(iter(self.host.running)))}"
         else:
             can, why = self.can_take(payload["object"])
+            if can and self.host.running:
+                can, why = False, f"I can reach it, but my arm is busy with the {spoken(next(iter(self.host.running)))}"
         self.bus.publish(REPLY_TOPIC, {"seq": payload["seq"], "from": self.name, "to": payload["from"], "can": can, "why": why})
 
 

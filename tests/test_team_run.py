@@ -47,7 +47,7 @@ def test_a_robot_asks_its_teammate_before_the_human_and_the_transcript_shows_it(
     assert turns[first_human]["robot"].startswith("This is robot A.")
     transcript = (team.report / "transcript.txt").read_text()
     assert "robot A to robot B: Robot B, I dropped the pink bar" in transcript
-    assert "robot B replied: no (the place of the pink bar is beyond my reach)" in transcript
+    assert "robot B replied: no (the pink bar is beyond my reach)" in transcript
 
 
 def test_two_prompts_never_overlap(team):
