@@ -127,10 +127,12 @@ def test_run_record_keeps_the_prompts(capsys, tmp_path):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["run", "missed", "--object", "x", "--answers", "no/such.wav"], "--answers: no/such.wav: no such WAV file"),
-    (["run", "melted", "--object", "x"], "no dialogue for issue 'melted'"),
-    (["run", "missed", "--object", "x", "--voice", "vulcan_x"], "unknown TTS voice 'vulcan_x'"),
-    (["run", "missed", "--object", "x", "--mic", "--device", "no_such_mic"], "no_such_mic"),
+    (["run", "missed", "--object", "green_leg", "--answers", "no/such.wav"], "--answers: no/such.wav: no such WAV file"),
+    (["run", "melted", "--object", "green_leg"], "no dialogue for issue 'melted'"),
+    (["run", "missed", "--object", "green_leg"], "it asks questions, so give the human's answers (--answers"),
+    (["run", "missed", "--object", "table", "--answers", "a.wav"], "--object table: not a part of the scene"),
+    (["run", "missed", "--object", "green_leg", "--voice", "vulcan_x", "--answers", str(ROOT / "audio_fixtures/yes_us_150.wav")], "unknown TTS voice 'vulcan_x'"),
+    (["run", "missed", "--object", "green_leg", "--mic", "--device", "no_such_mic"], "no_such_mic"),
     (["list", "--dialogues", "no/such/dir"], "no/such/dir: no such dialogue folder"),
 ])
 def test_bad_input_is_one_line_and_exit_2(capsys, argv, message):
@@ -141,7 +143,7 @@ def test_bad_input_is_one_line_and_exit_2(capsys, argv, message):
 def test_a_non_wav_answer_is_refused(capsys, tmp_path):
     fake = tmp_path / "answer.wav"
     fake.write_text("not audio")
-    code, _, err = hrc(capsys, "dialogue", "run", "missed", "--object", "x", "--answers", fake)
+    code, _, err = hrc(capsys, "dialogue", "run", "missed", "--object", "green_leg", "--answers", fake)
     assert code == 2 and "answer.wav" in err
 
 

@@ -37,6 +37,7 @@ def register(subparsers) -> None:
     run = commands.add_parser("run", help="run one dialogue with replayed WAV answers or the microphone")
     run.add_argument("issue", metavar="ISSUE", help="an issue type (e.g. missed) or a dialogue .yaml file")
     run.add_argument("--object", required=True, type=options.part, help="the part the fault is about, e.g. pink_bar")
+    run.add_argument("--scene", metavar="FILE", help="the scene whose parts --object may name (default: the EKET scene)")
     run.add_argument("--answers", default="", metavar="A.wav,B.wav", help="comma-separated WAV files, the human's answers in order")
     run.add_argument("--mic", action="store_true", help="listen at the microphone and speak the prompts aloud")
     run.add_argument("--device", default=None, type=options.device,
@@ -134,7 +135,15 @@ def run_command(args) -> int:
     from dialogue.machine import run_dialogue
     from speech.tts import TtsSpeaker
 
+    from sim.scene import load_scene
+
+    parts = list(load_scene(args.scene).parts)
+    if args.object not in parts:
+        raise InputError(f"--object {args.object}: not a part of the scene; use one of {', '.join(parts)}")
     config = _config(args.issue, args.dialogues)
+    if not args.answers and not args.mic and any(config.listens(state) for state in config.states):
+        raise InputError(f"dialogue run {args.issue}: it asks questions, so give the human's answers "
+                         "(--answers A.wav,B.wav) or answer at the microphone (--mic)")
     if args.record:
         from kit.outputs import usable_folder
 
