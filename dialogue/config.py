@@ -14,7 +14,6 @@ the state or field, and what to do, instead of surfacing mid-conversation.
 from __future__ import annotations
 
 import re
-import string
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
@@ -22,11 +21,13 @@ from typing import Mapping
 
 from kit.errors import InputError
 from architecture.messages import RESOLUTIONS, TEAM_OUTCOMES
-from kit.validation import number_problem
-from kit.yaml_lines import parse_yaml, read_text, value_lines
+from kit.schema import validate
+from kit.yaml_lines import parse_located, read_text
 from dialogue.answers import (COMMON_INTENTS, NO, NO_SPEECH, NOT_UNDERSTOOD, SHIPPED_INTENTS, SHIPPED_INTENTS_FILE, YES,
                               Context, context, is_intent_name, normal_phrase)
 from dialogue.intents import phrase_owners, phrase_problem, unsayable
+from dialogue.schema import (ACTION_CALLBACKS, CONDITION_CALLBACKS, DEFAULT_REPROMPTS, MAX_COMMON, MAX_TRIES, MAX_TURNS,
+                             PROMPT_FIELDS, REPROMPT_FIELDS, WAIT_S, DialogueFile, prompt_problem)
 
 #: a question that listens for one of these must listen for both
 ANSWER_TRIGGERS = (YES, NO)
@@ -37,30 +38,14 @@ NEXT = "next"
 #: triggers that are no intent a person says
 MACHINE_TRIGGERS = RETRY_TRIGGERS + (NEXT,)
 
-#: what a prompt template may name; `question` and `prompt` (all of `say`) only in a re-prompt
-PROMPT_FIELDS = ("object", "part", "colour", "issue")
-REPROMPT_FIELDS = PROMPT_FIELDS + ("question", "prompt")
-
-#: callbacks a config may name; machine.DialogueSession implements each one
-ACTION_CALLBACKS = ("say", "listen", "proceed", "resolve", "reprompt")
-CONDITION_CALLBACKS = ("tries_left",)
 CALLBACKS = ACTION_CALLBACKS + CONDITION_CALLBACKS
 
 DEFAULT_MAX_TURNS = 12
 DEFAULT_MAX_TRIES = 3
-#: documented ranges: a dialogue longer than this is a config mistake, not a conversation
-MAX_TURNS_RANGE = (1, 100)
-MAX_TRIES_RANGE = (1, 10)
-DEFAULT_REPROMPTS = {
-    NOT_UNDERSTOOD: "Sorry, I did not understand. {question} Please answer yes or no.",
-    NO_SPEECH: "I did not hear an answer. {question} Please answer yes or no.",
-}
 #: repeat and wait: how often per question, how long a wait lasts (simulated seconds)
 DEFAULT_MAX_REPEATS = 3
 DEFAULT_MAX_WAITS = 2
 DEFAULT_WAIT_S = 5.0
-MAX_COMMON_RANGE = (0, 10)
-WAIT_S_RANGE = (1, 60)
 DEFAULT_REPEAT_SAY = "{prompt}"
 DEFAULT_WAIT_SAY = "All right, I will wait."
 DEFAULT_WAIT_AGAIN = "{question}"
@@ -184,14 +169,10 @@ def load_config(path: str | Path, sayable: bool = False) -> DialogueConfig:
 
 
 def parse_config(text: str, path: str = "<dialogue>", sayable: bool = False) -> DialogueConfig:
-    return _Validator(path, value_lines(text, yes_no_words=True), sayable).build(_parse_yaml(text, path))
-
-
-def _parse_yaml(text: str, path: str) -> dict:
-    data = parse_yaml(text, path, DialogueConfigError, yes_no_words=True)
-    if not isinstance(data, dict):
-        raise DialogueConfigError(f"{path}: a dialogue config must be a YAML mapping with fields {', '.join(_TOP_FIELDS)}")
-    return data
+    """The fields against :class:`~dialogue.schema.DialogueFile`, then the machine as a whole."""
+    data, lines = parse_located(text, path, DialogueConfigError, yes_no_words=True)
+    validate(DialogueFile, data, path, lines, DialogueConfigError)
+    return _Validator(path, lines, sayable).build(data)
 
 
 class _Validator:
@@ -228,7 +209,7 @@ class _Validator:
             transitions=transitions,
             retry=retry,
             description=str(data.get("description", "")).strip(),
-            max_turns=self._whole(data.get("max_turns", DEFAULT_MAX_TURNS), "field 'max_turns'", MAX_TURNS_RANGE, ("max_turns",)),
+            max_turns=self._whole(data.get("max_turns", DEFAULT_MAX_TURNS), "field 'max_turns'", MAX_TURNS, ("max_turns",)),
             own_intents=MappingProxyType(own_intents),
             repeat=self._repeat(data.get("repeat", {})),
             wait=self._wait(data.get("wait", {})),
@@ -250,8 +231,8 @@ class _Validator:
             self.fail(where, f"{value!r} is not a lower-case name (letters, digits, _); {hint}", at)
         return value
 
-    def _whole(self, value, where: str, bounds: tuple[int, int], at: tuple = ()) -> int:
-        problem = number_problem(value, *bounds, whole=True)
+    def _whole(self, value, where: str, bounds, at: tuple = ()) -> int:
+        problem = bounds.problem(value)
         if problem:
             self.fail(where, problem, at)
         return value
@@ -271,15 +252,9 @@ class _Validator:
         return tuple(names)
 
     def _template(self, text, where: str, fields: tuple[str, ...], at: tuple = ()) -> str:
-        if not isinstance(text, str) or not text.strip():
-            self.fail(where, "needs a non-empty prompt text (what the robot says)", at)
-        try:
-            named = [name for _, name, _, _ in string.Formatter().parse(text) if name is not None]
-        except ValueError as err:
-            self.fail(where, f"prompt {text!r} is not a valid template ({err}); write braces only around a field name", at)
-        for name in named:
-            if name not in fields:
-                self.fail(where, f"prompt names unknown field {{{name}}}; use {', '.join('{' + f + '}' for f in fields)}", at)
+        problem = prompt_problem(text, fields)
+        if problem:
+            self.fail(where, problem, at)
         return text
 
     def _section(self, raw, key: str, allowed: tuple[str, ...], shape: str) -> dict:
@@ -397,7 +372,7 @@ class _Validator:
             for trigger in RETRY_TRIGGERS
         }
         return RetryPolicy(
-            max_tries=self._whole(raw.get("max_tries", DEFAULT_MAX_TRIES), "retry max_tries", MAX_TRIES_RANGE, ("retry", "max_tries")),
+            max_tries=self._whole(raw.get("max_tries", DEFAULT_MAX_TRIES), "retry max_tries", MAX_TRIES, ("retry", "max_tries")),
             fallback=self._state_ref(raw.get("fallback"), states, "retry fallback", ("retry", "fallback")),
             prompts=prompts,
         )
@@ -405,19 +380,19 @@ class _Validator:
     def _repeat(self, raw) -> RepeatPolicy:
         raw = self._section(raw, "repeat", _REPEAT_FIELDS, "{max: N, say: PROMPT} (or leave it out for the defaults)")
         return RepeatPolicy(
-            max=self._whole(raw.get("max", DEFAULT_MAX_REPEATS), "repeat max", MAX_COMMON_RANGE, ("repeat", "max")),
+            max=self._whole(raw.get("max", DEFAULT_MAX_REPEATS), "repeat max", MAX_COMMON, ("repeat", "max")),
             say=self._template(raw.get("say", DEFAULT_REPEAT_SAY), "repeat say", REPROMPT_FIELDS, ("repeat", "say")),
         )
 
     def _wait(self, raw) -> WaitPolicy:
         raw = self._section(raw, "wait", _WAIT_FIELDS, "{seconds: S, max: N, say: PROMPT, again: PROMPT} (or leave it out)")
         seconds = raw.get("seconds", DEFAULT_WAIT_S)
-        problem = number_problem(seconds, *WAIT_S_RANGE)
+        problem = WAIT_S.problem(seconds)
         if problem:
             self.fail("wait seconds", problem, ("wait", "seconds"))
         return WaitPolicy(
             seconds=float(seconds),
-            max=self._whole(raw.get("max", DEFAULT_MAX_WAITS), "wait max", MAX_COMMON_RANGE, ("wait", "max")),
+            max=self._whole(raw.get("max", DEFAULT_MAX_WAITS), "wait max", MAX_COMMON, ("wait", "max")),
             say=self._template(raw.get("say", DEFAULT_WAIT_SAY), "wait say", REPROMPT_FIELDS, ("wait", "say")),
             again=self._template(raw.get("again", DEFAULT_WAIT_AGAIN), "wait again", REPROMPT_FIELDS, ("wait", "again")),
         )

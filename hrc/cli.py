@@ -11,7 +11,7 @@ from kit.errors import InputError
 from hrc.commands.options import OneLineParser
 from hrc.stopping import describe, exit_code, stopping_on_signals
 
-COMMAND_MODULES = ["tree", "dialogue", "asr", "talk", "perception", "sim", "bench", "run", "view", "campaign", "node"]
+COMMAND_MODULES = ["tree", "dialogue", "asr", "talk", "perception", "sim", "bench", "run", "view", "campaign", "node", "formats"]
 
 
 def build_parser(only: str | None = None) -> OneLineParser:

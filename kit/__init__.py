@@ -1,2 +1,2 @@
 """The shared kit every package may use: the one user-facing error type, the safe YAML loader,
-the field checks built on it, and output paths that never overwrite."""
+the schema adapter (pydantic errors as one line), and output paths that never overwrite."""

@@ -11,8 +11,8 @@ that with one line naming the file and the line:
 - nesting deeper than :data:`MAX_DEPTH` and files over :data:`MAX_BYTES`;
 - a mapping key given twice, or a key that is a list or mapping.
 
-Each mapping may also remember the line it started on (``lines=True``),
-so validation errors can name the line.
+:func:`parse_located` also gives the line of every value, so a schema's
+error (kit/schema.py) can name the line of its field.
 """
 
 from __future__ import annotations
@@ -24,15 +24,12 @@ import yaml
 
 from kit.errors import InputError
 
-LINE_KEY = "__line__"
 MAX_DEPTH = 64
 MAX_BYTES = 1_000_000
 
 
 class _SafeLoader(yaml.SafeLoader):
     """SafeLoader without aliases, with a depth bound, unique hashable keys and optional line marks."""
-
-    keep_lines = False
 
     def __init__(self, stream) -> None:
         super().__init__(stream)
@@ -64,21 +61,15 @@ class _SafeLoader(yaml.SafeLoader):
             except TypeError:
                 raise yaml.constructor.ConstructorError(None, None, "a key must be a plain word or number, not a list or mapping",
                                                         key_node.start_mark) from None
-            if key in mapping or (self.keep_lines and key == LINE_KEY):
+            if key in mapping:
                 raise yaml.constructor.ConstructorError(None, None, f"key {key!r} is given twice; keep one",
                                                         key_node.start_mark)
             mapping[key] = self.construct_object(value_node, deep=deep)
-        if self.keep_lines:
-            mapping[LINE_KEY] = node.start_mark.line + 1
         return mapping
 
 
 _SafeLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
                             lambda loader, node: loader.construct_mapping(node, deep=True))
-
-
-class _LineLoader(_SafeLoader):
-    keep_lines = True
 
 
 class _WordLoader(_SafeLoader):
@@ -92,12 +83,11 @@ _WordLoader.yaml_implicit_resolvers = {
 _WordLoader.add_implicit_resolver("tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF"))
 
 
-def parse_yaml(text: str, source: str, error: type[InputError] = InputError, lines: bool = False,
-               yes_no_words: bool = False) -> object:
+def parse_yaml(text: str, source: str, error: type[InputError] = InputError, yes_no_words: bool = False) -> object:
     """``text`` as YAML, or ``error`` with one line naming ``source`` (and the line) and what to do."""
     if len(text) > MAX_BYTES:
         raise error(f"{source}: {len(text)} characters; a file here is at most {MAX_BYTES} (is it the right file?)")
-    loader = _WordLoader if yes_no_words else _LineLoader if lines else _SafeLoader
+    loader = _WordLoader if yes_no_words else _SafeLoader
     try:
         return yaml.load(text, Loader=loader)
     except yaml.YAMLError as err:
@@ -169,48 +159,7 @@ def read_text(path: str | Path, what: str = "file", error: type[InputError] = In
         raise error(f"{path}: cannot read this {what} ({err.__class__.__name__}); give a readable YAML file") from None
 
 
-def read_yaml(path: str | Path, what: str = "file", error: type[InputError] = InputError, lines: bool = False,
+def read_yaml(path: str | Path, what: str = "file", error: type[InputError] = InputError,
               yes_no_words: bool = False) -> object:
     """The file's YAML through :func:`parse_yaml`."""
-    return parse_yaml(read_text(path, what, error), str(path), error, lines=lines, yes_no_words=yes_no_words)
-
-
-def load_yaml_with_lines(path: str | Path, what: str = "file", error: type[InputError] = InputError) -> object:
-    """The file's YAML, each mapping carrying the line it started on."""
-    return read_yaml(path, what, error, lines=True)
-
-
-def line_of(mapping: object) -> int | None:
-    return mapping.get(LINE_KEY) if isinstance(mapping, dict) else None
-
-
-def fields(mapping: dict) -> dict:
-    return {key: value for key, value in mapping.items() if key != LINE_KEY}
-
-
-def value_lines(text: str, yes_no_words: bool = False) -> dict[tuple, int]:
-    """The 1-based line of every value in a YAML text, by its path of keys and list indexes.
-
-    ``("transitions", 0)`` is the first transition, ``("intents", "pink", 1)``
-    the second phrase of intent ``pink``; a key's line is where the key is
-    written.  Empty for a text that does not parse (:func:`parse_yaml` says why).
-    """
-    loader = _WordLoader if yes_no_words else _SafeLoader
-    try:
-        root = yaml.compose(text, Loader=loader)
-    except (yaml.YAMLError, RecursionError):
-        return {}
-    lines: dict[tuple, int] = {}
-    stack = [((), root)] if root is not None else []
-    while stack:
-        path, node = stack.pop()
-        if isinstance(node, yaml.MappingNode):
-            for key, value in node.value:
-                if isinstance(key, yaml.ScalarNode):
-                    lines[path + (key.value,)] = key.start_mark.line + 1
-                    stack.append((path + (key.value,), value))
-        elif isinstance(node, yaml.SequenceNode):
-            for index, item in enumerate(node.value):
-                lines[path + (index,)] = item.start_mark.line + 1
-                stack.append((path + (index,), item))
-    return lines
+    return parse_yaml(read_text(path, what, error), str(path), error, yes_no_words=yes_no_words)

@@ -140,8 +140,7 @@ class FaultFile(Schema):
     from_step: number(STEP) = STEP.field(description="first step watched (0 started, 1 above pick, 2 to pick, 3 close "
                                          "gripper, 4 back above pick, 5 above place, 6 to place, 7 open gripper, 8 back up)")
     to_step: number(STEP) = STEP.field(description="last step watched (inclusive)")
-    check: Literal[tuple(CHECK_DESCRIPTIONS)] = Field(
-        description="what the monitor observes: " + "; ".join(f"`{k}` {v}" for k, v in CHECK_DESCRIPTIONS.items()))
+    check: Literal[tuple(CHECK_DESCRIPTIONS)] = Field(description="what the monitor observes (see below)")
     gripper_closed: Flag = Field(False, description="watched only once the gripper has closed")
     pauses: Flag = Field(True, description="true: a major fault, the leaf holds until the dialogue resolves it; "
                          "false: minor, talk while the task goes on")

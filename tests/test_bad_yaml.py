@@ -94,6 +94,8 @@ def test_human_rules_refuse_unknown_when_fields_and_absurd_repeats():
                  error=ScriptError, context=context)
 
 
-def test_the_loader_still_reads_plain_yaml_with_lines():
-    data = parse_yaml("a:\n  b: [1, 2]\n", "x.yaml", lines=True)
-    assert data == {"a": {"b": [1, 2], "__line__": 2}, "__line__": 1}
+def test_the_loader_gives_the_line_of_every_value():
+    from kit.yaml_lines import parse_located
+
+    data, lines = parse_located("a:\n  b: [1, 2]\n", "x.yaml")
+    assert data == {"a": {"b": [1, 2]}} and lines[("a",)] == 1 and lines[("a", "b", 1)] == 2

@@ -24,7 +24,7 @@ FORBIDDEN = {
 }
 #: what dialogue/ may use of the architecture: its message interface and basic types
 DIALOGUE_MAY_USE = {"architecture.messages", "transport.bus", "transport.clock", "kit.errors",
-                    "kit.yaml_lines", "kit.validation"}
+                    "kit.yaml_lines", "kit.schema"}
 #: what speech/ may use of the rest: the Speaker / Listener ports and the shared error type
 SPEECH_MAY_USE = {"dialogue.answers", "kit.errors"}
 

@@ -72,18 +72,18 @@ def test_yaml_syntax_error_names_the_line():
     ("trigger: no,", "trigger: maybe,", ":18: transition 2: trigger 'maybe' has no phrases (no intent declares it)"),
     ("trigger: no,", "trigger: 'Maybe',", ":18: transition 2: unknown trigger 'Maybe'"),
     ("trigger: no,", "trigger: repeat,", ":18: transition 2: trigger 'repeat' is understood by every question"),
-    ("{colour} one", "{shape} one", "state 'ask' say: prompt names unknown field {shape}"),
-    ("resolution: robot_finish", "resolution: robot_done", "state 'thanks': resolution 'robot_done' is not one of"),
+    ("{colour} one", "{shape} one", "states.ask.say: names unknown field {shape}"),
+    ("resolution: robot_finish", "resolution: robot_done", "states.thanks.resolution: 'robot_done' is not one of"),
     ("    resolution: robot_retry\n", "", "state 'later': is a final state (no transitions out) without a resolution"),
     ("fallback: later", "fallback: ask", "retry fallback: state 'ask' is not a final state"),
     ("fallback: later", "fallback: nowhere", "retry fallback: unknown state 'nowhere'"),
-    ("max_tries: 2", "max_tries: 0", "retry max_tries: 0 is outside 1..10; give a whole number in that range"),
-    ("description:", "descripton:", "top level: unknown field 'descripton'"),
+    ("max_tries: 2", "max_tries: 0", "retry.max_tries: 0 is outside 1..10; give a whole number in that range"),
+    ("description:", "descripton:", "descripton: unknown field; allowed: description"),
     ("  - {trigger: no, source: ask, dest: later}\n", "", "state 'ask': is a question with no transition for 'no'"),
-    ("source: ask, dest: thanks}", "source: ask, dest: thanks, after: shout}", "transition 1 after: unknown callback 'shout'"),
-    ("say: \"I will try", "say: \"I will {try", "state 'later' say: prompt"),
+    ("source: ask, dest: thanks}", "source: ask, dest: thanks, after: shout}", "transitions[0].after: 'shout' is not one of"),
+    ("say: \"I will try", "say: \"I will {try", "states.later.say: is not a valid template"),
     ("    resolution: robot_retry\n", "    resolution: robot_retry\n    question: Really?\n", "state 'later': has a 'question' but listens for no answer"),
-    ("one the right part?\"", "one the right part?\"\n    question: \"Right {size}?\"", "state 'ask' question: prompt names unknown field {size}"),
+    ("one the right part?\"", "one the right part?\"\n    question: \"Right {size}?\"", "states.ask.question: names unknown field {size}"),
 ])
 def test_each_mistake_is_one_line_naming_where_and_what(old, new, expected):
     assert old in GOOD
@@ -105,7 +105,7 @@ def test_a_loop_that_never_listens_is_an_error():
 
 def test_unknown_callback_in_on_enter_is_named():
     text = GOOD.replace('say: "Is the {colour} one the right part?"', 'say: "Is it right?"\n    on_enter: [say, dance]')
-    assert "state 'ask' on_enter: unknown callback 'dance'" in error_for(text)
+    assert "states.ask.on_enter[1]: 'dance' is not one of" in error_for(text)
 
 
 @pytest.mark.parametrize("state, on_enter, expected", [
@@ -209,10 +209,10 @@ def test_own_intents_load_and_give_each_question_its_context():
     ('"finished"]', '"finished", "done & dusted"]', ":5: intent 'done': phrase 'done & dusted' has '&', which is not a letter"),
     ('"finished"]', '"finished", "готово"]', ":5: intent 'done': phrase 'готово' has 'г', which is not a Latin letter"),
     ('"finished"]', '"finished", "..."]', ":5: intent 'done': phrase '...' has '.', which is not a letter"),
-    ('"finished"]', '"finished", 3]', ":5: intent 'done': phrase 3 is not text"),
+    ('"finished"]', '"finished", 3]', ":5: intents.done[3]: expected text"),
     ('  done: ["done",', '  yes: ["done",', ":5: intent 'yes': is a shipped intent"),
     ('  done: ["done",', '  next: ["done",', ":5: intent 'next': is reserved for the machine"),
-    ('  done: ["done", "it is there", "finished"]', '  done: []', ":5: intent 'done': needs a list of phrases"),
+    ('  done: ["done", "it is there", "finished"]', '  done: []', ":5: intents.done: [] has too few items"),
     ("  - {trigger: later_on, source: placed, dest: later}\n", "", ":6: intent 'later_on': is declared but no transition triggers on it"),
     ("trigger: done,", "trigger: ready,", ":24: transition 3: trigger 'ready' has no phrases"),
     ("  - {trigger: no, source: ask, dest: later}\n", "", ":11: state 'ask': is a question with no transition for 'no'"),
@@ -228,13 +228,13 @@ def test_a_question_of_own_intents_needs_no_yes_or_no():
 
 
 @pytest.mark.parametrize("section, expected", [
-    ("wait: {seconds: 0.5}", ":1: wait seconds: 0.5 is outside 1..60"),
-    ("wait: {seconds: 61}", ":1: wait seconds: 61 is outside 1..60"),
-    ("wait: {max: 11}", ":1: wait max: 11 is outside 0..10"),
-    ("repeat: {max: -1}", ":1: repeat max: -1 is outside 0..10"),
-    ("repeat: {say: \"{nonsense}\"}", ":1: repeat say: prompt names unknown field {nonsense}"),
-    ("wait: {sleep: 3}", ":1: wait: unknown field 'sleep'"),
-    ("repeat: 3", ":1: field 'repeat': needs {max: N, say: PROMPT}"),
+    ("wait: {seconds: 0.5}", ":1: wait.seconds: 0.5 is outside 1..60"),
+    ("wait: {seconds: 61}", ":1: wait.seconds: 61 is outside 1..60"),
+    ("wait: {max: 11}", ":1: wait.max: 11 is outside 0..10"),
+    ("repeat: {max: -1}", ":1: repeat.max: -1 is outside 0..10"),
+    ("repeat: {say: \"{nonsense}\"}", ":1: repeat.say: names unknown field {nonsense}"),
+    ("wait: {sleep: 3}", ":1: wait.sleep: unknown field"),
+    ("repeat: 3", ":1: repeat: expected a mapping of fields (max, say)"),
 ])
 def test_repeat_and_wait_bounds_are_checked(section, expected):
     assert expected in error_for(section + "\n" + GOOD)

@@ -27,9 +27,9 @@ def one_line(capsys) -> str:
 
 
 @pytest.mark.parametrize("old, new, expected", [
-    ("max_turns: 12", "max_turns: 100000000", "field 'max_turns': 100000000 is outside 1..100"),
-    ("max_turns: 12", "max_turns: 0", "field 'max_turns': 0 is outside 1..100"),
-    ("max_tries: 3", "max_tries: 100000000", "retry max_tries: 100000000 is outside 1..10"),
+    ("max_turns: 12", "max_turns: 100000000", "max_turns: 100000000 is outside 1..100"),
+    ("max_turns: 12", "max_turns: 0", "max_turns: 0 is outside 1..100"),
+    ("max_tries: 3", "max_tries: 100000000", "retry.max_tries: 100000000 is outside 1..10"),
 ])
 def test_dialogue_turns_and_tries_have_a_range(tmp_path, capsys, old, new, expected):
     assert old in MISSED

@@ -82,7 +82,7 @@ def test_hrc_run_out_in_a_read_only_folder_is_one_line(read_only, capsys):
 @pytest.mark.parametrize("args, expected", [
     (["--hold", "red_chair"], "--hold red_chair: no such part"),
     (["--noise", "-1"], "--noise: -1.0 is outside 0..100"),
-    (["--noise", "nan"], "--noise: nan is outside 0..100"),
+    (["--noise", "nan"], "--noise: nan is not a finite number; give a number in 0..100"),
     (["--noise", "1e12"], "--noise: 1000000000000.0 is outside 0..100"),
 ])
 def test_sim_view_checks_everything_before_it_creates_out(tmp_path, capsys, args, expected):

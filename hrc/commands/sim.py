@@ -10,12 +10,12 @@ import numpy as np
 
 from kit.errors import InputError
 from kit.outputs import usable_folder
-from kit.validation import number_problem
+from kit.schema import Bounds
 from perception.draw import annotate
 from perception.imageio import write_rgb
 
 #: sensor noise a camera may be given, in grey levels (the fault tests use 6)
-NOISE_RANGE = (0.0, 100.0)
+NOISE = Bounds(0.0, 100.0)
 OUTSIDE_SIZE = (800, 600)
 #: what 'hrc sim view' writes into --out
 VIEW_FILES = ("outside.png", "head_raw.png", "head_mask.png", "head.png", "forearm.png")
@@ -36,7 +36,7 @@ def register(commands) -> None:
     view.add_argument("--out", required=True, metavar="DIR", help="folder for the PNGs (created if missing)")
     view.add_argument("--hold", metavar="PART", help="first pick PART up and carry it (step 5), so the forearm camera sees it held")
     view.add_argument("--noise", type=float, default=0.0,
-                      help=f"sensor noise sigma added to the camera images, {NOISE_RANGE[0]:g}-{NOISE_RANGE[1]:g} grey levels (default 0)")
+                      help=f"sensor noise sigma added to the camera images, {NOISE.text} grey levels (default 0)")
     view.set_defaults(func=view_command)
 
 
@@ -99,7 +99,7 @@ def view_command(args) -> int:
     from sim.sensing import Sensing
     from sim.world import World
 
-    problem = number_problem(args.noise, *NOISE_RANGE)
+    problem = NOISE.problem(args.noise)
     if problem:
         raise InputError(f"--noise: {problem}")
     out = _check_out(args.out)
