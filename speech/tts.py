@@ -193,7 +193,7 @@ class TtsSpeaker:
         Bounded: a device that takes more than the prompt's length plus
         ``PLAY_MARGIN_S`` is stopped and the prompt counts as failed.
         """
-        from .audio_source import AlsaMessages
+        from .microphone import AlsaMessages
 
         AlsaMessages.install()       # ALSA's underrun lines are counted, not printed between the prompts
         import sounddevice

@@ -109,7 +109,7 @@ def test_alsa_error_lines_are_counted_not_printed(capfd):
     """
     import ctypes
 
-    from speech.audio_source import AlsaMessages
+    from speech.microphone import AlsaMessages
 
     assert AlsaMessages.install()
     before = sum(AlsaMessages.counts.values())
@@ -142,10 +142,10 @@ def test_no_sound_card_is_one_line_naming_the_device(monkeypatch):
 
 
 def test_hrc_talk_without_any_input_device_exits_2_with_one_line(monkeypatch, capsys):
-    import speech.audio_source
+    import speech.microphone
     from hrc.cli import main
 
-    monkeypatch.setattr(speech.audio_source, "input_devices", lambda: [])
+    monkeypatch.setattr(speech.microphone, "input_devices", lambda: [])
     assert main(["talk"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--device" in err and "--list-devices" in err

@@ -171,16 +171,16 @@ def test_hrc_talk_hears_an_answer_given_before_the_question_is_asked(null_sink, 
     """
     import json
 
-    from speech import audio_source
+    from speech import microphone
     from hrc.cli import main
 
-    original = audio_source.MicrophoneSource.keep_backlog
+    original = microphone.MicrophoneSource.keep_backlog
 
     def answer_at_once(self):
         original(self)
         play(null_sink, FIXTURES / "no_us_150.wav").wait(10)
 
-    monkeypatch.setattr(audio_source.MicrophoneSource, "keep_backlog", answer_at_once)
+    monkeypatch.setattr(microphone.MicrophoneSource, "keep_backlog", answer_at_once)
     assert main(["talk", "--device", "pulse", "--text-only", "--json", "--wait", "3"]) == 0
     captured = capsys.readouterr()
     result = json.loads(captured.out.strip().splitlines()[-1])

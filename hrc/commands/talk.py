@@ -34,7 +34,7 @@ def register(subparsers) -> None:
 
 
 def run_talk(args) -> int:
-    from speech.audio_source import input_devices
+    from speech.microphone import input_devices
 
     devices = input_devices()
     if args.list_devices:
@@ -57,10 +57,7 @@ def _list(devices: list[dict]) -> int:
 
 
 def _ask(args) -> int:
-    from speech.audio_source import MicrophoneSource
-    from speech.endpoint import Endpointing
-    from speech.listener import MicrophoneListener
-    from speech.tts import TtsSpeaker
+    from speech.microphone import MicrophoneSource
 
     device = args.device
     cues = sys.stderr if args.json else sys.stdout
@@ -69,6 +66,10 @@ def _ask(args) -> int:
         source.open()                              # first: from here on, what is said is heard
         source.keep_backlog()
         print(f"[microphone {device or 'default'} on: answer whenever you like]", file=cues, flush=True)
+        from speech.endpoint import Endpointing    # numpy, PocketSphinx, the models: loaded while it listens
+        from speech.listener import MicrophoneListener
+        from speech.tts import TtsSpeaker
+
         with build_recognizer(args.recogniser) as recognizer, \
                 MicrophoneListener(source=source, endpointing=Endpointing(max_wait_s=args.wait), recognizer=recognizer,
                                    cue=cues) as listener:
