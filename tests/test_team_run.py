@@ -47,7 +47,9 @@ def test_a_robot_asks_its_teammate_before_the_human_and_the_transcript_shows_it(
     assert turns[first_human]["robot"].startswith("This is robot A.")
     transcript = (team.report / "transcript.txt").read_text()
     assert "robot A to robot B: Robot B, I dropped the pink bar" in transcript
-    assert "robot B replied: no (the pink bar is beyond my reach)" in transcript
+    assert "robot B replied: no (" in transcript  # and why: out of reach, or its arm busy
+    reply = next(t for t in robot_turns if t["from"] == "A" and t["object"] == "pink_bar")
+    assert reply["heard"] == "no" and reply["decoded"]
 
 
 def test_two_prompts_never_overlap(team):

@@ -79,7 +79,7 @@ class RunRecorder:
         self._seen = 0
         self._pinholes: set[str] = set()
         self._series_named = False
-        self._frame_colours_logged = False
+        self._frame_colours_logged: set[str] = set()
         self._closed = False
 
     # -- time ---------------------------------------------------------------
@@ -98,7 +98,19 @@ class RunRecorder:
 
     def log_message(self, topic: str, p: dict) -> None:
         rr = self.rr
-        if topic == TURN_TOPIC:
+        if topic == TURN_TOPIC and p.get("to"):  # between robots: text on the bus, the teammate's reply
+            self.counts["turns"] += 1
+            text = f"[{p.get('object')} {p.get('issue')}] robot {p.get('from')} to robot {p.get('to')}: {p.get('robot')}"
+            if p.get("heard") is not None:
+                text += f"  |  robot {p.get('to')} replied: {p['heard']} ({p.get('decoded', '')})"
+            self.stream.log("dialogue/turns", rr.TextLog(text, level=rr.TextLogLevel.INFO))
+        elif topic.startswith("claims/"):
+            self.counts["claims"] += 1
+            what = {"granted": f"granted to robot {p.get('robot')} (bid {p.get('bid')})",
+                    "released": f"released by robot {p.get('robot')} ({p.get('why')})",
+                    "refused": f"refused to robot {p.get('robot')}: robot {p.get('holder')} holds it"}.get(topic[7:], topic)
+            self.stream.log("events/claims", rr.TextLog(f"{p.get('node')}: {what}", level=rr.TextLogLevel.INFO))
+        elif topic == TURN_TOPIC:
             self.counts["turns"] += 1
             text = f"[{p.get('object')} {p.get('issue')}] robot: {p.get('robot')}"
             if p.get("heard") is not None:
@@ -120,7 +132,7 @@ class RunRecorder:
                                                             f"({p.get('issue')}, {p.get('turns', 0)} turns)",
                                                             level=rr.TextLogLevel.INFO))
         elif topic.endswith("/state"):
-            extra = "".join(f" {key}={p[key]}" for key in ("issue", "resolution", "by") if p.get(key))
+            extra = "".join(f" {key}={p[key]}" for key in ("robot", "issue", "resolution", "by") if p.get(key))
             self.stream.log("events/nodes", rr.TextLog(f"{p.get('node')}: {p.get('event')}{extra}", level=rr.TextLogLevel.DEBUG))
 
     # -- samples --------------------------------------------------------------
@@ -175,21 +187,23 @@ class RunRecorder:
             fill_mode=rr.components.FillMode.Solid if solid else rr.components.FillMode.MajorWireframe), static=static)
 
     def log_robot(self, sim_t: float, positions: np.ndarray, rotations: np.ndarray, parents: list[int],
-                  gripper: BoxPose) -> None:
-        """Every link's frame (short x/y/z arrows), the chain of links as lines, and the gripper."""
+                  gripper: BoxPose, robot: str = "robot") -> None:
+        """Every link's frame (short x/y/z arrows), the chain of links as lines, and the gripper, of one
+        robot (a team's second robot under ``world/robot_<name>``)."""
         rr = self.rr
-        if not self._frame_colours_logged:
-            self._frame_colours_logged = True
+        gripper_entity = "world/gripper" if robot == "robot" else f"world/{robot}/gripper"
+        if robot not in self._frame_colours_logged:
+            self._frame_colours_logged.add(robot)
             colours = np.tile([[230, 40, 40], [40, 200, 40], [40, 80, 230]], (len(positions), 1))
-            self.stream.log("world/robot/frames", rr.Arrows3D.from_fields(colors=colours), static=True)
-            self.stream.log("world/robot/links", rr.LineStrips3D.from_fields(colors=[[120, 120, 130]], radii=0.006), static=True)
+            self.stream.log(f"world/{robot}/frames", rr.Arrows3D.from_fields(colors=colours), static=True)
+            self.stream.log(f"world/{robot}/links", rr.LineStrips3D.from_fields(colors=[[120, 120, 130]], radii=0.006), static=True)
         self.at(sim_t)
         origins = np.repeat(positions, 3, axis=0)
         vectors = np.swapaxes(rotations, 1, 2).reshape(-1, 3) * LINK_AXIS_M  # columns of each rotation: x, y, z
-        self.stream.log("world/robot/frames", rr.Arrows3D(origins=origins, vectors=vectors))
-        self.stream.log("world/robot/links", rr.LineStrips3D(
+        self.stream.log(f"world/{robot}/frames", rr.Arrows3D(origins=origins, vectors=vectors))
+        self.stream.log(f"world/{robot}/links", rr.LineStrips3D(
             [[positions[parent], positions[child]] for child, parent in enumerate(parents) if parent >= 0]))
-        self.log_boxes("world/gripper", {"gripper": gripper})
+        self.log_boxes(gripper_entity, {"gripper": gripper})
 
     # -- end ------------------------------------------------------------------
     def close(self) -> dict:

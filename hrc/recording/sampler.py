@@ -119,13 +119,14 @@ class WorldSampler:
             position, quaternion = world.part_pose(name)
             parts[name] = BoxPose(tuple(position), tuple(quaternion), spec.size, spec.rgb)
         self.recorder.log_boxes("world/parts", parts, sim_t=now)
-        _, positions, quaternions, parents = world.link_frames()
-        rotations = rotation_matrices(quaternions)
-        tool_position, tool_quaternion = world.link_pose("r_gripper_tool_frame")
-        held = world.gripper.held
-        gripper = BoxPose(tuple(tool_position), tuple(tool_quaternion), GRIPPER_SIZE, (0.55, 0.55, 0.6),
-                          f"gripper holding {held}" if held else "gripper")
-        self.recorder.log_robot(now, positions, rotations, parents, gripper)
+        for index, robot in enumerate(getattr(world, "robots", {"": world}).values()):
+            _, positions, quaternions, parents = robot.link_frames()
+            rotations = rotation_matrices(quaternions)
+            tool_position, tool_quaternion = robot.link_pose("r_gripper_tool_frame")
+            held = robot.gripper.held
+            gripper = BoxPose(tuple(tool_position), tuple(tool_quaternion), GRIPPER_SIZE, (0.55, 0.55, 0.6),
+                              f"gripper holding {held}" if held else "gripper")
+            self.recorder.log_robot(now, positions, rotations, parents, gripper, "robot" if index == 0 else f"robot_{robot.name}")
 
 
 def tree_status(root) -> list[NodeStatus]:
