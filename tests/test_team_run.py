@@ -31,8 +31,10 @@ def test_the_purple_top_beyond_as_reach_is_taken_by_b_with_no_human_turn(team):
 
 
 def test_the_bars_run_in_parallel_on_two_robots(team):
-    started = {m.payload["node"]: (m.sim_t, m.payload["robot"]) for m in team.messages
-               if m.topic.endswith("/state") and m.payload["event"] == "started"}
+    started = {}  # each leaf's first start
+    for m in team.messages:
+        if m.topic.endswith("/state") and m.payload["event"] == "started":
+            started.setdefault(m.payload["node"], (m.sim_t, m.payload["robot"]))
     assert started["pink_bar"][1] != started["yellow_bar"][1]
     assert started["pink_bar"][0] == started["yellow_bar"][0]
 
