@@ -73,10 +73,14 @@ class Frame:
     pose: np.ndarray                # 4x4, optical frame -> robot base frame
     robot_id: int
     part_ids: dict[str, int] = field(default_factory=dict)
+    #: a team's other robots: their bodies are masked too (each robot knows where its teammates stand)
+    teammate_ids: tuple[int, ...] = ()
 
     @property
     def robot_mask(self) -> np.ndarray:
-        """The robot's own pixels (its self-model), to be masked before detection."""
+        """The robot's own pixels (its self-model), and its teammates', to be masked before detection."""
+        if self.teammate_ids:
+            return np.isin(self.segmentation, (self.robot_id, *self.teammate_ids))
         return self.segmentation == self.robot_id
 
     def part_mask(self, name: str) -> np.ndarray:
@@ -133,8 +137,9 @@ class Camera:
         depth_m = metric_depth(np.asarray(depth, np.float32).reshape(self.height, self.width), intrinsics) if self.with_depth else None
         segmentation = np.asarray(seg, np.int32).reshape(self.height, self.width)
         pose = np.linalg.inv(base_pose(world)) @ pose_matrix(eye, rotation)
+        teammates = tuple(r.robot for r in getattr(world, "robots", {}).values() if r.robot != world.robot)
         return Frame(np.ascontiguousarray(rgba[..., :3]), depth_m, segmentation, intrinsics, pose,
-                     world.robot, dict(world.parts))
+                     world.robot, dict(world.parts), teammates)
 
 
 #: a part or camera that moved less than this since a frame cannot show anywhere else in it

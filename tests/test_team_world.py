@@ -64,3 +64,12 @@ def test_a_robot_name_that_cannot_name_a_topic_is_refused(tmp_path):
     scene.write_text(text)
     with pytest.raises(SceneError, match=r"robots\.B/2: 'B/2' is not a name"):
         World.load(scene)
+
+
+def test_a_robot_masks_its_teammate_as_well_as_itself(team):
+    """Breaks if Frame.robot_mask leaves the teammate's pixels (its green fingertips, blue shoulders) to the detector."""
+    from sim.cameras import HEAD_CAMERA
+
+    frame = HEAD_CAMERA.render(team.robots["B"])
+    teammate = frame.segmentation == team.robots["A"].robot
+    assert teammate.any() and frame.robot_mask[teammate].all()
