@@ -285,3 +285,19 @@ def test_check_asks_espeak_and_names_the_phrase_s_line():
     with pytest.raises(DialogueConfigError, match=r"bad.yaml:5: intent 'done': phrase 'tv': espeak-ng \(en-us\) would spell 'tv'"):
         parse_config(OWN.replace('"finished"]', '"finished", "tv"]'), "bad.yaml", sayable=True)
     parse_config(OWN.replace('"finished"]', '"finished", "tv"]'), "bad.yaml")  # loading for a run does not ask espeak-ng
+
+
+@settings(max_examples=300, deadline=None)
+@given(phrase=st.text(alphabet=st.characters(codec="utf-8", exclude_categories=("Cs",)), max_size=40))
+def test_any_phrase_is_accepted_as_words_or_refused_in_one_line_naming_its_line(phrase):
+    """Whatever a person types as a phrase: it loads as lower-case words, or one line names file:line and why."""
+    import json
+
+    text = OWN.replace('"finished"]', f'"finished", {json.dumps(phrase)}]')
+    try:
+        config = parse_config(text, "fuzz.yaml")
+    except DialogueConfigError as err:
+        assert "\n" not in str(err) and str(err).startswith("fuzz.yaml:")
+        return
+    added = config.own_intents["done"][3:]
+    assert all(p == " ".join(p.split()) and p == p.lower() and not any(c.isdigit() for c in p) for p in added)
