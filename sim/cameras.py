@@ -156,13 +156,15 @@ class SceneStamp:
     parts: dict[str, tuple[np.ndarray, np.ndarray]]
 
     @classmethod
-    def now(cls, world, camera: "Camera") -> "SceneStamp":
+    def now(cls, world, camera: "Camera", leave_out: tuple[str, ...] = ()) -> "SceneStamp":
+        """The camera's pose and every part's but those in ``leave_out``."""
         parts = {name: tuple(np.array(v) for v in pb.getBasePositionAndOrientation(body, physicsClientId=world.client))
-                 for name, body in world.parts.items()}
+                 for name, body in world.parts.items() if name not in leave_out}
         return cls(world.link_pose(camera.link), parts)
 
     def moved_since(self, earlier: "SceneStamp") -> bool:
-        """Has the camera or any part moved by more than STILL_M / STILL_RAD since ``earlier``?"""
+        """Has the camera or any part of this stamp moved by more than STILL_M / STILL_RAD since ``earlier``
+        (or was it left out of ``earlier``)?"""
         pairs = [(self.camera, earlier.camera)] + [(pose, earlier.parts.get(name)) for name, pose in self.parts.items()]
         return any(old is None or _pose_moved(new, old) for new, old in pairs)
 
@@ -174,6 +176,8 @@ def _pose_moved(new: tuple[np.ndarray, np.ndarray], old: tuple[np.ndarray, np.nd
     return 2.0 * np.arccos(cos_half) > STILL_RAD
 
 
+#: False: leave the floor first in the drawing order, as before (the run benchmark's peer)
+DRAW_FLOOR_LAST = True
 _FLOOR_DRAWN_LAST: "weakref.WeakSet" = weakref.WeakSet()
 
 
@@ -189,7 +193,7 @@ def draw_floor_last(world) -> None:
     the same RGB and depth pixels; only the floor's segmentation id is the
     new body's.
     """
-    if world in _FLOOR_DRAWN_LAST:
+    if not DRAW_FLOOR_LAST or world in _FLOOR_DRAWN_LAST:
         return
     _FLOOR_DRAWN_LAST.add(world)
     client = world.client

@@ -10,6 +10,12 @@ path; the package itself is never modified.
 The PR2's own numbers (joint and link names, holding forces, finger
 geometry) live here too, so a world, its robots and their kinematics all
 read them from one place.
+
+The copy also drops the collision shapes of the links that never touch
+anything here (:data:`TOUCHING_LINKS` keeps them for the right arm and
+gripper): the base, torso, head and the tucked left arm.  Their masses and
+inertias stay, so the dynamics are the same, and collision detection, a
+fifth of each physics step, has 21 shapes fewer to update and test.
 """
 
 from __future__ import annotations
@@ -27,7 +33,11 @@ from pathlib import Path
 import numpy as np
 
 PACKAGE_PREFIX = "package://example-robot-data/"
-CACHE_FORMAT = "4"  # bump when the preparation below changes
+CACHE_FORMAT = "5"  # bump when the preparation below changes
+#: links that can touch the table or a part: the right arm from the upper arm down, and its gripper
+TOUCHING_LINKS = ("r_upper_arm", "r_elbow", "r_forearm", "r_wrist", "r_gripper")
+#: drop the other links' collision shapes (False: keep them all, as before; the run benchmark's peer)
+DROP_UNTOUCHED_COLLISIONS = True
 TINY_MASS = 0.001
 TINY_INERTIA = 1e-7
 
@@ -97,7 +107,8 @@ def cache_root() -> Path:
 def prepared_urdf() -> Path:
     """Path of the fixed PR2 URDF, building the cached copy on first use."""
     source = source_urdf()
-    key = hashlib.sha1(f"{CACHE_FORMAT}:{source}:{source.stat().st_mtime_ns}".encode()).hexdigest()[:12]
+    drop = DROP_UNTOUCHED_COLLISIONS
+    key = hashlib.sha1(f"{CACHE_FORMAT}:{drop}:{source}:{source.stat().st_mtime_ns}".encode()).hexdigest()[:12]
     root = cache_root()
     try:
         root.mkdir(parents=True, exist_ok=True)
@@ -110,7 +121,7 @@ def prepared_urdf() -> Path:
         return urdf
     staging = Path(tempfile.mkdtemp(prefix="pr2-", dir=target_dir.parent))
     try:
-        _build_copy(source, staging)
+        _build_copy(source, staging, drop)
         try:
             staging.rename(target_dir)
         except OSError:  # another process built it first
@@ -121,12 +132,14 @@ def prepared_urdf() -> Path:
     return urdf
 
 
-def _build_copy(source: Path, out_dir: Path) -> None:
+def _build_copy(source: Path, out_dir: Path, drop_untouched_collisions: bool = True) -> None:
     share = package_share()
     tree = ET.parse(source)
     robot = tree.getroot()
     _drop_simulator_extras(robot)
     _add_tiny_inertials(robot)
+    if drop_untouched_collisions:
+        _drop_untouched_collisions(robot)
     for mesh in robot.iter("mesh"):
         filename = mesh.get("filename", "")
         if filename.startswith(PACKAGE_PREFIX):
@@ -144,6 +157,13 @@ def _drop_simulator_extras(robot: ET.Element) -> None:
     for child in list(robot):
         if child.tag in ("gazebo", "transmission"):
             robot.remove(child)
+
+
+def _drop_untouched_collisions(robot: ET.Element) -> None:
+    for link in robot.iter("link"):
+        if not link.get("name", "").startswith(TOUCHING_LINKS):
+            for collision in link.findall("collision"):
+                link.remove(collision)
 
 
 def _add_tiny_inertials(robot: ET.Element) -> None:

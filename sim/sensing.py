@@ -14,10 +14,13 @@ every cycle, so a head frame is reused: for ``locate_max_age_s`` simulated
 seconds, and after that for as long as no part and not the head camera
 has moved since it was rendered (:class:`~sim.cameras.SceneStamp`; the
 simulator decides that, the robot is told nothing of the parts' poses).
-The arm's own motion does not count: it can only hide parts, and a hidden
-part is answered from its last clear sighting either way.  A caller that
-asks for a frame no older than 0 s (the reach check, a fault's snapshot)
-always gets a new one.
+The arm's own motion does not count, nor that of the part in its gripper:
+the arm can only hide parts, and a hidden part is answered from its last
+clear sighting either way; the part it carries is where the gripper is,
+and no decision looks for it in the head camera until it is let go (then
+it counts again, and a frame rendered while it was held is stale).  A
+caller that asks for a frame no older than 0 s (the reach check, a fault's
+snapshot) always gets a new one.
 """
 
 from __future__ import annotations
@@ -93,7 +96,7 @@ class Sensing:
         unless nothing has moved since (with ``max_age_s`` 0: re-rendered unless rendered at this instant)."""
         now = self.world.now
         if self._needs_render(now, max_age_s):
-            stamp = SceneStamp.now(self.world, self.head_camera) if self.reuse_still_frames else None
+            stamp = self._stamp() if self.reuse_still_frames else None
             frame = self._noisy(self.head_camera.render(self.world))
             self.frames_rendered["head"] += 1
             robot = frame.robot_mask
@@ -111,10 +114,15 @@ class Sensing:
             return True
         if now - head.sim_t <= max_age_s:
             return False
-        if max_age_s <= 0 or head.stamp is None or SceneStamp.now(self.world, self.head_camera).moved_since(head.stamp):
+        if max_age_s <= 0 or head.stamp is None or self._stamp().moved_since(head.stamp):
             return True
         self.frames_reused += 1
         return False
+
+    def _stamp(self) -> SceneStamp:
+        gripper = getattr(self.world, "gripper", None)
+        held = getattr(gripper, "held", None)
+        return SceneStamp.now(self.world, self.head_camera, leave_out=(held,) if held else ())
 
     @property
     def latest_head_view(self) -> HeadView | None:

@@ -71,6 +71,26 @@ def test_a_part_moved_less_than_the_still_tolerance_keeps_the_frame(world, sensi
         _shift(world, "pink_bar", -STILL_M / 2)
 
 
+def test_the_part_in_the_gripper_keeps_the_frame_until_it_is_let_go(world, sensing):
+    """Red if _stamp stops leaving the held part out (a carried part re-rendered the head camera every 0.2 s),
+    or if moved_since stops counting a part the earlier stamp left out (a frame from the carry outliving it)."""
+    world.gripper.held = "green_leg"  # as a grasp leaves it; how the grasp is made is not what this is about
+    try:
+        _shift(world, "green_leg", 0.03)
+        _later(world)
+        sensing.locate("pink_bar", max_age_s=AGE_S)
+        assert sensing.frames_rendered["head"] == 1  # carried: moving with the arm
+        _later(world)
+        sensing.head_view(0.0)  # a frame rendered while green_leg is held
+        world.gripper.held = None
+        _later(world)
+        sensing.locate("pink_bar", max_age_s=AGE_S)
+        assert sensing.frames_rendered["head"] == 3  # let go: that frame is stale
+    finally:
+        world.gripper.held = None
+        _shift(world, "green_leg", -0.03)
+
+
 def test_moving_the_head_renders_again(world, sensing):
     """Red if SceneStamp leaves out the camera's pose."""
     pan = world.joint_position("head_pan_joint")
