@@ -98,6 +98,7 @@ def _median(runs: list[dict], key: str) -> float:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--quick", action="store_true", help="one repeat")
     parser.add_argument("--baseline", action="store_true", help="also run each as before the speed-ups")
     parser.add_argument("--campaign", action="store_true", help="also time one campaign run (draw --index of --seed)")
     parser.add_argument("--seed", type=int, default=2026, help="campaign seed (default 2026)")
@@ -105,6 +106,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--no-record", action="store_true", help="runs without the recording (run.rrd)")
     parser.add_argument("--json", action="store_true", help="print only the JSON line")
     args = parser.parse_args(argv if argv is not None else [])
+    if args.quick:
+        args.repeats = 1
     say = (lambda line: None) if args.json else (lambda line: print(line, flush=True))
     record = not args.no_record
     paper = resolve_scenario("paper")
