@@ -38,6 +38,8 @@ def register(commands) -> None:
     run.add_argument("--json", action="store_true", help="print only the summary as JSON")
     add_recogniser_option(run)
     add_extension_options(run)
+    run.add_argument("--check", action="store_true", help="check the scenario and everything it names (tree, scene, "
+                     "faults, dialogues, answers, voices), print ok and stop: nothing is run or written")
     run.add_argument("--transport", choices=["inprocess", "zenoh"], default="inprocess",
                      help="inprocess: one process, one bus (default); zenoh: tree, robot and dialogue as three "
                      "processes over Zenoh on loopback, in lock-step, with the same report")
@@ -101,6 +103,10 @@ def run_command(args) -> int:
     recording = RecordingOptions(enabled=not args.no_record and args.transport != "zenoh", camera_hz=args.camera_hz).check()
     if args.view and args.no_record:
         raise InputError("--view and --no-record: the viewer shows the recording; leave out one of them")
+    if args.check:
+        print(f"{scenario.path}: ok: tree {scenario.tree.name}, {len(scenario.answers)} fault answers, "
+              f"{len(scenario.human)} human rules, faults {scenario.faults or 'sim/faults.yaml'}")
+        return 0
     if recording.enabled:
         from hrc.recording import rerun_module
 
