@@ -1,40 +1,172 @@
-"""The randomized fault campaign as a benchmark: the goal is 100 runs with
-0 constraint violations, 0 crashes, 0 hangs, every run completed or given
-up with a declared reason.  Prints the table and the JSON line; the chart
-is campaign.png in the campaign folder."""
+"""The randomized fault campaign as a benchmark, on a local Ray instance.
+
+Targets: a fixed-seed campaign of at least 500 runs with 0 constraint
+violations, 0 crashes, 0 hangs, 0 drawn faults that never fired (or fired
+as another type), every give-up with the reason the robot declared, the
+table by fault type; scaling from 1 to 2 workers; campaign throughput
+against today's (the code at ``--baseline``, the commit this work started
+from), both measured in this run on this machine.
+
+1. Today's: the first ``--today-runs`` scenarios of the campaign played by
+   the baseline code (its ``hrc run``, from ``git archive``), two at a
+   time, as the campaign ran them before.
+2. The campaign's first ``--scaling-runs`` runs on a 1-worker Ray
+   instance, then the rest on ``--workers`` (2).  Runs differ in length,
+   so each rate is given per run and per simulated second.
+
+SIGTERM (or Ctrl-C) stops it: the runs that finished are tallied and the
+figures printed; ``--resume DIR`` goes on later.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import signal
+import subprocess
+import sys
+import tarfile
+import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from hrc.campaign import Campaign
+from hrc.campaign_draw import PARTS, draw_scenario
+from hrc.campaign_progress import CampaignProgress
 from hrc.campaign_tally import format_table
+from hrc.scenario import REPO
+
+#: the commit before this day's campaign and speed work: "today's" throughput is this code's
+BASELINE = "150a325"
+WALL_BOUND_S = 1800.0     # a loaded 2-core machine plays a long run at 3-4x simulated time
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--runs", type=int, default=100)
+    parser = argparse.ArgumentParser(prog="python -m benchmarks campaign", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--runs", type=int, default=500)
     parser.add_argument("--seed", type=int, default=2026)
-    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--workers", type=int, default=2, help="Ray workers after the scaling runs (default 2)")
+    parser.add_argument("--scaling-runs", type=int, default=4, help="runs on 1 worker first (default 4; 0: none)")
+    parser.add_argument("--today-runs", type=int, default=4, help="scenarios the baseline code plays (default 4; 0: none)")
+    parser.add_argument("--baseline", default=BASELINE, help=f"the commit whose throughput is today's (default {BASELINE})")
+    parser.add_argument("--parts", default=None, help="draw only these parts (P,Q; a quick look, not the benchmark)")
     parser.add_argument("--out", default=None, help="campaign folder (default campaigns/bench-<time>)")
+    parser.add_argument("--resume", metavar="DIR", help="go on with the benchmark's campaign in DIR")
     parser.add_argument("--json", action="store_true", help="print only the JSON line")
     args = parser.parse_args(argv if argv is not None else [])
-    out = Path(args.out or f"campaigns/bench-{time.strftime('%Y%m%d-%H%M%S')}")
+    out = Path(args.resume or args.out or f"campaigns/bench-{time.strftime('%Y%m%d-%H%M%S')}").resolve()
     signal.signal(signal.SIGTERM, _interrupt)  # 'as many runs as time allows': stop it, and the finished runs count
-    from hrc.campaign_progress import CampaignProgress
+    say = (lambda line: None) if args.json else (lambda line: print(line, flush=True))
+    args.parts = tuple(args.parts.split(",")) if args.parts else PARTS
+    figures = {"seed": args.seed, "planned_runs": args.runs, "parts": list(args.parts), "load_before": os.getloadavg()[0]}
+    try:
+        if args.today_runs and not args.resume:
+            figures["today"] = today(args.baseline, args.seed, args.today_runs, args.parts, out / "today", say)
+        play(args, out, say, figures.setdefault("phases", []))
+    except KeyboardInterrupt:
+        say("benchmark: stopped; tallying what finished")
+    result = json.loads((out / "campaign" / "campaign.json").read_text()) if (out / "campaign" / "campaign.json").is_file() else None
+    report(figures, result, say)
 
-    with CampaignProgress(args.runs) as progress:
-        result = Campaign(args.runs, args.seed, out, jobs=args.jobs, progress=progress).run()
-    if not args.json:
-        print(format_table(result))
-    goal_met = not result["interrupted"] and (result["totals"]["constraint_violations"] == 0 and not result["failing"])
-    print(json.dumps({"runs": result["totals"]["runs"], "planned_runs": args.runs, "seed": args.seed, "jobs": args.jobs, "wall_s": result["wall_s"],
-                      "totals": result["totals"], "failing": result["failing"], "goal_met": goal_met,
-                      "chart": result["chart"]}))
+
+def today(baseline: str, seed: int, runs: int, parts: tuple[str, ...], out: Path, say) -> dict:
+    """The baseline code plays the campaign's first ``runs`` scenarios two at a time: runs per hour."""
+    code = out / "code"
+    code.mkdir(parents=True)
+    archive = subprocess.run(["git", "-C", str(REPO), "archive", "--format=tar", baseline], capture_output=True, check=True)
+    with tempfile.TemporaryFile() as tar:
+        tar.write(archive.stdout)
+        tar.seek(0)
+        tarfile.open(fileobj=tar).extractall(code, filter="data")
+    scenarios = [draw_scenario(seed, i, out / "scenarios", parts)[0] for i in range(runs)]
+    say(f"today's code ({baseline}): {runs} runs, two at a time")
+    env = {**os.environ, "PYTHONPATH": str(code)}
+    began = time.perf_counter()
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        summaries = list(pool.map(lambda s: _baseline_run(s, out / "reports" / s.stem, env), scenarios))
+    wall = time.perf_counter() - began
+    sim = sum(s.get("sim_s", 0.0) for s in summaries)
+    say(f"today's code: {runs} runs in {wall:.0f} s wall, {sim:.0f} s simulated")
+    return _rates(runs, wall, sim, baseline=baseline)
+
+
+def _baseline_run(scenario: Path, report: Path, env: dict) -> dict:
+    done = subprocess.run([sys.executable, "-m", "hrc.cli", "run", str(scenario), "--json", "--no-record",
+                           "--out", str(report)], capture_output=True, text=True, env=env, timeout=WALL_BOUND_S)
+    try:
+        return json.loads(done.stdout)
+    except ValueError:
+        return {}
+
+
+def play(args, out: Path, say, phases: list[dict]) -> None:
+    """The campaign: the scaling runs on one worker, then the rest on ``workers``; each phase's rates."""
+    folder = out / "campaign"
+    first = 0 if args.resume else min(args.scaling_runs, args.runs)
+    plan = ([(first, 1)] if first else []) + [(args.runs, args.workers)]
+    for runs, workers in plan:
+        resume = folder.is_dir()
+        progress = CampaignProgress(runs, stream=sys.stderr)
+        campaign = Campaign(runs, args.seed, folder, jobs=workers, wall_bound_s=WALL_BOUND_S, ray="local", parts=args.parts,
+                            progress=progress, resume=resume)
+        before = {r.index for r in campaign.records}
+        with progress:
+            result = campaign.run()
+        played = [r for r in result["runs"] if r["index"] not in before]
+        wall = time.perf_counter() - campaign.playing_since          # Ray's start-up left out
+        phase = _rates(len(played), wall, sum(r["sim_s"] for r in played), workers=workers)
+        phases.append(phase)
+        say(f"{workers} worker(s): {phase['runs']} runs, {phase['runs_per_hour']} runs/h, "
+            f"{phase['sim_s_per_wall_s']} simulated s per wall s")
+        if campaign.stopped_by is not None:
+            raise campaign.stopped_by
+
+
+def _rates(runs: int, wall: float, sim: float, **extra) -> dict:
+    return {**extra, "runs": runs, "wall_s": round(wall, 1), "sim_s": round(sim, 1),
+            "runs_per_hour": round(runs * 3600 / wall, 1) if wall > 0 and runs else None,
+            "sim_s_per_wall_s": round(sim / wall, 3) if wall > 0 and runs else None}
+
+
+def report(figures: dict, result: dict | None, say) -> None:
+    if result is None:
+        print(json.dumps({**figures, "runs": 0, "goal_met": False}))
+        return
+    say(format_table(result))
+    totals = result["totals"]
+    phases = figures.get("phases", [])
+    one = next((p for p in phases if p["workers"] == 1), None)
+    many = next((p for p in reversed(phases) if p["workers"] > 1), None)
+    scaling = _ratio(one, many)
+    throughput = _ratio(figures.get("today"), many)
+    declared = all(r["reason"] for r in result["runs"] if r["outcome"] == "gave_up")
+    goals = {"runs >= 500": totals["runs"] >= 500, "0 violations": totals["constraint_violations"] == 0,
+             "0 crashes": totals["crashes"] == 0, "0 hangs": totals["hangs"] == 0,
+             "0 drawn faults not fired": totals["not_fired"] == 0 and totals["not_as_drawn"] == 0,
+             "every give-up declared": declared,
+             "throughput >= 4x today's": bool(throughput and throughput["by_runs"] and throughput["by_runs"] >= 4)}
+    if one and many:
+        say(f"scaling 1 -> {many['workers']} workers: {scaling['by_runs']}x runs/h, {scaling['by_sim']}x simulated s/s")
+    if figures.get("today") and many:
+        say(f"throughput against today's ({figures['today']['baseline']}): {throughput['by_runs']}x runs/h "
+            f"({figures['today']['runs_per_hour']} -> {many['runs_per_hour']}), {throughput['by_sim']}x simulated s/s")
+    for goal, met in goals.items():
+        say(f"  {'met    ' if met else 'NOT met'}  {goal}")
+    print(json.dumps({**figures, "runs": totals["runs"], "totals": totals, "by_fault": result["by_fault"],
+                      "gave_up_reasons": result["gave_up_reasons"], "failing": result["failing"],
+                      "scaling": scaling, "throughput_vs_today": throughput, "goals": goals,
+                      "goal_met": all(goals.values()), "load_after": os.getloadavg()[0], "chart": result["chart"]}))
+
+
+def _ratio(before: dict | None, after: dict | None) -> dict | None:
+    if not before or not after or not before["runs_per_hour"] or not after["runs_per_hour"]:
+        return None
+    return {"by_runs": round(after["runs_per_hour"] / before["runs_per_hour"], 2),
+            "by_sim": round(after["sim_s_per_wall_s"] / before["sim_s_per_wall_s"], 2)
+            if before["sim_s_per_wall_s"] else None}
 
 
 def _interrupt(signum, frame) -> None:

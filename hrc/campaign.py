@@ -102,6 +102,7 @@ class Campaign:
         self.progress = progress or CampaignProgress(runs, stream=io.StringIO(), live=False)
         self.stopped_by: KeyboardInterrupt | None = None       # Ctrl-C, or the signal (hrc.stopping)
         self.started = time.perf_counter()
+        self.playing_since = self.started
 
     @property
     def options(self) -> dict:
@@ -139,6 +140,7 @@ class Campaign:
         runner = None
         try:
             runner = self._runner()
+            self.playing_since = time.perf_counter()      # after Ray (if any) has started: rates leave it out
             for record in runner.play(todo):
                 self.records.append(record)
                 with (self.out / "runs.jsonl").open("a") as log:

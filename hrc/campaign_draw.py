@@ -63,9 +63,19 @@ RATES = (110, 120, 200, 210, 225)
 #: the robot's voices and rates (its prompts, and the voice under an answer said over it)
 ROBOT_VOICES = ("en-us", "en-gb", "en-gb-x-rp", "en-gb-x-gbclan")   # voices the robot's TTS knows (hrc dialogue voices)
 ROBOT_RATES = (150, 165, 180)
-#: what the human says for each answer, in the phrases the recogniser understands today (speech/asr_decoder.py's
-#: answer forms); phrases such as "sure", "go ahead" and "no thanks" join these once it understands them
-PHRASES = {"yes": ("yes", "yeah"), "no": ("no", "nope")}
+
+
+def answer_phrases() -> dict[str, tuple[str, ...]]:
+    """What the human says for each answer: the shipped intents' phrases (dialogue/intents.yaml) that the
+    recogniser understands today (its answer forms).  Phrases such as "sure", "go ahead" and "no thanks" are
+    in the intents already; they join the draw once the recogniser's answer forms take them in."""
+    from dialogue.answers import YES_NO
+    from speech.asr_decoder import ANSWER_FORMS
+
+    return {intent: tuple(p for p in YES_NO.intents[intent] if p in ANSWER_FORMS) for intent in ("yes", "no")}
+
+
+PHRASES = answer_phrases()
 YES_FORMS, NO_FORMS = PHRASES["yes"], PHRASES["no"]
 NOT_ANSWERS = ("window", "seven", "coffee", "thursday", "perhaps")
 #: what one utterance of the human is: an answer, another word, or nothing

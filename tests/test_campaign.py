@@ -15,7 +15,7 @@ from hrc.campaign import Campaign
 from hrc.campaign_judge import (COMPLETED, CRASH, GAVE_UP, HANG, NOT_AS_DRAWN, NOT_DONE, RunRecord, judge,
                                 new_record)
 from hrc.campaign_tally import format_table, tally
-from hrc.campaign_draw import (MISSED_SIDE, NO_FORMS, PARTS, ROOMS, VOICES, YES_FORMS, Draw, _start_xy,
+from hrc.campaign_draw import (MISSED_SIDE, NO_FORMS, NOT_ANSWERS, PARTS, PHRASES, ROOMS, VOICES, YES_FORMS, Draw, _start_xy,
                                draw_scenario, missed_spot)
 from hrc.campaign_progress import CampaignProgress
 from hrc.cli import main
@@ -48,6 +48,16 @@ def test_many_draws_cover_every_fault_type_answer_and_action(tmp_path):
     assert {u.split()[-1] for d in draws for u in d.utterances} == set(ROOMS)
     assert any(d.repeated for d in draws) and any(d.taken_away for d in draws)
     assert len({d.robot_voice for d in draws}) > 1
+
+
+def test_the_human_answers_in_shipped_phrases_the_recogniser_understands_and_other_words_are_no_answer():
+    from dialogue.answers import YES_NO
+    from speech.asr_decoder import ANSWER_FORMS
+
+    for intent in ("yes", "no"):
+        assert PHRASES[intent] and set(PHRASES[intent]) <= set(YES_NO.intents[intent]) & set(ANSWER_FORMS)
+    said = {p for phrases in YES_NO.intents.values() for p in phrases}
+    assert not said & set(NOT_ANSWERS)
 
 
 @pytest.mark.parametrize("part", sorted(MISSED_SIDE))
