@@ -19,8 +19,8 @@ SEGMENTS = {
     "workers_lost": ("worker lost (Ray)", "#bab0ac"),
 }
 #: the second panel: count -> (label, colour)
-FAULT_COUNTS = {"drawn": ("drawn", "#a0cbe8"), "reported": ("reported by the robot", "#4e79a7"),
-                "not_fired": ("drawn, not fired as drawn", "#e15759")}
+FAULT_COUNTS = {"owed": ("owed by the draw", "#a0cbe8"), "reported": ("reported by the robot", "#4e79a7"),
+                "not_fired": ("owed, not reported", "#e15759")}
 
 
 def draw_outcomes(by_fault: dict, path: Path, title: str = "") -> Path:
@@ -64,7 +64,7 @@ def _outcome_bars(ax, by_fault: dict, kinds: list[str]) -> None:
 
 
 def _fault_bars(ax, by_fault: dict, kinds: list[str]) -> None:
-    step = 0.27
+    step = 0.27     # three bars side by side per fault type
     top = 1
     for n, (key, (label, colour)) in enumerate(FAULT_COUNTS.items()):
         heights = [by_fault[k].get(key, 0) for k in kinds]

@@ -16,7 +16,7 @@ beside the way they were drawn (``drawn``).
 from __future__ import annotations
 
 from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 from .campaign_draw import ALWAYS_UNREACHABLE, Draw
 
@@ -50,7 +50,10 @@ class RunRecord:
     reported: dict[str, int] = field(default_factory=dict)
     #: one line per drawn fault that did not happen as drawn, and per reported fault nobody drew
     not_as_drawn: list[str] = field(default_factory=list)
-    #: drawn fault type -> how many of its draws did not fire as drawn
+    #: fault type -> the reports the drawn faults called for, given how far the robot got (a repeated fault
+    #: twice if its rule fired twice; nothing for a part the robot never reached)
+    owed: dict[str, int] = field(default_factory=dict)
+    #: drawn fault type -> how many of the owed reports did not come
     not_fired: dict[str, int] = field(default_factory=dict)
     wall_s: float = 0.0
     sim_s: float = 0.0
@@ -67,7 +70,9 @@ class RunRecord:
 
     @classmethod
     def from_json(cls, data: dict) -> "RunRecord":
-        return cls(**{k: v for k, v in data.items() if k != "failing"})
+        """A record from campaign.json; fields it does not know (a newer campaign's) are left out."""
+        known = {f.name for f in fields(cls)}
+        return cls(**{k: v for k, v in data.items() if k in known})
 
 
 def new_record(index: int, scenario: str, draw: Draw) -> RunRecord:
@@ -86,7 +91,7 @@ def judge(record: RunRecord, summary: dict, draw: Draw) -> None:
     record.placed_twice = sorted({leaf for leaf in order if order.count(leaf) > 1})
     record.reported = dict(Counter(f["issue"] for f in summary["faults"]))
     truth = FaultTruth(draw, summary)
-    record.not_as_drawn, record.not_fired = truth.problems, dict(truth.not_fired)
+    record.not_as_drawn, record.owed, record.not_fired = truth.problems, dict(truth.owed), dict(truth.not_fired)
     outcome = summary["outcome"]
     if record.not_as_drawn:
         record.outcome, record.reason = NOT_AS_DRAWN, "; ".join(record.not_as_drawn)
@@ -125,6 +130,7 @@ class FaultTruth:
         self.given_up = set(summary.get("given_up", []))
         self.problems: list[str] = []
         self.not_fired: Counter = Counter()
+        self.owed: Counter = Counter()
         self._explained: set[str] = set()     # parts whose other reports a problem already names
         for injection in draw.injections:
             self._drawn(injection)
@@ -154,6 +160,7 @@ class FaultTruth:
             last = self._reports(part)[-1:] if part in self.done else []
             robot_placed = part in self.done and not (last and last[0]["resolution"] == "human_finish")
             expected, exact = int(robot_placed), False
+        self.owed[kind] += expected
         if reported < expected:
             self.not_fired[kind] += expected - reported
             how = "never reported" if not reported else f"reported {reported} of {expected} times"

@@ -24,10 +24,14 @@ Ray is imported only here, so ``hrc run`` never pays for it.
 from __future__ import annotations
 
 import os
+import signal
+import threading
 from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
 
 from .campaign_judge import CRASH, WORKER_LOST, RunRecord
 from .campaign_play import RunPlan, play_run
+from .stopping import SIGNALS
 
 #: times a run is started again after its worker was lost
 MAX_RETRIES = 3
@@ -41,12 +45,29 @@ def start_ray(address: str, cpus: int):
 
     if ray.is_initialized():
         return ray, False
-    if address == LOCAL:
-        ray.init(num_cpus=max(1, min(cpus, os.cpu_count() or 1)), include_dashboard=False, log_to_driver=False,
-                 configure_logging=False)
-    else:
-        ray.init(address=address, log_to_driver=False, configure_logging=False)
+    with _our_signal_handlers():
+        if address == LOCAL:
+            ray.init(num_cpus=max(1, min(cpus, os.cpu_count() or 1)), include_dashboard=False, log_to_driver=False,
+                     configure_logging=False)
+        else:
+            ray.init(address=address, log_to_driver=False, configure_logging=False)
     return ray, True
+
+
+@contextmanager
+def _our_signal_handlers():
+    """Ray's core puts its own SIGTERM handler in the driver (it logs and dies, and the finished runs are never
+    tallied); ours (hrc.stopping's, or the benchmark's) come back once it has started."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {signum: signal.getsignal(signum) for signum in SIGNALS}
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            if handler is not None:
+                signal.signal(signum, handler)
 
 
 def _task(ray):

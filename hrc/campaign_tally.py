@@ -15,7 +15,8 @@ OUTCOME_COUNTS = {"completed": COMPLETED, "gave_up": GAVE_UP, "not_as_drawn": NO
 COLUMNS = (("runs", "runs"), ("completed", "completed"), ("gave_up", "gave up"), ("not_as_drawn", "not as drawn"),
            ("not_done", "not done"), ("dialogue_failures", "dialogue failed"),
            ("constraint_violations", "violations"), ("lost_parts", "lost/twice"), ("hangs", "hangs"),
-           ("crashes", "crashes"), ("drawn", "drawn"), ("reported", "reported"), ("not_fired", "not fired"))
+           ("crashes", "crashes"), ("drawn", "drawn"), ("owed", "owed"), ("reported", "reported"),
+           ("not_fired", "not fired"))
 
 
 def counts(rows: list[RunRecord], kind: str | None = None) -> dict:
@@ -24,7 +25,7 @@ def counts(rows: list[RunRecord], kind: str | None = None) -> dict:
     result.update({key: sum(r.outcome == outcome for r in rows) for key, outcome in OUTCOME_COUNTS.items()})
     result["constraint_violations"] = sum(r.constraint_violations for r in rows)
     result["lost_parts"] = sum(len(r.lost_parts) + len(r.placed_twice) for r in rows)
-    for key, per_run in (("drawn", "drawn_counts"), ("reported", "reported"), ("not_fired", "not_fired")):
+    for key, per_run in (("drawn", "drawn_counts"), ("owed", "owed"), ("reported", "reported"), ("not_fired", "not_fired")):
         result[key] = sum((getattr(r, per_run).get(kind, 0) if kind else sum(getattr(r, per_run).values()))
                           for r in rows)
     return result
@@ -54,8 +55,8 @@ def format_table(result: dict) -> str:
     rows = [("all runs", result["totals"])] + list(result["by_fault"].items())
     for name, row in rows:
         lines.append(f"{name:<13}" + "".join(f"{row.get(key, 0):>{w}}" for (key, _), w in zip(COLUMNS, widths)))
-    lines.append("(a run counts under every fault type it drew or the robot reported; drawn and reported count "
-                 "faults, not runs)")
+    lines.append("(a run counts under every fault type it drew or the robot reported; drawn, owed and reported "
+                 "count faults, not runs: owed is what the drawn faults called for, given how far the robot got)")
     for reason in result["gave_up_reasons"]:
         lines.append(f"gave up: {reason}")
     return "\n".join(lines)

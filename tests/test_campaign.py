@@ -130,7 +130,7 @@ def test_a_drawn_missed_the_robot_reported_as_failure_is_not_as_drawn():
     """campaign seed 7: the human rule that slides the part fired, and the robot said 'failure' at step 8."""
     record = judged(MISSED_A, faults=[fault("a", "failure", step=8)], human_actions=fired(0))
     assert record.outcome == NOT_AS_DRAWN and record.failing
-    assert record.not_fired == {"missed": 1} and record.reported == {"failure": 1}
+    assert record.not_fired == {"missed": 1} and record.owed == {"missed": 1} and record.reported == {"failure": 1}
     assert "a: missed drawn (human rule 1 fired 1x), never reported; reported instead: failure at step 8" == record.reason
 
 
@@ -140,6 +140,7 @@ def test_a_drawn_fault_counts_once_per_firing_of_its_rule():
     assert judged(MISSED_A, faults=[], human_actions=[]).outcome == COMPLETED
     twice = judged(MISSED_A, faults=[fault("a", "missed")], human_actions=fired(0, 2))
     assert twice.outcome == NOT_AS_DRAWN and twice.not_fired == {"missed": 1} and "1 of 2 times" in twice.reason
+    assert twice.owed == {"missed": 2} and twice.drawn_counts == {"missed": 1}
     extra = judged(MISSED_A, faults=[fault("a", "missed"), fault("a", "missed")], human_actions=fired(0))
     assert extra.outcome == NOT_AS_DRAWN and "reported 2 times, drawn 1" in extra.reason
 
@@ -179,14 +180,14 @@ def test_totals_and_table_count_every_outcome_and_fault_drawn_beside_reported():
     totals = result["totals"]
     assert (totals["runs"], totals["completed"], totals["gave_up"], totals["hangs"], totals["crashes"]) == (5, 1, 1, 1, 1)
     assert totals["constraint_violations"] == 2 and totals["lost_parts"] == 1 and totals["not_as_drawn"] == 1
-    assert (totals["drawn"], totals["reported"], totals["not_fired"]) == (3, 1, 1)
+    assert (totals["drawn"], totals["owed"], totals["reported"], totals["not_fired"]) == (3, 1, 1, 1)
     missed, failure = result["by_fault"]["missed"], result["by_fault"]["failure"]
     assert (missed["runs"], missed["drawn"], missed["reported"], missed["not_fired"]) == (3, 3, 0, 1)
     assert (failure["runs"], failure["drawn"], failure["reported"], failure["not_as_drawn"]) == (1, 0, 1, 1)
     assert result["gave_up_reasons"] == ["gave up on b after 4 attempts each"]
     table = format_table(result).splitlines()
     assert table[1].split()[:3] == ["all", "runs", "5"]
-    assert "not fired" in table[0] and table[0].split()[-2:] == ["not", "fired"]
+    assert table[0].split()[-5:] == ["drawn", "owed", "reported", "not", "fired"]
     assert [line.split()[0] for line in table[2:6]] == ["missed", "positioning", "taken_away", "failure"]
     assert table[5].split()[:2] == ["failure", "1"]
 
