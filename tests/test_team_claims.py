@@ -88,6 +88,12 @@ def test_a_busy_robot_bids_lower_and_a_leaf_it_still_wins_waits_for_it():
     assert [(g.node, g.robot) for g in grants] == [("x", "A")]
 
 
+def test_a_leaf_nobody_has_bid_on_yet_waits_rather_than_go_to_the_first_name():
+    """A leaf that became startable after the robots were asked (a reset) has no bids this cycle: it waits one,
+    rather than go to whichever robot's name sorts first.  Breaks if arbitrate grants zero bids."""
+    assert arbitrate(lambda: ["x"], {"A": {"x": 0.0}, "B": {}}, busy=()) == []
+
+
 def test_a_part_out_of_reach_bids_lower_than_one_in_reach():
     assert bid_value(0.6, reachable=False, busy=False) < bid_value(0.4, reachable=True, busy=False)
 
