@@ -8,6 +8,7 @@ On an issue from robot R (the tree names it in the ``dialogue`` message):
    the answer is T's reply on the bus (``team/ask`` -> ``team/reply``):
    yes if T's arm is free and T perceives the part, and its place, within
    its reach.  Yes ends in ``teammate_finish``: the tree hands the leaf to T.
+   A teammate whose process went (``peer/lost``) is not asked.
 2. When no teammate can help (``ask_human``), R asks the human with the
    spoken dialogue, in R's own voice, naming itself first ("This is robot
    B. I dropped the pink bar...").  The resolution goes to R's leaf.
@@ -26,6 +27,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from architecture.messages import TEAMMATE_FINISH, Issue, resolution_payload, resolution_topic
+from transport.bus import LOST_TOPIC
 
 from .answers import NO, YES, Answer, Utterance
 from .config import DialogueConfig, DialogueLibrary
@@ -106,7 +108,12 @@ class TeamDialogueManager(DialogueManager):
         self.robot_bus = robot_bus or bus  # where teammates reply at once (not the talk's delayed timeline)
         self.team_library = team_library or DialogueLibrary(extra_dirs=[TEAM_DIALOGUES], include_shipped=False)
         self.replies: dict[str, dict] = {}
+        self.lost: set[str] = set()  # robots whose process went: never asked again
         self.robot_bus.subscribe(REPLY_TOPIC, lambda topic, payload: self.replies.__setitem__(payload["seq"], payload))
+        self.robot_bus.subscribe(LOST_TOPIC, self._on_lost)
+
+    def _on_lost(self, topic: str, payload: dict) -> None:
+        self.lost.update(name for name in self.robots if robot_role(name) == payload.get("role"))
 
     def _on_issue(self, topic: str, payload: dict) -> None:
         robot = payload.get("robot")
@@ -114,7 +121,7 @@ class TeamDialogueManager(DialogueManager):
             super()._on_issue(topic, payload)
             return
         issue = Issue.from_payload(payload)
-        for teammate in [r for r in self.robots if r != robot]:
+        for teammate in [r for r in self.robots if r != robot and r not in self.lost]:
             if self._teammate_takes(issue, robot, teammate):
                 return
         self.speaker = self.voices[robot]

@@ -84,6 +84,16 @@ def test_a_teammate_that_never_replies_counts_as_unable_and_the_human_is_asked()
     assert human.heard == 1 and voices["A"].said
 
 
+def test_a_teammate_whose_process_went_is_not_asked():
+    bus, human = InProcessBus(), Human(YES)
+    asked = teammate(bus, "B", can=True)
+    m, voices = manager(bus, human)
+    bus.publish("peer/lost", {"role": "robot/B"})
+    bus.publish(DIALOGUE_TOPIC, issue("purple_top", "unreachable", "A"))
+    bus.spin()
+    assert asked == [] and human.heard == 1 and voices["A"].said
+
+
 def test_prompts_never_overlap_and_a_later_major_fault_goes_before_an_earlier_minor_one():
     """Breaks if PromptQueue handles an issue while the talk is ahead of the run's clock, or takes the minor one first."""
     from transport.lockstep import ClockOwner
