@@ -25,6 +25,7 @@ parts anywhere else (:mod:`sim.sensing` reuses its head frame until then).
 
 from __future__ import annotations
 
+import math
 import weakref
 from dataclasses import dataclass, field
 
@@ -148,19 +149,23 @@ STILL_M = 1e-3
 STILL_RAD = 5e-3
 
 
+Pose = tuple[tuple[float, float, float], tuple[float, float, float, float]]  # position, quaternion (x y z w)
+
+
 @dataclass(frozen=True)
 class SceneStamp:
     """Where the parts and one camera were when a frame was rendered (simulator state, for caching only)."""
 
-    camera: tuple[np.ndarray, np.ndarray]
-    parts: dict[str, tuple[np.ndarray, np.ndarray]]
+    camera: Pose
+    parts: dict[str, Pose]
 
     @classmethod
     def now(cls, world, camera: "Camera", leave_out: tuple[str, ...] = ()) -> "SceneStamp":
         """The camera's pose and every part's but those in ``leave_out``."""
-        parts = {name: tuple(np.array(v) for v in pb.getBasePositionAndOrientation(body, physicsClientId=world.client))
+        parts = {name: pb.getBasePositionAndOrientation(body, physicsClientId=world.client)
                  for name, body in world.parts.items() if name not in leave_out}
-        return cls(world.link_pose(camera.link), parts)
+        position, quaternion = world.link_pose(camera.link)
+        return cls((tuple(position), tuple(quaternion)), parts)
 
     def moved_since(self, earlier: "SceneStamp") -> bool:
         """Has the camera or any part of this stamp moved by more than STILL_M / STILL_RAD since ``earlier``
@@ -169,11 +174,12 @@ class SceneStamp:
         return any(old is None or _pose_moved(new, old) for new, old in pairs)
 
 
-def _pose_moved(new: tuple[np.ndarray, np.ndarray], old: tuple[np.ndarray, np.ndarray]) -> bool:
-    if float(np.linalg.norm(new[0] - old[0])) > STILL_M:
+def _pose_moved(new: Pose, old: Pose) -> bool:
+    """Plain floats, not numpy: every leaf asks every cycle, and this runs for each part each time."""
+    if math.dist(new[0], old[0]) > STILL_M:
         return True
-    cos_half = min(1.0, abs(float(np.dot(new[1], old[1]))))  # q and -q are the same rotation
-    return 2.0 * np.arccos(cos_half) > STILL_RAD
+    cos_half = min(1.0, abs(sum(a * b for a, b in zip(new[1], old[1]))))  # q and -q are the same rotation
+    return 2.0 * math.acos(cos_half) > STILL_RAD
 
 
 #: False: leave the floor first in the drawing order, as before (the run benchmark's peer)

@@ -78,6 +78,7 @@ class Sensing:
         self.reuse_still_frames = self.REUSE_STILL_FRAMES if reuse_still_frames is None else reuse_still_frames
         self.rng = np.random.default_rng(seed)
         self._head: HeadView | None = None
+        self._still_at: float | None = None  # the last instant the scene was found unchanged since _head
         self.last_seen: dict[str, PartSighting] = {}  # last clear sighting of each part
         self.frames_rendered = {"head": 0, "forearm": 0}
         #: head frames reused past their age because nothing had moved
@@ -105,6 +106,7 @@ class Sensing:
                                         self._others(robot, blobs, colour), robot, self._footprint(colour))
                          for colour, blob in blobs.items()}
             self._head = HeadView(frame, sightings, now, blobs, stamp)
+            self._still_at = None
             self.last_seen.update({c: s for c, s in sightings.items() if _clear(s)})
         return self._head
 
@@ -114,8 +116,12 @@ class Sensing:
             return True
         if now - head.sim_t <= max_age_s:
             return False
-        if max_age_s <= 0 or head.stamp is None or self._stamp().moved_since(head.stamp):
+        if max_age_s <= 0 or head.stamp is None:
             return True
+        if self._still_at != now:  # every leaf asks in the same cycle: look at the scene once per instant
+            if self._stamp().moved_since(head.stamp):
+                return True
+            self._still_at = now
         self.frames_reused += 1
         return False
 
