@@ -34,13 +34,14 @@ from pathlib import Path
 
 from hrc.campaign import Campaign
 from hrc.campaign_draw import PARTS, draw_scenario
+from hrc.campaign_play import DEFAULT_WALL_BOUND_S
 from hrc.campaign_progress import CampaignProgress
 from hrc.campaign_tally import format_table
 from hrc.scenario import REPO
 
 #: the commit before this day's campaign and speed work: "today's" throughput is this code's
 BASELINE = "150a325"
-WALL_BOUND_S = 1800.0     # a loaded 2-core machine plays a long run at 3-4x simulated time
+WALL_BOUND_S = DEFAULT_WALL_BOUND_S
 
 
 def main(argv: list[str] | None = None) -> None:

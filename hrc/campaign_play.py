@@ -32,7 +32,9 @@ from typing import Callable
 from .campaign_draw import PARTS, draw_scenario
 from .campaign_judge import CRASH, HANG, RunRecord, judge, new_record
 
-DEFAULT_WALL_BOUND_S = 600.0
+#: past the scenario's own max_wall_s (1800 s by default), so that a run slowed by a loaded machine stops itself
+#: (not done, a declared outcome) and only a run that cannot stop counts as a hang
+DEFAULT_WALL_BOUND_S = 2000.0
 PR_SET_PDEATHSIG = 1
 
 

@@ -41,7 +41,8 @@ def register(commands) -> None:
     campaign.add_argument("--parts", metavar="P,Q", help="draw only these parts, with the tree cut down to them "
                           "(e.g. green_leg for short runs; default all six)")
     campaign.add_argument("--wall-bound", type=float, default=None, metavar="S",
-                          help="seconds of wall time a run may take before it counts as a hang (default 600)")
+                          help="seconds of wall time a run may take before it is killed and counts as a hang (default 2000: "
+                          "past a scenario's own max_wall_s, 1800, which stops a slow run as not done)")
     campaign.add_argument("--json", action="store_true", help="print only the result as JSON (progress on stderr)")
     campaign.set_defaults(func=campaign_command)
 
