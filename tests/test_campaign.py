@@ -5,6 +5,7 @@ a run, the wall bound, and a short fixed-seed campaign through the real stack
 import io
 import json
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -277,3 +278,11 @@ def test_an_interrupted_campaign_keeps_what_finished_and_a_resume_plays_only_the
     assert next(r for r in resumed["runs"] if r["index"] == first["index"]) == first    # not played again
     assert len((tmp_path / "c" / "runs.jsonl").read_text().splitlines()) == 3
     assert (tmp_path / "c" / "campaign.png").is_file() and resumed["seed"] == 3
+
+
+def test_ray_is_imported_only_by_a_campaign_on_ray():
+    """hrc run (and a campaign without --ray) never pays Ray's import."""
+    code = ("import sys, hrc.cli, hrc.campaign, hrc.commands.run; hrc.cli.build_parser(); "
+            "print('ray' in sys.modules)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.stdout.strip() == "False", done.stderr
