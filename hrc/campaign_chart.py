@@ -78,6 +78,9 @@ def _fault_bars(ax, by_fault: dict, kinds: list[str]) -> None:
 
 
 def _tidy(ax) -> None:
+    from matplotlib.ticker import MaxNLocator
+
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))      # counts of runs and faults
     ax.legend(fontsize=7, loc="upper right", frameon=False)
     ax.spines[["top", "right"]].set_visible(False)
     ax.tick_params(axis="x", labelsize=8)
