@@ -143,3 +143,35 @@ def test_dropped_no_then_no_says_it_will_retry_later():
     assert result.resolution == "robot_retry"
     assert speaker.said == ["I dropped the pink bar. Should I try again?", "Will you place the pink bar yourself?",
                             "All right. I will try again later."]
+
+
+# -- the recogniser's answer threshold ---------------------------------------------------------------------
+
+class FixedModel:
+    """The yes / no / other model's output, fixed: the decision is under test, not the model."""
+
+    def __init__(self, word, p):
+        self.word, self.p = word, p
+
+    def decide(self, x):
+        return self.word, self.p
+
+
+def verdict(word, p, threshold):
+    import numpy as np
+    from speech.asr import YesNoRecognizer
+
+    if not hasattr(YesNoRecognizer, "_decide"):
+        pytest.skip("the recogniser's decision function moved (#15b): point this guard at the new one")
+    recogniser = YesNoRecognizer.__new__(YesNoRecognizer)  # no model files, no worker processes
+    recogniser.answer_model, recogniser.answer_threshold = FixedModel(word, p), threshold
+    return recogniser._decide(np.zeros(4), "", 0.0, 1.0, {}).intent
+
+
+def test_an_answer_under_the_threshold_is_not_understood_and_one_at_it_is_heard():
+    """Mutation: speech/asr.py _decide 'if p < self.answer_threshold:' -> 'if p < 0.0:' (every guess accepted)."""
+    from dialogue.answers import NOT_UNDERSTOOD
+
+    assert verdict("yes", 0.69, 0.7) == NOT_UNDERSTOOD and verdict("no", 0.1, 0.7) == NOT_UNDERSTOOD
+    assert verdict("yes", 0.7, 0.7) == "yes" and verdict("no", 0.95, 0.7) == "no"
+    assert verdict("other", 0.99, 0.7) == NOT_UNDERSTOOD
