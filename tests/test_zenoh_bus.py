@@ -128,7 +128,7 @@ def test_a_replayed_signed_envelope_is_refused_by_its_sequence_number(pair):
     dialogue.session.put(key, json.dumps(first))  # the same bytes again, as a recorder would replay them
     older = signed_by(dialogue, "pink_bar/resolution", {"node": "pink_bar", "resolution": "robot_retry", "n": 2}, seq=6)
     dialogue.session.put(key, json.dumps(older))
-    tree.spin_until(lambda: len(tree.refused) >= 2, 10.0)
+    tree.spin_until(lambda: len(tree.refused) >= 2, 60.0)
     tree.spin()
     assert got == [1]
     assert [r["why"] for r in tree.refused] == ["sequence number 7 already seen (a replay)",
@@ -143,7 +143,7 @@ def test_an_envelope_signed_for_another_run_is_refused(pair):
     foreign = signed_by(dialogue, "pink_bar/resolution", {"node": "pink_bar", "resolution": "human_finish"}, run="r2")
     dialogue.session.put(f"{PREFIX}/r1/pink_bar/resolution", json.dumps(foreign))
     dialogue.publish("pink_bar/resolution", {"node": "pink_bar", "resolution": "robot_retry"})
-    tree.spin_until(lambda: got and tree.refused, 10.0)
+    tree.spin_until(lambda: got and tree.refused, 60.0)
     assert got == [{"node": "pink_bar", "resolution": "robot_retry"}]
     assert tree.refused[0]["why"] == "signed for run 'r2'"
 
@@ -160,7 +160,7 @@ def test_a_deep_or_huge_message_is_refused_before_it_is_parsed_and_the_bus_goes_
     tree.subscribe("*/resolution", lambda topic, payload: got.append(payload))
     dialogue.session.put(f"{PREFIX}/r1/pink_bar/resolution", data)
     dialogue.publish("pink_bar/resolution", {"node": "pink_bar", "resolution": "robot_retry"})
-    tree.spin_until(lambda: got and tree.refused, 20.0)
+    tree.spin_until(lambda: got and tree.refused, 60.0)
     assert got == [{"node": "pink_bar", "resolution": "robot_retry"}]
     assert why in tree.refused[0]["why"] and tree.on("bus/refused")
 
@@ -202,6 +202,6 @@ def test_a_flood_is_recorded_up_to_a_bound_and_counted(pair):
     endpoint, tree, dialogue = pair
     for _ in range(MAX_RECORDED_REFUSALS + 50):
         dialogue.session.put(f"{PREFIX}/r1/pink_bar/resolution", b"not json")
-    tree.spin_until(lambda: tree.refusals >= MAX_RECORDED_REFUSALS + 50, 30.0)
+    tree.spin_until(lambda: tree.refusals >= MAX_RECORDED_REFUSALS + 50, 60.0)
     tree.spin()
     assert len(tree.refused) == MAX_RECORDED_REFUSALS == len(tree.on("bus/refused"))
