@@ -42,7 +42,6 @@ def fuzz(examples: int, seed: int, scratch: Path) -> Tally:
             print(f"  {count[0]} cases, {rate:.1f}/s, bad so far {sum(tally.counts[c] for c in BAD_CLASSES)}", flush=True)
 
     random.seed(seed)
-    one = settings(derandomize=False)(one)
     from hypothesis import seed as hypothesis_seed
 
     hypothesis_seed(seed)(one)()

@@ -232,7 +232,13 @@ def _file_targets() -> list[FileTarget]:
         from dialogue.schema import DialogueFile
         return DialogueFile
 
+    def calibration_model():
+        from speech.calibration_schema import CalibrationFile
+        return CalibrationFile
+
     return [
+        FileTarget("calibration", calibration_model, ROOT / "speech/asr_calibration.yaml",
+                   lambda p: ["asr", "decode", str(ROOT / "audio_fixtures/yes_us_150.wav"), "--calibration", p]),
         FileTarget("tree", tree_model, TREE, lambda p: ["tree", "check", p]),
         FileTarget("scene", scene_model, ROOT / "sim/scenes/eket.yaml", lambda p: ["tree", "check", str(TREE), "--scene", p]),
         FileTarget("scenario", scenario_model, ROOT / "data/scenarios/paper.yaml", lambda p: ["run", p, "--check"], True),

@@ -12,19 +12,23 @@ from pathlib import Path
 
 import yaml
 
+from kit.errors import InputError
 from kit.outputs import write_atomically
+from kit.schema import load
 from dialogue.answers import NO, YES
 from .embedding import EMBEDDING_SIZE, Preparation
+from .calibration_schema import FEATURE_NAMES, CalibrationFile
 from .softmax import OTHER, SoftmaxModel
 
 CALIBRATION_FILE = Path(__file__).with_name("asr_calibration.yaml")
 EMBEDDING, FUSED = "embedding", "fused"
 #: what the fused recogniser takes of PocketSphinx, beside the embedding: its calibrated belief in each answer
 PS_FUSED_FEATURES = ("ps_yes", "ps_no")
-# What DecoderCore measures for each clip (plus the caller's "level").
-FEATURE_NAMES = ("word_ascore", "word_frames", "utt_score", "first_phone_frames", "first_phone_score",
-                 "worst_phone_score", "shortest_phone_frames", "aligned", "competitor_logit", "competitor_won",
-                 "level", "nbest_margin", "nbest_has")
+# What DecoderCore measures for each clip (plus the caller's "level"): FEATURE_NAMES, from the schema.
+
+
+class CalibrationError(InputError):
+    """A calibration file that cannot be used; the message names file, line and field."""
 
 
 class _BlockDumper(yaml.SafeDumper):
@@ -67,9 +71,13 @@ class Calibration:
 
     @classmethod
     def load(cls, path: str | Path = CALIBRATION_FILE) -> "Calibration":
-        data = yaml.safe_load(Path(path).read_text()) or {}
-        known = {k: v for k, v in data.items() if k in cls.__dataclass_fields__}
-        return cls(**known)
+        """A calibration file through the safe loader and :class:`CalibrationFile`; bad input is one line."""
+        data = load(CalibrationFile, path, "calibration file", CalibrationError)
+        calibration = cls(**data.model_dump(exclude_none=False))
+        try:
+            return calibration.check()
+        except ValueError as err:
+            raise CalibrationError(f"{path}: {' '.join(str(err).split())}; recalibrate with 'hrc asr calibrate DIR'") from None
 
     def save(self, path: str | Path = CALIBRATION_FILE) -> None:
         header = "# Written by 'hrc asr calibrate'; the numbers YesNoRecognizer decides with.\n"

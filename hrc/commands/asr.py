@@ -154,14 +154,4 @@ def _calibration(path: str | None):
     """The shipped calibration, or one the user wrote; a bad file is one line."""
     from speech.asr import Calibration
 
-    if path is None:
-        return Calibration.load()
-    try:
-        calibration = Calibration.load(path).check()
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such calibration file; write one with 'hrc asr calibrate DIR --out {path}'") from None
-    except Exception as err:                   # YAML syntax, missing models, wrong shapes
-        reason = " ".join(str(err).split())
-        raise InputError(f"{path}: not a calibration file ({type(err).__name__}: {reason[:240]}); "
-                         "write one with 'hrc asr calibrate DIR --out FILE'") from None
-    return calibration
+    return Calibration.load() if path is None else Calibration.load(path)

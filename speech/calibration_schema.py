@@ -1,0 +1,100 @@
+"""The recogniser's calibration file (speech/asr_calibration.yaml) as a schema.
+
+``hrc asr calibrate`` writes it; ``--calibration FILE`` reads a user's.
+Both go through the safe YAML loader and this schema, so a string where
+a number goes, NaN, an out-of-range threshold or an alias bomb is one
+line naming the file, the line and the field, before any worker starts.
+:meth:`speech.asr_params.Calibration.check` then checks that the shapes
+fit together (one weight per feature, models of the right size).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field, field_validator
+
+from kit.schema import Bounds, Schema, Text, number
+
+WEIGHT = Bounds(-1e9, 1e9)
+PROBABILITY = Bounds(0.0, 1.0)
+OPEN_PROBABILITY = Bounds(0.0, 1.0, low_open=True, high_open=True)
+DBFS = Bounds(-120.0, 0.0)
+RELATIVE_DB = Bounds(0.0, 120.0)
+MARGIN_S = Bounds(0.0, 5.0)
+WINDOW_S = Bounds(0.05, 10.0)
+PAD_S = Bounds(0.0, 5.0)
+PEAK = Bounds(0.0, 1.0, low_open=True)
+SCALE = Bounds(0.0, 1e9, low_open=True)
+GARBAGE_PROB = Bounds(0.0, 1.0, low_open=True)
+FEATURE_NAMES = ("word_ascore", "word_frames", "utt_score", "first_phone_frames", "first_phone_score",
+                 "worst_phone_score", "shortest_phone_frames", "aligned", "competitor_logit", "competitor_won",
+                 "level", "nbest_margin", "nbest_has")
+Weight = number(WEIGHT)
+Word = Annotated[str, Field(min_length=1, max_length=40, pattern=r"^[a-z']+$")]
+
+
+class WordModel(Schema):
+    """PocketSphinx's logistic model of one answer word over the features."""
+
+    weights: list[Weight] = Field(max_length=len(FEATURE_NAMES), description="one weight per feature")
+    bias: Weight = Field(description="the model's bias")
+
+
+class SoftmaxFile(Schema):
+    """A yes / no / other logistic model over standardised inputs."""
+
+    classes: list[Annotated[str, Field(max_length=40)]] = Field(min_length=2, max_length=10, description="`yes`, `no`, `other`")
+    mean: list[Weight] = Field(max_length=1000, description="each input's mean")
+    scale: list[number(SCALE)] = Field(max_length=1000, description="each input's scale (above 0)")
+    weights: list[Annotated[list[Weight], Field(max_length=10)]] = Field(
+        max_length=1001, description="one row per input and one for the bias, one column per class")
+
+
+class PreparationFile(Schema):
+    """How a segment was prepared for the embedding model when it learned."""
+
+    trim_relative_db: number(RELATIVE_DB) = RELATIVE_DB.field(default=35.0, description="keep what is this close to the loudest, dB")
+    trim_margin_s: number(MARGIN_S) = MARGIN_S.field(default=0.2, description="and this much either side, s")
+    window_s: number(WINDOW_S) = WINDOW_S.field(default=1.2, description="the loudest stretch kept, s")
+    peak: number(PEAK) = PEAK.field(default=0.5, description="the peak the samples are scaled to (full scale 1)")
+    pad_s: number(PAD_S) = PAD_S.field(default=0.5, description="zeros each side, s")
+
+
+class AnswerModelFile(Schema):
+    """The `embedding` or `fused` recogniser: its model and threshold."""
+
+    model: SoftmaxFile = Field(description="the yes / no / other model")
+    threshold: number(OPEN_PROBABILITY) = OPEN_PROBABILITY.field(description="below this probability: not understood")
+    preparation: PreparationFile | None = Field(None, description="how segments are prepared (the embedding recogniser)")
+
+
+class CalibrationFile(Schema):
+    """The numbers the yes / no recognisers decide with (`speech/asr_calibration.yaml`, `hrc asr calibrate --out`)."""
+
+    energy_gate_dbfs: number(DBFS) = DBFS.field(default=-45.0, description="segments quieter than this are no speech, dBFS")
+    trim_relative_db: number(RELATIVE_DB) = RELATIVE_DB.field(default=35.0, description="PocketSphinx: trim what is quieter, dB")
+    trim_margin_s: number(MARGIN_S) = MARGIN_S.field(default=0.2, description="PocketSphinx: margin kept either side, s")
+    decoder_options: dict[Annotated[str, Field(pattern=r"^-?[a-z_]{1,40}$")], str | int | float | bool] = Field(
+        {}, max_length=50, description="extra PocketSphinx options")
+    garbage_words: list[Word] = Field([], max_length=10_000, description="confusable words PocketSphinx may hear instead")
+    garbage_word_prob: number(GARBAGE_PROB) = GARBAGE_PROB.field(default=1e-6, description="their prior probability")
+    features: list[Literal[FEATURE_NAMES]] = Field(["word_ascore"], min_length=1, max_length=len(FEATURE_NAMES),
+                                                   description="what PocketSphinx's word models look at")
+    models: dict[Literal["yes", "no"], WordModel] = Field(
+        default_factory=lambda: {w: WordModel(weights=[0.3], bias=7.5) for w in ("yes", "no")},
+        description="PocketSphinx's model of each answer word")
+    threshold: number(PROBABILITY) = PROBABILITY.field(default=0.5, description="PocketSphinx: below this, not understood")
+    mllr_matrix: Annotated[str, Field(max_length=200_000)] | None = Field(None, description="an MLLR transform of the acoustic model")
+    embedding: AnswerModelFile | None = Field(None, description="the speech-embedding recogniser (the default)")
+    fused: AnswerModelFile | None = Field(None, description="the embedding and PocketSphinx fused")
+    source: Text = Field("defaults", description="what it was learned from")
+
+    @field_validator("mllr_matrix")
+    @classmethod
+    def _mllr(cls, text: str | None) -> str | None:
+        if text is not None:
+            from speech.asr_params import mllr_numbers
+
+            mllr_numbers(text)  # a ValueError saying what is wrong
+        return text
