@@ -23,17 +23,20 @@ from pathlib import Path
 
 from hypothesis import HealthCheck, Phase, given, settings, strategies as st
 
-from hrc.fuzzing import BAD_CLASSES, PLACEHOLDER, ROOT, Tally, file_case, flag_case, format_tally, run_case
+from hrc.fuzzing import BAD_CLASSES, FILE_TARGETS, PLACEHOLDER, ROOT, Tally, file_case, flag_case, format_tally, run_case
 
 
-def fuzz(examples: int, seed: int, scratch: Path) -> Tally:
+def fuzz(examples: int, seed: int, scratch: Path, files: tuple[str, ...], flags: bool = True) -> Tally:
     tally = Tally()
     count = [0]
     started = time.perf_counter()
 
+    cases = [file_case(files)] if files else []
+    cases += [flag_case()] if flags else []
+
     @settings(max_examples=examples, database=None, deadline=None, phases=[Phase.generate],
               suppress_health_check=list(HealthCheck))
-    @given(st.one_of(file_case(), flag_case()))
+    @given(st.one_of(cases))
     def one(case):
         count[0] += 1
         tally.add(run_case(case, scratch / f"case{count[0]:05d}"))
@@ -80,11 +83,14 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks fuzz", description=__doc__.split("\n\n")[0])
     parser.add_argument("--examples", type=int, default=1000, help="generated inputs (default 1000)")
     parser.add_argument("--seed", type=int, default=1, help="Hypothesis seed (default 1)")
+    parser.add_argument("--targets", default="", help="comma-separated: calibration, dialogue, faults, scenario, scene, "
+                        "tree, flags (default all)")
     parser.add_argument("--subprocess", type=int, default=10, help="cases also run through the console script (default 10)")
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory(prefix="hrc-fuzz-") as folder:
         started = time.perf_counter()
-        tally = fuzz(args.examples, args.seed, Path(folder))
+        chosen = [t for t in args.targets.split(",") if t] or [*FILE_TARGETS, "flags"]
+        tally = fuzz(args.examples, args.seed, Path(folder), tuple(t for t in chosen if t in FILE_TARGETS), "flags" in chosen)
         wall = time.perf_counter() - started
         print(f"\n{tally.total} generated inputs in {wall:.0f} s ({tally.total / wall:.1f}/s), seed {args.seed}\n")
         print(format_tally(tally))

@@ -81,13 +81,17 @@ def _limits(metadata: list) -> dict[str, Any]:
     return limits
 
 
+def _num(value: float) -> str:
+    return str(value) if isinstance(value, int) else f"{value:g}"
+
+
 def _range(limits: dict[str, Any]) -> str:
     if "gt" in limits or "lt" in limits:
-        low = f"{limits['gt']:g} <" if "gt" in limits else f"{limits['ge']:g} <=" if "ge" in limits else ""
-        high = f"< {limits['lt']:g}" if "lt" in limits else f"<= {limits['le']:g}" if "le" in limits else ""
+        low = f"{_num(limits['gt'])} <" if "gt" in limits else f"{_num(limits['ge'])} <=" if "ge" in limits else ""
+        high = f"< {_num(limits['lt'])}" if "lt" in limits else f"<= {_num(limits['le'])}" if "le" in limits else ""
         return f"{low} x {high}".strip()
-    low = f"{limits['ge']:g}" if "ge" in limits else ""
-    high = f"{limits['le']:g}" if "le" in limits else ""
+    low = _num(limits["ge"]) if "ge" in limits else ""
+    high = _num(limits["le"]) if "le" in limits else ""
     return f"{low}..{high}" if low or high else ""
 
 

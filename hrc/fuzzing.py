@@ -263,9 +263,9 @@ _ANY_VALUE = st.one_of(st.none(), st.booleans(), st.integers(-10**12, 10**12), s
 
 
 @st.composite
-def file_case(draw, target_name: str | None = None) -> Case:
-    """A broken (or randomly changed) file for one of the file commands."""
-    target = FILE_TARGETS[target_name or draw(st.sampled_from(sorted(FILE_TARGETS)))]
+def file_case(draw, targets: tuple[str, ...] | None = None) -> Case:
+    """A broken (or randomly changed) file for one of the file commands (of ``targets``, default all)."""
+    target = FILE_TARGETS[draw(st.sampled_from(sorted(targets or FILE_TARGETS)))]
     model = target.model()
     data = target.document()
     how = draw(st.sampled_from(["shape", "binary", "unknown_field", "drop_field", "break_value", "break_value",

@@ -220,14 +220,18 @@ def test_the_default_out_folder_is_under_the_callers_folder(tmp_path, monkeypatc
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["--runs", "0"], "--runs 0: give 1-10000"),
-    (["--jobs", "99"], "--jobs 99: give 1-16"),
-    (["--wall-bound", "0"], "--wall-bound 0"),
+    (["--runs", "0"], "--runs: 0 is outside 1..10000"),
+    (["--jobs", "99"], "--jobs: 99 is outside 1..16"),
+    (["--wall-bound", "0"], "--wall-bound: 0.0 is outside 1..86400"),
     (["--parts", "green_leg,red_leg"], "--parts green_leg,red_leg: red_leg is not a part"),
     (["--ray", ""], "--ray '': give a cluster's address"),
 ])
 def test_bad_options_are_one_line_and_exit_2(tmp_path, capsys, argv, message):
-    assert main(["campaign", *argv, "--out", str(tmp_path / "c")]) == 2
+    try:
+        code = main(["campaign", *argv, "--out", str(tmp_path / "c")])
+    except SystemExit as exit_:  # flags out of their Bounds are refused by the parser
+        code = exit_.code
+    assert code == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and message in err and not (tmp_path / "c").exists()
 

@@ -22,16 +22,28 @@ from hypothesis import HealthCheck, Phase, given, settings, strategies as st
 
 from hrc.fuzzing import ROOT, Case, file_case, flag_case, run_case
 
-SLICE = settings(max_examples=90, derandomize=True, database=None, deadline=None, phases=[Phase.generate],
-                 suppress_health_check=list(HealthCheck))
+def _slice(examples: int):
+    return settings(max_examples=examples, derandomize=True, database=None, deadline=None, phases=[Phase.generate],
+                    suppress_health_check=list(HealthCheck))
 
 
-@SLICE
-@given(st.one_of(file_case(), flag_case()))
-def test_every_generated_input_is_refused_in_one_line_or_accepted_as_valid(case):
+def assert_clean(case) -> None:
     with tempfile.TemporaryDirectory(prefix="hrc-fuzz-") as folder:
         outcome = run_case(case, Path(folder), bound_s=60)
     assert outcome.kind in ("refused", "accepted"), (outcome.kind, case.what, case.argv, outcome.stderr, outcome.detail)
+
+
+@_slice(45)
+@given(st.one_of(file_case(("tree", "scene", "scenario", "faults", "dialogue")), flag_case()))
+def test_every_generated_input_is_refused_in_one_line_or_accepted_as_valid(case):
+    assert_clean(case)
+
+
+@_slice(5)
+@given(file_case(("calibration",)))
+def test_every_generated_calibration_file_is_refused_in_one_line_or_decodes(case):
+    """A valid one decodes a real clip, so fewer of these."""
+    assert_clean(case)
 
 
 def test_the_oracle_tells_silent_accepts_refusals_valid_results_and_tracebacks_apart(tmp_path, monkeypatch):

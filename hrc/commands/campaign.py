@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 
 from kit.errors import InputError
+from hrc.campaign_options import JOBS, RUNS, WALL_BOUND_S
 from hrc.commands import options
 
 EXIT_CODES = "exit status: 0 every run completed or gave up for a declared reason; 1 some run is a finding " \
@@ -27,10 +28,10 @@ def register(commands) -> None:
         "Ray: each run is a task of one CPU; a worker lost to the cluster is retried (3 times), a run that crashes "
         f"is a crash. Paths are taken from the folder you are in. {EXIT_CODES}",
     )
-    campaign.add_argument("--runs", type=int, default=None, metavar="N", help="how many scenarios (1-10000, default 10)")
+    campaign.add_argument("--runs", type=RUNS.argtype, default=None, metavar="N", help="how many scenarios (1-10000, default 10)")
     campaign.add_argument("--seed", type=options.SEED.argtype, default=None, metavar="S",
                           help=f"the draw's seed, {options.SEED.text} (default 0)")
-    campaign.add_argument("--jobs", type=int, default=None, metavar="J",
+    campaign.add_argument("--jobs", type=JOBS.argtype, default=None, metavar="J",
                           help="runs at a time (1-16; default 1, with --ray the machine's CPUs)")
     campaign.add_argument("--out", metavar="DIR", help="campaign folder (default campaigns/<time>/ here); must not exist")
     campaign.add_argument("--resume", metavar="DIR", help="go on with the campaign in DIR: its seed and parts, its "
@@ -40,7 +41,7 @@ def register(commands) -> None:
                           "ADDRESS (e.g. 10.0.0.5:6379, or 'auto' for the one 'ray start' made here)")
     campaign.add_argument("--parts", metavar="P,Q", help="draw only these parts, with the tree cut down to them "
                           "(e.g. green_leg for short runs; default all six)")
-    campaign.add_argument("--wall-bound", type=float, default=None, metavar="S",
+    campaign.add_argument("--wall-bound", type=WALL_BOUND_S.argtype, default=None, metavar="S",
                           help="seconds of wall time a run may take before it is killed and counts as a hang (default 2000: "
                           "past a scenario's own max_wall_s, 1800, which stops a slow run as not done)")
     campaign.add_argument("--json", action="store_true", help="print only the result as JSON (progress on stderr)")
