@@ -27,8 +27,6 @@ COMPLETED, GAVE_UP = "completed", "gave_up"
 NOT_AS_DRAWN, NOT_DONE, DIALOGUE_FAILED = "not_as_drawn", "not_done", "dialogue_failed"
 HANG, CRASH, WORKER_LOST = "hang", "crash", "worker_lost"
 OUTCOMES = (COMPLETED, GAVE_UP, NOT_AS_DRAWN, NOT_DONE, DIALOGUE_FAILED, HANG, CRASH, WORKER_LOST)
-#: the fault a robot reports when a motion fails, and which it reports for a part taken away (not seen)
-FAILURE = "failure"
 #: faults whose human rule fires once per time the robot must report them
 ONE_REPORT_PER_RULE = ("missed", "dropped")
 
@@ -116,8 +114,10 @@ class FaultTruth:
       then tried the part;
     - positioning: reported at least once if the robot itself put the part
       at its place (it passed step 5 holding it);
-    - a reported fault of a type not drawn for that part is wrong, except a
-      ``failure`` about a part the human took away (the robot cannot see it).
+    - a reported fault of a type not drawn for that part is wrong, except any
+      fault about a part the human took away: the robot does not know it is
+      gone, so it may close on the air where it last saw it (``missed``) or
+      not find it (``failure``).
     """
 
     def __init__(self, draw: Draw, summary: dict) -> None:
@@ -175,7 +175,6 @@ class FaultTruth:
     def _undrawn(self) -> None:
         for fault in self.faults:
             part, kind = fault["object"], fault["issue"]
-            if (kind in self.draw.faults.get(part, []) or (kind == FAILURE and part in self.taken)
-                    or part in self._explained):
+            if kind in self.draw.faults.get(part, []) or part in self.taken or part in self._explained:
                 continue
             self.problems.append(f"{part}: {kind} at step {fault['step']} reported, not drawn")

@@ -167,6 +167,8 @@ def test_a_fault_nobody_drew_is_not_as_drawn_unless_the_part_was_taken_away():
     taken = Draw(0, taken_away=["b"], taken_away_rules={"b": 3})
     seen_gone = judged(taken, faults=[fault("b", "failure", 1)], human_actions=fired(3))
     assert seen_gone.outcome == COMPLETED and seen_gone.reported == {"failure": 1}
+    # seed 2026 run 4: the robot closed on the air where it last saw the part the human had taken
+    assert judged(taken, faults=[fault("b", "missed", 4)], human_actions=fired(3)).outcome == COMPLETED
     assert judged(taken, faults=[fault("b", "failure", 1)]).outcome == NOT_AS_DRAWN  # its rule never fired
 
 
