@@ -144,9 +144,10 @@ class ClaimView:
         holder = self.holders.get(node)
         return holder is not None and holder != self.me
 
-    def _on_granted(self, topic: str, payload: dict) -> None:
-        self.holders[payload["node"]] = payload["robot"]
+    def _on_granted(self, message) -> None:
+        self.holders[message.payload["node"]] = message.payload["robot"]
 
-    def _on_released(self, topic: str, payload: dict) -> None:
+    def _on_released(self, message) -> None:
+        payload = message.payload
         if self.holders.get(payload["node"]) == payload["robot"]:
             del self.holders[payload["node"]]

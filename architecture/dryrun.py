@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .behavior import Behavior, ReportIssue, Status
-from transport.bus import InProcessBus
+from transport.bus import InProcessBus, Message
 from .checker import check_run, events_from_messages
 from kit.errors import InputError
 from kit.schema import Bounds
@@ -113,8 +113,8 @@ class FakeDialogue:
         self.answered: list[tuple[str, str, str]] = []
         bus.subscribe(DIALOGUE_TOPIC, self._on_issue)
 
-    def _on_issue(self, topic: str, payload: dict) -> None:
-        issue = Issue.from_payload(payload)
+    def _on_issue(self, message: Message) -> None:
+        issue = Issue.from_payload(message.payload)
         default = COLLAB_FINISH if issue.issue in MINOR_ISSUES else ROBOT_RETRY
         resolution = self.plans.get(issue.node, default)
         self.answered.append((issue.node, issue.issue, resolution))

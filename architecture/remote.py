@@ -19,6 +19,8 @@ process or talk over a network is the bus's business, never theirs.
 
 from __future__ import annotations
 
+from transport.bus import Message
+
 from .behavior import Behavior, Status
 
 SENSE_TOPIC = "robot/sense"  # the one robot's; a team robot's are sense_topic(role)
@@ -96,15 +98,17 @@ class RobotLink:
         """What to add to the next ``clock`` message: ask for the potentials if the tree will cycle."""
         return {"sense": self.nodes} if will_cycle else {}
 
-    def _on_ready(self, topic: str, payload: dict) -> None:
+    def _on_ready(self, message: Message) -> None:
+        payload = message.payload
         if "potentials" in payload:
             self.potentials = {node: float(value) for node, value in payload["potentials"].items()}
             self.potentials_t = payload["t"]
 
-    def _on_step(self, topic: str, payload: dict) -> None:
-        self.reports[payload["node"]] = payload
+    def _on_step(self, message: Message) -> None:
+        self.reports[message.payload["node"]] = message.payload
 
-    def _on_potentials(self, topic: str, payload: dict) -> None:
+    def _on_potentials(self, message: Message) -> None:
+        payload = message.payload
         self._asked = payload["seq"]
         self.potentials = {node: float(value) for node, value in payload["potentials"].items()}
 
@@ -157,7 +161,8 @@ class BehaviorHost:
         for node in behaviors:
             bus.subscribe(command_topic(node, robot), self._on_command)
 
-    def _on_command(self, topic: str, payload: dict) -> None:
+    def _on_command(self, message: Message) -> None:
+        topic, payload = message.topic, message.payload
         node, command = payload["node"], payload["command"]
         behavior = self.behaviors[node]
         if command == "start":
@@ -184,5 +189,6 @@ class BehaviorHost:
         """With the robot's ready answer: the potentials, if the tree announced it wants them."""
         return {"potentials": self.potentials(clock_message["sense"])} if "sense" in clock_message else None
 
-    def _on_sense(self, topic: str, payload: dict) -> None:
+    def _on_sense(self, message: Message) -> None:
+        payload = message.payload
         self.bus.publish(potentials_topic(self.robot), {"seq": payload["seq"], "potentials": self.potentials(payload["nodes"])})

@@ -149,11 +149,12 @@ class TeamTaskTree(TaskTree):
             self._publish_state(leaf, "paused", issue=issue.issue)
         self.bus.publish(DIALOGUE_TOPIC, {**issue.to_payload(), "node": leaf.name, "robot": leaf.behavior.assigned})
 
-    def _on_resolution(self, topic: str, payload: dict) -> None:
+    def _on_resolution(self, message) -> None:
+        payload = message.payload
         if payload.get("resolution") != TEAMMATE_FINISH:
-            super()._on_resolution(topic, payload)
+            super()._on_resolution(message)
             return
-        leaf = self.leaves[topic.rsplit("/", 1)[0]]
+        leaf = self.leaves[message.topic.rsplit("/", 1)[0]]
         if self._answered_issue(leaf, payload.get("issue")) is None:
             return
         teammate = str(payload.get("teammate", ""))

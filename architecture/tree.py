@@ -14,7 +14,7 @@ The fault interface (the paper's contribution) lives here:
 from __future__ import annotations
 
 from .behavior import Status
-from transport.bus import Bus
+from transport.bus import Bus, Message
 from transport.clock import SimClock
 from .messages import (
     COLLAB_FINISH,
@@ -113,10 +113,10 @@ class TaskTree:
 
     # -- the fault interface ----------------------------------------------
 
-    def _on_issue(self, topic: str, payload: dict) -> None:
-        leaf = self.leaves[topic.rsplit("/", 1)[0]]
+    def _on_issue(self, message: Message) -> None:
+        leaf = self.leaves[message.topic.rsplit("/", 1)[0]]
         if leaf.active:
-            self._raise(leaf, Issue.from_payload(payload))
+            self._raise(leaf, Issue.from_payload(message.payload))
 
     def _raise(self, leaf: Leaf, issue: Issue) -> None:
         """An issue of the running leaf: hold if it pauses, and ask the dialogue."""
@@ -126,8 +126,8 @@ class TaskTree:
             self._publish_state(leaf, "paused", issue=issue.issue)
         self.bus.publish(DIALOGUE_TOPIC, {**issue.to_payload(), "node": leaf.name})
 
-    def _on_resolution(self, topic: str, payload: dict) -> None:
-        leaf = self.leaves[topic.rsplit("/", 1)[0]]
+    def _on_resolution(self, message: Message) -> None:
+        leaf, payload = self.leaves[message.topic.rsplit("/", 1)[0]], message.payload
         resolution = payload.get("resolution")
         issue = self._answered_issue(leaf, payload.get("issue"))
         if issue is None:

@@ -1,26 +1,36 @@
-"""``python -m benchmarks [NAME [OPTIONS...]]``: one benchmark with its options, or all with defaults."""
+"""``python -m benchmarks [NAME [OPTIONS...]]``: one benchmark with its options, or all with defaults.
+
+The one entry point of the benchmarks (``hrc bench NAME`` runs this in a process of its own): every
+module here has one ``main(argv)``, given the options after the name.
+"""
 
 import importlib
-import inspect
 import pkgutil
 import sys
 
 import benchmarks
 
 
-def run(name: str, options: list[str]) -> None:
-    print(f"== benchmark {name}", flush=True)
-    main = importlib.import_module(f"benchmarks.{name}").main
-    main(options) if inspect.signature(main).parameters else main()
+def names() -> list[str]:
+    return sorted(m.name for m in pkgutil.iter_modules(benchmarks.__path__) if not m.name.startswith("_"))
+
+
+def run(name: str, options: list[str]) -> int:
+    print(f"== benchmark {name}", file=sys.stderr, flush=True)
+    outcome = importlib.import_module(f"benchmarks.{name}").main(options)
+    return outcome if isinstance(outcome, int) else 0
 
 
 def main(argv: list[str]) -> int:
-    if argv:
-        run(argv[0], argv[1:])
+    if argv and argv[0] == "--list":
+        print("\n".join(names()))
         return 0
-    for name in sorted(m.name for m in pkgutil.iter_modules(benchmarks.__path__) if not m.name.startswith("_")):
-        run(name, [])
-    return 0
+    if argv:
+        if argv[0] not in names():
+            print(f"benchmarks: {argv[0]!r}: no such benchmark; choose one of {', '.join(names())}", file=sys.stderr)
+            return 2
+        return run(argv[0], argv[1:])
+    return max([run(name, []) for name in names()], default=0)
 
 
 if __name__ == "__main__":

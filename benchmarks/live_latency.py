@@ -15,9 +15,11 @@ Goal: p90 of after_speech_ms under 300 ms.
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -81,7 +83,8 @@ def _stats(values: list[float]) -> dict:
             "max": round(float(v.max()), 1)}
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    argparse.ArgumentParser(prog="python -m benchmarks live_latency", description=__doc__.splitlines()[0]).parse_args(argv or [])
     import sounddevice
 
     try:
@@ -110,4 +113,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

@@ -9,8 +9,10 @@ factor).  Figures are medians of repeats; this machine varies by +-40 %.
 
 from __future__ import annotations
 
+import argparse
 import json
 import statistics
+import sys
 import time
 
 import numpy as np
@@ -94,7 +96,8 @@ def pick_and_place_runs(world: World) -> list[dict]:
     return runs
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    argparse.ArgumentParser(prog="python -m benchmarks sim", description=__doc__.splitlines()[0]).parse_args(argv or [])
     peer = reference_arm_rate()
     world = World.load()
     try:
@@ -124,4 +127,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

@@ -28,6 +28,8 @@ from hrc.distributed import free_port
 
 PAYLOAD = {"pad": "x" * 181}  # 200 bytes as JSON with its topic's fields
 KEY = secrets.token_hex(16).encode()
+#: the benchmark's own topics: the tree pings and floods, the robot answers
+POLICY = {"tree": ("run/ping", "run/flood"), "robot": ("robot/pong", "robot/counted")}
 
 
 def percentile(values, q: float) -> float:
@@ -37,7 +39,7 @@ def percentile(values, q: float) -> float:
 
 def ping_pong(bus, round_trips: int) -> list[float]:
     answered = []
-    bus.subscribe("robot/pong", lambda topic, payload: answered.append(payload["n"]))
+    bus.subscribe("robot/pong", lambda message: answered.append(message.payload["n"]))
     times = []
     for n in range(round_trips):
         start = time.perf_counter()
@@ -50,7 +52,7 @@ def ping_pong(bus, round_trips: int) -> list[float]:
 def flood(bus, count: int) -> float:
     """One-way messages per second: ``count`` pings, then wait for the echo's count of them."""
     done = []
-    bus.subscribe("robot/counted", lambda topic, payload: done.append(payload["received"]))
+    bus.subscribe("robot/counted", lambda message: done.append(message.payload["received"]))
     start = time.perf_counter()
     for n in range(count):
         bus.publish("run/flood", {"n": n, **PAYLOAD})
@@ -62,20 +64,21 @@ def flood(bus, count: int) -> float:
 def in_process(round_trips: int, count: int) -> dict:
     bus = InProcessBus(max_messages=2 * count + 10)  # the whole flood is delivered in one spin
     received = []
-    bus.subscribe("run/flood", lambda topic, payload: received.append(payload["n"]))
-    bus.subscribe("run/ping", lambda topic, payload: bus.publish(
-        "robot/counted" if payload["n"] < 0 else "robot/pong", {"n": payload["n"], "received": len(received), **PAYLOAD}))
+    bus.subscribe("run/flood", lambda message: received.append(message.payload["n"]))
+    bus.subscribe("run/ping", lambda message: bus.publish("robot/counted" if message.payload["n"] < 0 else "robot/pong",
+                                                          {"n": message.payload["n"], "received": len(received), **PAYLOAD}))
     times = ping_pong(bus, round_trips)
     return {"round_trips": times, "msgs_per_s": flood(bus, count)}
 
 
 def echo(endpoint: str, run_id: str) -> None:
     """The answering node (its own process): answers each ping, counts the flood."""
-    bus = ZenohBus(open_session(ZenohEndpoints(connect=[endpoint])), run_id, "robot", bytes.fromhex(os.environ["BENCH_KEY"]))
+    bus = ZenohBus(open_session(ZenohEndpoints(connect=[endpoint])), run_id, "robot", bytes.fromhex(os.environ["BENCH_KEY"]),
+                   may_publish=POLICY)
     received = []
-    bus.subscribe("run/flood", lambda topic, payload: received.append(payload["n"]))
-    bus.subscribe("run/ping", lambda topic, payload: bus.publish(
-        "robot/counted" if payload["n"] < 0 else "robot/pong", {"n": payload["n"], "received": len(received), **PAYLOAD}))
+    bus.subscribe("run/flood", lambda message: received.append(message.payload["n"]))
+    bus.subscribe("run/ping", lambda message: bus.publish("robot/counted" if message.payload["n"] < 0 else "robot/pong",
+                                                          {"n": message.payload["n"], "received": len(received), **PAYLOAD}))
     bus.join()  # (the topics are the tree's and the robot's: each role may only publish its own)
     bus.spin_until(lambda: "tree" in bus.lost, 600.0, waiting_for="the benchmark to end")
     bus.close()
@@ -83,7 +86,7 @@ def echo(endpoint: str, run_id: str) -> None:
 
 def over_zenoh(round_trips: int, count: int) -> dict:
     endpoint, run_id = f"tcp/127.0.0.1:{free_port()}", "bench"
-    bus = ZenohBus(open_session(ZenohEndpoints(listen=[endpoint])), run_id, "tree", KEY)
+    bus = ZenohBus(open_session(ZenohEndpoints(listen=[endpoint])), run_id, "tree", KEY, may_publish=POLICY)
     env = {**os.environ, "BENCH_KEY": KEY.hex()}
     child = subprocess.Popen([sys.executable, "-m", "benchmarks.zenoh", "--echo", endpoint, run_id], env=env)
     try:

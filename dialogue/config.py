@@ -20,7 +20,7 @@ from types import MappingProxyType
 from typing import Mapping
 
 from kit.errors import InputError
-from architecture.messages import RESOLUTIONS, TEAM_OUTCOMES
+from architecture.messages import FAILURE_ISSUE, RESOLUTIONS, ROBOT_RETRY, TEAM_OUTCOMES
 from kit.schema import validate
 from kit.yaml_lines import parse_located, read_text
 from dialogue.answers import (COMMON_INTENTS, NO, NO_SPEECH, NOT_UNDERSTOOD, SHIPPED_INTENTS, SHIPPED_INTENTS_FILE, YES,
@@ -566,6 +566,12 @@ class DialogueLibrary:
 
     def get(self, issue: str) -> DialogueConfig | None:
         return self.configs.get(issue)
+
+    def fallback_for(self, issue: str) -> str:
+        """The resolution an issue takes when nobody talks it through: its dialogue's declared
+        fallback, else the failure dialogue's, else robot_retry.  The one place that chooses it."""
+        config = self.get(issue) or self.get(FAILURE_ISSUE)
+        return config.fallback_resolution if config else ROBOT_RETRY
 
     def require(self, issue: str) -> DialogueConfig:
         config = self.get(issue)

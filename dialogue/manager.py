@@ -19,10 +19,10 @@ from __future__ import annotations
 
 import logging
 
-from transport.bus import Bus
+from transport.bus import Bus, Message
 from transport.clock import SimClock
 from kit.errors import InputError
-from architecture.messages import DIALOGUE_TOPIC, FAILURE_ISSUE, ROBOT_RETRY, Issue, resolution_payload, resolution_topic
+from architecture.messages import DIALOGUE_TOPIC, Issue, resolution_payload, resolution_topic
 from dialogue.answers import Listener, Speaker
 from dialogue.config import DialogueLibrary
 from dialogue.machine import DialogueResult, Turn, run_dialogue
@@ -48,8 +48,8 @@ class DialogueManager:
         self.failures: list[str] = []
         bus.subscribe(DIALOGUE_TOPIC, self._on_issue)
 
-    def _on_issue(self, topic: str, payload: dict) -> None:
-        issue = Issue.from_payload(payload)
+    def _on_issue(self, message: Message) -> None:
+        issue = Issue.from_payload(message.payload)
         config = self.library.get(issue.dialogue_name)
         failed = None
         if config is None:
@@ -61,8 +61,9 @@ class DialogueManager:
             except InputError:
                 raise  # the user's to fix (a voice, a device): one clear line, not a silent fallback
             except Exception as err:  # a prompt or device failing mid-talk must not leave the node holding its arm
-                failed = f"dialogue {issue.issue!r} for {issue.object} failed ({err}); resolved {config.fallback_resolution}"
-                result = DialogueResult(issue.issue, issue.object, config.fallback_resolution, [], "", [])
+                fallback = self.library.fallback_for(issue.dialogue_name)
+                failed = f"dialogue {issue.issue!r} for {issue.object} failed ({err}); resolved {fallback}"
+                result = DialogueResult(issue.issue, issue.object, fallback, [], "", [])
                 self.failures.append(f"{issue.node or '?'}: {failed}")
                 self.bus.publish(FAILURE_TOPIC, {"failure": self.failures[-1]})
                 log.error(self.failures[-1])
@@ -82,8 +83,7 @@ class DialogueManager:
 
     def _without_dialogue(self, issue: Issue) -> DialogueResult:
         """Speak nothing: answer with the failure dialogue's fallback, or robot_retry."""
-        failure = self.library.get(FAILURE_ISSUE)
-        resolution = failure.fallback_resolution if failure else ROBOT_RETRY
+        resolution = self.library.fallback_for(issue.dialogue_name)
         warning = f"no dialogue for issue {issue.issue!r} (object {issue.object}); resolved {resolution} without speaking"
         return DialogueResult(issue.issue, issue.object, resolution, [], "", [warning])
 

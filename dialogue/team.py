@@ -109,16 +109,18 @@ class TeamDialogueManager(DialogueManager):
         self.team_library = team_library or DialogueLibrary(extra_dirs=[TEAM_DIALOGUES], include_shipped=False)
         self.replies: dict[str, dict] = {}
         self.lost: set[str] = set()  # robots whose process went: never asked again
-        self.robot_bus.subscribe(REPLY_TOPIC, lambda topic, payload: self.replies.__setitem__(payload["seq"], payload))
+        self.robot_bus.subscribe(REPLY_TOPIC, lambda message: self.replies.__setitem__(message.payload["seq"], message.payload))
         self.robot_bus.subscribe(LOST_TOPIC, self._on_lost)
 
-    def _on_lost(self, topic: str, payload: dict) -> None:
+    def _on_lost(self, message) -> None:
+        payload = message.payload
         self.lost.update(name for name in self.robots if robot_role(name) == payload.get("role"))
 
-    def _on_issue(self, topic: str, payload: dict) -> None:
+    def _on_issue(self, message) -> None:
+        payload = message.payload
         robot = payload.get("robot")
         if robot not in self.voices:
-            super()._on_issue(topic, payload)
+            super()._on_issue(message)
             return
         issue = Issue.from_payload(payload)
         for teammate in [r for r in self.robots if r != robot and r not in self.lost]:
@@ -127,7 +129,7 @@ class TeamDialogueManager(DialogueManager):
         self.speaker = self.voices[robot]
         self.library = OpeningWith(self.human_library, f"This is robot {robot}. ")
         try:
-            super()._on_issue(topic, payload)
+            super()._on_issue(message)
         finally:
             self.library = self.human_library
 

@@ -18,18 +18,12 @@ from architecture.loader import NodeSpec
 from architecture.messages import DIALOGUE_TOPIC, HUMAN_ACTION_TOPIC
 from dialogue.manager import FAILURE_TOPIC, TURN_TOPIC, WARNING_TOPIC
 
-#: the tree's last word: whether the task completed, and the outcome in one line
-END_TOPIC = "run/end"
-#: the robot's answer to it: what the world looks like at the end
-ROBOT_FINAL_TOPIC = "robot/final"
-#: what the tree noticed about the run itself (a part that went)
-RUN_WARNING_TOPIC = "run/warning"
+from .topics import END_TOPIC, ROBOT_FINAL_TOPIC, RUN_WARNING_TOPIC
 
 
 def read_events(path: str | Path) -> list[Message]:
     """The messages of a finished run, from its events.jsonl."""
-    return [Message(e["sim_t"], e["wall_t"], e["topic"], e["payload"])
-            for e in map(json.loads, Path(path).read_text().splitlines())]
+    return [Message.from_json(entry) for entry in map(json.loads, Path(path).read_text().splitlines())]
 
 
 def last(messages, topic: str):

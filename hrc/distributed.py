@@ -36,7 +36,7 @@ import subprocess
 import sys
 import time
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from transport.bus import NoAnswer
@@ -45,11 +45,13 @@ from transport.lockstep import ClockOwner
 from transport.zenoh_bus import (JOIN_KEY, PROTOCOL_VERSION, RefusalLog, ZenohBus, ZenohEndpoints, open_session,
                                   read_envelope, sign, signed)
 
-from .parts import DIALOGUE, ROBOT, DialoguePart, RobotPart, TreePart
+from .analysis import read_events
+from .finish import RunResult, drive, print_summary, start_recording, write_report
+from .parts import DialoguePart, RobotPart, TreePart
+from .progress import NodeLog, Progress
+from .recording.run_recording import RecordingOptions
 from .report import Report
-
-TREE = "tree"
-ROLES = (TREE, ROBOT, DIALOGUE)
+from .topics import DIALOGUE, END_TOPIC, MAY_PUBLISH, ROBOT, ROLES, TREE
 SECRET_ENV = "HRC_RUN_SECRET"
 log = logging.getLogger(__name__)
 _KEY_WORD = re.compile(r"[A-Za-z0-9_-]+")
@@ -76,6 +78,8 @@ class NodeOptions:
     realtime: bool = False
     dialogue_timeout_s: float = 60.0  # simulated seconds without a dialogue before an issue takes its fallback
     wait_s: float = JOIN_WAIT_S
+    #: the tree's run.rrd (the node that writes the report records the run)
+    recording: RecordingOptions = field(default_factory=RecordingOptions)
 
 
 def read_secret(secret_file: str | None) -> bytes:
@@ -149,7 +153,7 @@ def join(session, options: NodeOptions) -> dict:
 
     deadline = time.monotonic() + options.wait_s
     where = ", ".join(options.endpoints.listen + options.endpoints.connect)
-    ignored = RefusalLog(log)
+    ignored = RefusalLog(log, senders=ROLES)
     strangers = 0
     while time.monotonic() < deadline:
         nonce = secrets.token_hex(16)
@@ -217,11 +221,8 @@ def run_node(scenario, options: NodeOptions) -> int:
 
 
 def _run_tree(scenario, options: NodeOptions, session, clock: ClockOwner) -> int:
-    from .progress import Progress
-    from .run import drive, write_report
-
     wall0 = time.perf_counter()
-    bus = ZenohBus(session, options.run_id, TREE, options.secret, clock)
+    bus = ZenohBus(session, options.run_id, TREE, options.secret, clock, may_publish=MAY_PUBLISH)
     tree = TreePart(scenario, bus, clock, dialogue_timeout_s=options.dialogue_timeout_s)
     bus.join()
     Progress(bus, clock, enabled=not options.quiet).line(
@@ -232,50 +233,54 @@ def _run_tree(scenario, options: NodeOptions, session, clock: ClockOwner) -> int
     except NoAnswer as err:
         raise InputError(f"run {options.run_id}: {err}; start them with 'hrc node robot|dialogue --connect ...'") from None
     report = node_report(options)
+    report.keep_media(bus)
+    recording = start_recording(report, options.recording, bus, scenario) if options.recording.enabled else None
     with _removed_if_stopped(report, options):
-        drive(tree)
-        summary = write_report(report, scenario, tree, bus.messages, time.perf_counter() - wall0)
+        try:
+            drive(tree)
+        finally:
+            recorded = {"recording": recording.close()} if recording else {}
+        summary = write_report(report, scenario, tree, bus.messages, time.perf_counter() - wall0, recorded)
     bus.close()
     if not options.report_dir:  # on its own (not under 'hrc run', which finishes and prints the report)
         report.finish()
         if not options.quiet:
-            from .commands.run import print_summary
-
             print_summary(summary)
     return 0 if summary["completed"] and summary["constraint_violations"] == 0 else 1
 
 
 def _run_follower(scenario, options: NodeOptions, session, found: dict) -> int:
-    report = node_report(options)
+    # the robot's snapshots go to the report on the media channel; the dialogue renders its audio into
+    # a folder of its own (or the launcher's) and sends it on too
+    report = None if options.role == ROBOT else node_report(options)
     with _removed_if_stopped(report, options):
         return _follow(scenario, options, session, found, report)
 
 
 @contextmanager
-def _removed_if_stopped(report: Report, options: NodeOptions):
+def _removed_if_stopped(report: Report | None, options: NodeOptions):
     """A node's own report folder (--out) is removed if the node is stopped; the launcher's is the launcher's."""
     try:
         yield
     except KeyboardInterrupt as stop:
-        if not options.report_dir:
+        if report is not None and not options.report_dir:
             report.discard()
             stop.add_note(f"the {options.role} node's unfinished report {report.path} was removed")
         raise
 
 
-def _follow(scenario, options: NodeOptions, session, found: dict, report: Report) -> int:
-    from .analysis import END_TOPIC
-
-    bus = ZenohBus(session, options.run_id, options.role, options.secret)
+def _follow(scenario, options: NodeOptions, session, found: dict, report: Report | None) -> int:
+    bus = ZenohBus(session, options.run_id, options.role, options.secret, may_publish=MAY_PUBLISH)
     if options.role == ROBOT:
-        part = RobotPart(scenario, bus, report)
+        part = RobotPart(scenario, bus)
     else:
         part = DialoguePart(scenario, bus, report, mic=options.mic, device=options.device, recogniser=options.recogniser)
     bus.clock = part.clock  # messages carry the time this part has been told
+    NodeLog(bus, options.role, part.clock, enabled=not options.quiet).connected(options.run_id, options.endpoints.describe())
     bus.join()
     part.clock.advance_to(float(found.get("t", 0.0)))  # a node that joins late starts at the run's time
     ended = []
-    bus.subscribe(END_TOPIC, lambda topic, payload: ended.append(payload))
+    bus.subscribe(END_TOPIC, lambda message: ended.append(message.payload))
     try:
         bus.spin_until(lambda: bool(ended), TREE_SILENCE_S, waiting_for="the run to end", peer=TREE)
     except NoAnswer as err:
@@ -289,8 +294,8 @@ def _follow(scenario, options: NodeOptions, session, found: dict, report: Report
         pass
     finally:
         bus.close()
-    if not options.report_dir:
-        report.finish()  # this node's own folder: its snapshots or its audio
+    if report is not None and not options.report_dir:
+        report.finish()  # the dialogue's own folder: its audio
     return 0
 
 
@@ -303,16 +308,15 @@ def free_port() -> int:
 
 
 def node_command(role: str, scenario_path, run_id: str, endpoint: str, report: Report, quiet: bool, extra=()) -> list[str]:
+    """The command line of one node of a run on loopback (the launcher's --quiet silences the followers too)."""
     side = ["--listen", endpoint] if role == TREE else ["--connect", endpoint]
     command = [sys.executable, "-m", "hrc.cli", "node", role, str(scenario_path), "--run", run_id, *side,
                "--report-dir", str(report.path), "--report-final", str(report.final), *extra]
-    return command + (["--quiet"] if quiet or role != TREE else [])
+    return command + (["--quiet"] if quiet else [])
 
 
 def run_distributed(scenario, options):
     """``hrc run --transport zenoh``: tree, robot and dialogue as three processes on loopback."""
-    from .run import RunResult
-
     if not is_key_word(scenario.name):  # the run's id is made from it: say so here, not as a --run the user never gave
         raise InputError(f"{scenario.path}: name {scenario.name!r} (its name: field, or the file's name without one): "
                          "over Zenoh the name is part of every key of the run; give a name: of letters, digits, '-' or '_'")
@@ -326,6 +330,7 @@ def run_distributed(scenario, options):
         extra += ["--recogniser", options.recogniser]
     for flag, path in (("--faults", scenario.faults), ("--dialogues", scenario.dialogues)):
         extra += [flag, str(path)] if path else []
+    extra += recording_flags(options.recording)
     processes = {}
     try:
         endpoint = options.listen or f"tcp/127.0.0.1:{free_port()}"
@@ -335,7 +340,7 @@ def run_distributed(scenario, options):
             with logs[role].open("w") as log:  # each node's stderr, kept in the report
                 processes[role] = subprocess.Popen(
                     node_command(role, scenario.path, run_id, endpoint, report, options.quiet, extra), env=env,
-                    stdout=None if role == TREE and not options.quiet else subprocess.DEVNULL, stderr=log,
+                    stdout=(None if not options.quiet else subprocess.DEVNULL) if role == TREE else log, stderr=log,
                     preexec_fn=_stop_with_parent)
         tree_rc = processes[TREE].wait()
         for role in (ROBOT, DIALOGUE):
@@ -357,8 +362,6 @@ def run_distributed(scenario, options):
                          f"{errors.get(TREE, '').strip().splitlines()[-1:] or ['no message']}")
     summary = json.loads(summary_file.read_text())
     final = report.finish()
-    from .analysis import read_events
-
     return RunResult(summary, final, read_events(final / "events.jsonl"))
 
 
@@ -370,6 +373,13 @@ def _stop_with_parent() -> None:
         ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
     except (OSError, AttributeError):
         pass  # not Linux: a launcher stopped by SIGTERM still stops its nodes itself
+
+
+def recording_flags(recording: RecordingOptions) -> list[str]:
+    """What the tree node is told of the launcher's recording (only the tree records; the others ignore it)."""
+    if not recording.enabled:
+        return ["--no-record"]
+    return ["--camera-hz", f"{recording.camera_hz:g}"] + (["--live-url", recording.live_url] if recording.live_url else [])
 
 
 def _finish(process, timeout_s: float = 30.0) -> None:

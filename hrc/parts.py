@@ -20,23 +20,22 @@ from pathlib import Path
 
 import numpy as np
 
-from transport.bus import JOINED_TOPIC, LOST_TOPIC
+from transport.bus import JOINED_TOPIC, LOST_TOPIC, Message
 from transport.dialogue_timeline import DialogueTimeline
 from kit.errors import InputError
+from architecture.levels import node_levels
 from architecture.loader import build_tree, load_tree_spec
 from transport.lockstep import ClockFollower, ClockOwner
-from architecture.messages import DIALOGUE_TOPIC, FAILURE_ISSUE, ROBOT_RETRY, IssuePublisher, resolution_topic
+from architecture.messages import DIALOGUE_TOPIC, IssuePublisher, resolution_topic
 from architecture.remote import BehaviorHost, RemoteBehavior, RobotLink
 from architecture.tree import TaskTree
 
-from .analysis import END_TOPIC, ROBOT_FINAL_TOPIC, RUN_WARNING_TOPIC
 from .scenario import Scenario
+from .topics import (ASK_ROBOT_TOPIC, AUDIO_TOPIC, DIALOGUE, END_TOPIC, LEVELS_TOPIC, RECORD_TOPIC, ROBOT, ROBOT_FINAL_TOPIC,
+                     ROBOT_STATUS_TOPIC, RUN_WARNING_TOPIC, SNAPSHOT_TOPIC, TURN_TOPIC)
 
 #: a part counts as placed when its centre is this close to its target (m)
 PLACED_TOLERANCE = 0.03
-ROBOT, DIALOGUE = "robot", "dialogue"
-#: the tree asks the robot how its world is doing now; the robot answers on ROBOT_STATUS_TOPIC
-ASK_ROBOT_TOPIC, ROBOT_STATUS_TOPIC = "robot/ask", "robot/status"
 #: wall seconds a part may take to answer before it counts as lost
 FOLLOWER_TIMEOUT_S = 60.0
 
@@ -99,6 +98,10 @@ class TreePart:
         self.tree = self.build_tree()
         clock.attach(bus, followers)
         clock.announce.append(self.announcement)
+        clock.announce.append(self._publish_levels)
+        self.levels_period: float | None = None  # set when a recorder asks (run/record)
+        self._next_levels = 0.0
+        self.library = None
         self.dialogue_lost_at: float | None = None
         self.asked: dict[tuple[str, str], float] = {}
         self.fell_back: set[tuple[str, str, float]] = set()
@@ -107,6 +110,7 @@ class TreePart:
         bus.subscribe(DIALOGUE_TOPIC, self._on_asked)
         bus.subscribe(LOST_TOPIC, self._on_lost)
         bus.subscribe(JOINED_TOPIC, self._on_joined)
+        bus.subscribe(RECORD_TOPIC, self._on_record)
 
     def announcement(self) -> dict:
         """What the next ``clock`` message asks the robot to bring: its potentials, if the tree will cycle."""
@@ -149,20 +153,34 @@ class TreePart:
         self.bus.spin_until(lambda: answer() is not None, self.timeout_s, waiting_for="the robot's status", peer=self.world_role)
         return answer()
 
+    # -- for a recorder ---------------------------------------------------------------
+
+    def _on_record(self, message: Message) -> None:
+        self.levels_period = 1.0 / float(message.payload["state_hz"])
+
+    def _publish_levels(self, final: bool = False) -> dict:
+        """A ``clock`` announcement hook: the tree's levels on the bus when a recorder wants them and they are due."""
+        now = self.clock.now
+        if self.levels_period is not None and (final or now + 1e-9 >= self._next_levels):
+            self._next_levels = now + self.levels_period
+            self.bus.publish(LEVELS_TOPIC, {"nodes": node_levels(self.tree.root)})
+        return {}
+
     # -- a dialogue that goes and comes back -------------------------------------
 
-    def _on_asked(self, topic: str, payload: dict) -> None:
+    def _on_asked(self, message: Message) -> None:
+        payload = message.payload
         if not payload.get("asked_again"):  # a fault's wait for an answer starts when it is first raised
             self.asked[(payload["node"], payload["issue"])] = self.clock.now
 
-    def _on_lost(self, topic: str, payload: dict) -> None:
-        if payload["role"] == DIALOGUE and DIALOGUE in self.clock.waiting_for:
+    def _on_lost(self, message: Message) -> None:
+        if message.payload["role"] == DIALOGUE and DIALOGUE in self.clock.waiting_for:
             self.clock.drop(DIALOGUE)
             self.dialogue_lost_at = self.clock.now
             self.bus.publish(RUN_WARNING_TOPIC, {"warning": f"the dialogue went at {self.clock.now:.2f} s; open issues wait"})
 
-    def _on_joined(self, topic: str, payload: dict) -> None:
-        if payload["role"] != DIALOGUE or self.dialogue_lost_at is None or DIALOGUE in self.clock.waiting_for:
+    def _on_joined(self, message: Message) -> None:
+        if message.payload["role"] != DIALOGUE or self.dialogue_lost_at is None or DIALOGUE in self.clock.waiting_for:
             return
         self.clock.follow(DIALOGUE, caught_up=True)
         self.dialogue_lost_at = None
@@ -185,13 +203,14 @@ class TreePart:
                         "by": f"fallback: no dialogue for {self.dialogue_timeout_s:.0f} s"})
 
     def fallback(self, issue: str) -> str:
-        library = dialogue_library(self.scenario)
-        config = library.get(issue) or library.get(FAILURE_ISSUE)
-        return config.fallback_resolution if config else ROBOT_RETRY
+        if self.library is None:  # read once, when a fallback is first needed
+            self.library = dialogue_library(self.scenario)
+        return self.library.fallback_for(issue)
 
     def end(self, outcome: str | None = None, lost: str = "") -> None:
         """Say how the run ended, and wait for the robot's account of the world (unless the robot is what was lost)."""
         completed = self.tree.done and outcome is None
+        self._publish_levels(final=True)
         self.bus.publish(END_TOPIC, {"completed": completed, "outcome": outcome or self.outcome()})
         if self.world_role in self.clock.waiting_for and self.world_role not in lost:
             self.bus.spin_until(lambda: any(m.topic == ROBOT_FINAL_TOPIC for m in reversed(self.bus.messages)),
@@ -213,16 +232,20 @@ class TreePart:
 class RobotPart:
     """The robot's side: world, cameras, monitors, behaviours, human; its physics follows the run's clock."""
 
-    def __init__(self, scenario: Scenario, bus, report, gui: bool = False) -> None:
+    def __init__(self, scenario: Scenario, bus, gui: bool = False) -> None:
         from sim.world import World
 
+        from .recording.sampler import WorldSampler
+
         self.bus = bus
-        self.report = report
         self.world = World.load(scenario.scene, gui=gui, cycle_s=scenario.cycle_s)
         try:
             self.spec = tree_spec(scenario, list(self.world.parts))
             self.snapshots: list[str] = []
             self.build(scenario, bus)
+            self.sampler = WorldSampler(bus, self.world, self.sensing)
+            for clock in self.followers():
+                clock.on_time.insert(1, self.sampler.on_clock)  # after the world has caught up
             bus.subscribe(DIALOGUE_TOPIC, self._snapshot)
             bus.subscribe(END_TOPIC, self._on_end)
             bus.subscribe(ASK_ROBOT_TOPIC, self._on_ask)
@@ -250,26 +273,31 @@ class RobotPart:
         self.host = BehaviorHost(bus, behaviors)
         self.clock = ClockFollower(bus, ROBOT, on_time=[self._catch_up, self.host.on_clock])
 
+    def followers(self) -> list:
+        """The clocks this part follows the run's time with (a team's robots each have one)."""
+        return [self.clock]
+
     def _catch_up(self, clock_message: dict) -> None:
         self.world.advance_to(clock_message["t"])
         for behavior in list(self.host.running.values()):
             self.script.observe(behavior)
 
-    def _on_ask(self, topic: str, payload: dict) -> None:
-        self.bus.publish(ROBOT_STATUS_TOPIC, {"seq": payload["seq"], "human_busy": self.human.busy()})
+    def _on_ask(self, message: Message) -> None:
+        self.bus.publish(ROBOT_STATUS_TOPIC, {"seq": message.payload["seq"], "human_busy": self.human.busy()})
 
-    def _snapshot(self, topic: str, payload: dict) -> None:
-        """Camera images at each fault, blobs drawn, into the report."""
+    def _snapshot(self, message: Message) -> None:
+        """Camera images at each fault, blobs drawn, on the media channel for the report."""
         from perception.draw import annotate
-        from perception.imageio import write_rgb
 
+        from .recording.sampler import encoded
+
+        payload = message.payload
         stem = f"{len(self.snapshots) + 1:02d}_{payload['object']}_{payload['issue']}"
         head = self.sensing.head_view()
-        write_rgb(self.report.file(f"snapshots/{stem}_head.png"),
-                  annotate(head.frame.rgb, self.sensing.detector.detect(head.frame.rgb, head.frame.robot_mask)))
         forearm = self.sensing.forearm_frame()
-        write_rgb(self.report.file(f"snapshots/{stem}_forearm.png"),
-                  annotate(forearm.rgb, self.sensing.detector.detect(forearm.rgb, forearm.robot_mask)))
+        for camera, frame in (("head", head.frame), ("forearm", forearm)):
+            image = annotate(frame.rgb, self.sensing.detector.detect(frame.rgb, frame.robot_mask))
+            self.bus.publish_media(SNAPSHOT_TOPIC, {"name": f"{stem}_{camera}.png"}, encoded(image, ".png"))
         self.snapshots.append(stem)
 
     def placed_parts(self) -> list[str]:
@@ -286,7 +314,7 @@ class RobotPart:
         positions = {name: [round(float(v), 3) for v in self.world.part_pose(name)[0]] for name in self.world.parts}
         return {"placed": self.placed_parts(), "snapshots": self.snapshots, "part_positions": positions}
 
-    def _on_end(self, topic: str, payload: dict) -> None:
+    def _on_end(self, message: Message) -> None:
         self.bus.publish(ROBOT_FINAL_TOPIC, self.final_report())
 
     def close(self) -> None:
@@ -295,24 +323,27 @@ class RobotPart:
 
 class KeptAudio:
     """Between the dialogue manager and its timeline: every turn's audio goes into the
-    report, and the turn names it by its path inside the finished report."""
+    report, and the turn names it by its path inside the finished report; the audio
+    itself also goes on the media channel, for a report written by another node."""
 
-    def __init__(self, timeline: DialogueTimeline, report) -> None:
+    def __init__(self, timeline: DialogueTimeline, report, bus) -> None:
         self.timeline = timeline
         self.report = report
+        self.bus = bus
 
     def subscribe(self, pattern: str, handler) -> None:
         self.timeline.subscribe(pattern, handler)
 
     def publish(self, topic: str, payload: dict) -> None:
-        from dialogue.manager import TURN_TOPIC
-
         if topic == TURN_TOPIC:
             wav = payload.get("answer_wav")
             if wav and not Path(wav).resolve().is_relative_to(self.report.path.resolve()):
                 wav = self.report.keep_audio(wav, "answers")
             payload = {**payload, "answer_wav": self.report.relative(wav),
                        "robot_wavs": [self.report.relative(w) for w in payload.get("robot_wavs", [])]}
+            for inside in [*payload["robot_wavs"], payload["answer_wav"]]:
+                if inside and self.report.file(inside).is_file():
+                    self.bus.publish_media(AUDIO_TOPIC, {"path": inside}, self.report.file(inside).read_bytes())
         self.timeline.publish(topic, payload)
 
 
@@ -337,7 +368,7 @@ class DialoguePart:
             self.clock = ClockFollower(bus, DIALOGUE)
             self.talk = DialogueTimeline(bus, self.clock)
             self.clock.on_time.append(self.talk.release)
-            self.manager = DialogueManager(KeptAudio(self.talk, report), library, speaker, listener, self.talk.talk_clock)
+            self.manager = DialogueManager(KeptAudio(self.talk, report, bus), library, speaker, listener, self.talk.talk_clock)
         except BaseException:
             self.close()
             raise

@@ -13,6 +13,8 @@ from architecture.messages import DIALOGUE_TOPIC
 from transport.dialogue_timeline import DialogueTimeline
 from transport.lockstep import TIME_EPSILON
 
+from . import topics
+
 
 class PromptQueue(DialogueTimeline):
     """The dialogue's timeline for one human and several robots: prompts never overlap.
@@ -24,7 +26,7 @@ class PromptQueue(DialogueTimeline):
     message.
     """
 
-    QUEUED_TOPIC = "dialogue/queued"
+    QUEUED_TOPIC = topics.QUEUED_TOPIC
 
     def __init__(self, bus, clock) -> None:
         super().__init__(bus, clock)
@@ -42,8 +44,9 @@ class PromptQueue(DialogueTimeline):
     def talking(self) -> bool:
         return self.talk_clock.now > self.clock.now + TIME_EPSILON
 
-    def _on_issue(self, topic: str, payload: dict) -> None:
-        self.waiting.append((self.clock.now, payload))
+    def _on_issue(self, message) -> None:
+        payload = message.payload
+        self.waiting.append((self.clock.now, message))
         if self.talking() or len(self.waiting) > 1:
             self.bus.publish(self.QUEUED_TOPIC, {"node": payload.get("node"), "issue": payload.get("issue"),
                                                  "robot": payload.get("robot"), "waiting": len(self.waiting)})
@@ -59,9 +62,9 @@ class PromptQueue(DialogueTimeline):
 
     def _next(self) -> None:
         earliest = self.waiting[0]
-        majors = [entry for entry in self.waiting if entry[1].get("pauses", True)]
-        chosen = majors[0] if majors and not earliest[1].get("pauses", True) else earliest
+        majors = [entry for entry in self.waiting if entry[1].payload.get("pauses", True)]
+        chosen = majors[0] if majors and not earliest[1].payload.get("pauses", True) else earliest
         self.waiting.remove(chosen)
         self.talk_clock.advance_to(self.clock.now)
         for handler in self._handlers:
-            handler(DIALOGUE_TOPIC, chosen[1])
+            handler(chosen[1])

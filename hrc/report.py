@@ -8,12 +8,17 @@ interrupted or failed run never leaves a report that looks complete.
 from __future__ import annotations
 
 import json
+import logging
 import os
 import shutil
 import time
 from pathlib import Path
 
 from kit.errors import InputError
+
+from .topics import AUDIO_TOPIC, SNAPSHOT_TOPIC
+
+log = logging.getLogger(__name__)
 
 
 class Report:
@@ -120,6 +125,22 @@ class Report:
         target = folder / f"{len(list(folder.iterdir())) + 1:03d}_{Path(wav).name}"
         shutil.copyfile(wav, target)
         return str(target.relative_to(self.path))
+
+    def keep_media(self, bus) -> None:
+        """Write the snapshots and the audio other nodes put on the media channel into this report
+        (what is there already, written by a node that shares this folder, is left as it is)."""
+        bus.subscribe_media(SNAPSHOT_TOPIC, lambda message: self._keep(f"snapshots/{message.payload['name']}", message.data))
+        bus.subscribe_media(AUDIO_TOPIC, lambda message: self._keep(message.payload["path"], message.data))
+
+    def _keep(self, inside: str, data: bytes) -> None:
+        relative = Path(inside)
+        if relative.is_absolute() or ".." in relative.parts or relative.parts[0] not in ("snapshots", "audio"):
+            log.warning("media for the report: %r is not a path inside its snapshots/ or audio/ folder; not kept", inside)
+            return
+        target = self.path / relative
+        if not target.exists():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_bytes(data)
 
     def discard(self) -> None:
         shutil.rmtree(self.path, ignore_errors=True)

@@ -14,20 +14,20 @@ from __future__ import annotations
 import sys
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 from kit.errors import InputError
-from transport.bus import InProcessBus, NoAnswer
+from transport.bus import InProcessBus
 from transport.lockstep import ClockOwner
 
-from .analysis import compare_with_expectations, misheard, sessions_from, summarise
+from .distributed import run_distributed
+from .finish import RunResult, drive, start_recording, write_report
 from .parts import DialoguePart, RobotPart, TreePart
 from .progress import Progress
-from .recording import RECORDING_FILE
 from .recording.run_recording import RecordingOptions
 from .report import Report
 from .scenario import Scenario
 from .team import team_robots
+from .topics import DIALOGUE, MAY_PUBLISH, ROBOT, TREE
 
 
 @dataclass
@@ -57,13 +57,6 @@ class RunOptions:
         return self.mic if self.realtime is None else self.realtime
 
 
-@dataclass
-class RunResult:
-    summary: dict
-    report: Path
-    messages: list = field(default_factory=list)
-
-
 class ScenarioRun:
     """Builds every part of one run from a scenario, runs it, writes its report."""
 
@@ -73,13 +66,10 @@ class ScenarioRun:
 
     def execute(self) -> RunResult:
         if self.options.transport == "zenoh":
-            from .distributed import run_distributed
-
             robots = team_robots(self.scenario)
             if len(robots) > 1:
                 raise InputError(f"{self.scenario.path}: a team run ({', '.join(robots)}) runs in one process only so far "
                                  "(its robots share one simulated world); run it without --transport zenoh")
-
             return run_distributed(self.scenario, self.options)
         wall0 = time.perf_counter()
         report = Report(self.options.out, self.options.runs_dir)
@@ -109,39 +99,26 @@ class ScenarioRun:
         return RunResult(summary, final, parts.bus.messages)
 
 
-def drive(tree: TreePart) -> None:
-    """Run the tree to its end; a part that stops answering ends the run with that said."""
-    try:
-        tree.run()
-    except NoAnswer as lost:
-        tree.end(outcome=f"{lost.peer or 'a part'} lost: {lost}", lost=lost.peer)
-        return
-    tree.end()
-
-
 class _InProcessParts:
     """The three parts on one in-process bus (kept apart from the run's control flow)."""
 
     def __init__(self, scenario: Scenario, options: RunOptions, report: Report) -> None:
         self.clock = ClockOwner(realtime=options.paced)
-        self.bus = InProcessBus(self.clock)
+        self.bus = InProcessBus(self.clock, may_publish=MAY_PUBLISH)
         self.parts = []
         self.recording = None
         try:
             robots = team_robots(scenario)
             if len(robots) > 1:
-                robot = self._team(scenario, options, report, robots)
+                self._team(scenario, options, report, robots)
             else:
-                self.tree = TreePart(scenario, self.bus, self.clock)
-                robot = RobotPart(scenario, self.bus, report, gui=options.gui)
-                self.parts.append(robot)
-                self.parts.append(DialoguePart(scenario, self.bus, report, mic=options.mic, device=options.device,
+                self.tree = TreePart(scenario, self.bus.view(TREE), self.clock)
+                self.parts.append(RobotPart(scenario, self.bus.view(ROBOT), gui=options.gui))
+                self.parts.append(DialoguePart(scenario, self.bus.view(DIALOGUE), report, mic=options.mic, device=options.device,
                                                human_at_mic=options.human_at_mic, recogniser=options.recogniser))
+            report.keep_media(self.bus)
             if options.recording.enabled:
-                from .recording.run_recording import RunRecording
-
-                self.recording = RunRecording(report.file(RECORDING_FILE), options.recording, robot.world, robot.sensing,
-                                              self.tree.tree, self.bus, name=f"{scenario.name}: {scenario.tree.name}")
+                self.recording = start_recording(report, options.recording, self.bus.view(TREE), scenario)
                 self.parts.append(self.recording)
         except BaseException:
             self.close()  # a half-built run must not leave the simulator or the decoder running
@@ -154,31 +131,12 @@ class _InProcessParts:
         if options.mic:
             raise InputError(f"{scenario.path}: a team run ({', '.join(robots)}) takes its answers from the scenario; --mic is for one robot")
         self.tree = TeamTreePart(scenario, self.bus, self.clock, robots)
-        robot = TeamRobotPart(scenario, self.bus, report, gui=options.gui)
-        self.parts.append(robot)
+        self.parts.append(TeamRobotPart(scenario, self.bus, gui=options.gui))
         self.parts.append(TeamDialoguePart(scenario, self.bus, report, robots, recogniser=options.recogniser))
-        return robot
 
     def close(self) -> None:
         for part in reversed(self.parts):
             part.close()
-
-
-def write_report(report: Report, scenario: Scenario, tree: TreePart, messages, wall_s: float, extra: dict | None = None) -> dict:
-    """events.jsonl, the transcript, timeline.png and summary.json, all from the messages (and ``extra``)."""
-    from .timeline import draw_timeline
-
-    summary = {**summarise(messages, scenario.name, tree.spec.root, wall_s), **(extra or {})}
-    report.write_events(messages)
-    sessions = sessions_from(messages)
-    report.write_transcript(sessions)
-    summary["misheard"] = misheard(sessions, scenario.answers)
-    draw_timeline(messages, [leaf.name for leaf in tree.spec.root.leaves()], report.file("timeline.png"),
-                  title=f"{scenario.name}: {'completed' if summary['completed'] else 'not completed'}", end_t=tree.clock.now)
-    summary["report"] = str(report.final)
-    summary["expected"] = compare_with_expectations(summary, scenario.expect)
-    report.write_json("summary.json", summary)
-    return summary
 
 
 def run_scenario(scenario: Scenario, options: RunOptions | None = None) -> RunResult:

@@ -30,8 +30,9 @@ from transport.bus import LOST_TOPIC
 from transport.lockstep import ClockFollower
 
 from .prompt_queue import PromptQueue
-from .parts import DIALOGUE, ASK_ROBOT_TOPIC, DialoguePart, KeptAudio, RobotPart, TreePart, tree_spec
+from .parts import DialoguePart, KeptAudio, RobotPart, TreePart, tree_spec
 from .scenario import Scenario
+from .topics import DIALOGUE, ROBOT_STATUS_TOPIC
 
 #: robots closer than this count as touching (m)
 CONTACT_M = 0.01
@@ -72,8 +73,8 @@ class TeamTreePart(TreePart):
         """Ask every robot for its bids on the leaves that may start now, and only those (a bid needs a head frame)."""
         return {} if self.tree.done else {"sense": [leaf.name for leaf in startable(self.tree.root)]}
 
-    def _on_robot_lost(self, topic: str, payload: dict) -> None:
-        name = next((n for n in self.robots if robot_role(n) == payload.get("role")), None)
+    def _on_robot_lost(self, message) -> None:
+        name = next((n for n in self.robots if robot_role(n) == message.payload.get("role")), None)
         if name is not None:
             self.clock.drop(robot_role(name))
             self.tree.lose_robot(name)
@@ -135,7 +136,8 @@ class TeamMember:
         reachable, _ = self.can_take(behavior.object_name)
         return bid_value(potential, reachable, busy=False)
 
-    def _on_asked(self, topic: str, payload: dict) -> None:
+    def _on_asked(self, message) -> None:
+        payload = message.payload
         if payload.get("to") != self.name:
             return
         if payload["issue"] == "positioning":
@@ -163,6 +165,9 @@ class TeamRobotPart(RobotPart):
     def sensing(self):
         return self.speaking.sensing
 
+    def followers(self) -> list:
+        return [member.clock for member in self.members.values()]
+
     def catch_up_for(self, member: TeamMember):
         def catch_up(clock_message: dict) -> None:
             if self.world.now < clock_message["t"]:
@@ -177,15 +182,13 @@ class TeamRobotPart(RobotPart):
         self.closest_m = min(self.closest_m, closest)
         self.contacts += closest <= CONTACT_M
 
-    def _on_ask(self, topic: str, payload: dict) -> None:
-        from .parts import ROBOT_STATUS_TOPIC
-
+    def _on_ask(self, message) -> None:
         busy = any(member.human.busy() for member in self.members.values())
-        self.bus.publish(ROBOT_STATUS_TOPIC, {"seq": payload["seq"], "human_busy": busy})
+        self.bus.publish(ROBOT_STATUS_TOPIC, {"seq": message.payload["seq"], "human_busy": busy})
 
-    def _snapshot(self, topic: str, payload: dict) -> None:
-        self.speaking = self.members.get(payload.get("robot"), self.speaking)
-        super()._snapshot(topic, payload)
+    def _snapshot(self, message) -> None:
+        self.speaking = self.members.get(message.payload.get("robot"), self.speaking)
+        super()._snapshot(message)
 
     def final_report(self) -> dict:
         return {**super().final_report(), "robots_closest_m": None if math.isinf(self.closest_m) else round(self.closest_m, 3),
@@ -213,7 +216,7 @@ class TeamDialoguePart(DialoguePart):
             self.clock = ClockFollower(bus, DIALOGUE)
             self.talk = PromptQueue(bus, self.clock)
             self.clock.on_time.append(self.talk.release)
-            self.manager = TeamDialogueManager(KeptAudio(self.talk, report), library, voices, listener,
+            self.manager = TeamDialogueManager(KeptAudio(self.talk, report, bus), library, voices, listener,
                                                self.talk.talk_clock, robot_bus=bus)
         except BaseException:
             self.close()

@@ -324,13 +324,15 @@ class HumanScript:
                 rule.fired_in = attempt
                 self._fire(rule)
 
-    def _on_resolution(self, topic: str, payload: dict) -> None:
+    def _on_resolution(self, message) -> None:
+        payload = message.payload
         for rule in self.rules:
             if (rule.event == "resolution" and not rule.spent and _about(payload, rule.object)
                     and payload.get("resolution") == rule.resolution and self.mine(payload)):
                 self._fire(rule)
 
-    def _on_dialogue(self, topic: str, payload: dict) -> None:
+    def _on_dialogue(self, message) -> None:
+        payload = message.payload
         for rule in self.rules:
             if (rule.event == "issue" and not rule.spent and _about(payload, rule.object)
                     and payload.get("issue") == rule.issue and self.mine(payload)):

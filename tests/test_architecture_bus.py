@@ -10,9 +10,9 @@ def test_delivery_is_queued_ordered_and_recorded():
     clock = SimClock()
     bus = InProcessBus(clock)
     seen = []
-    bus.subscribe("a/issue", lambda t, p: seen.append(("exact", t, p["n"])))
-    bus.subscribe("*/issue", lambda t, p: seen.append(("pattern", t, p["n"])))
-    bus.subscribe("a/issue", lambda t, p: p["n"] == 1 and bus.publish("b/issue", {"n": 2}))
+    bus.subscribe("a/issue", lambda m: seen.append(("exact", m.topic, m.payload["n"])))
+    bus.subscribe("*/issue", lambda m: seen.append(("pattern", m.topic, m.payload["n"])))
+    bus.subscribe("a/issue", lambda m: m.payload["n"] == 1 and bus.publish("b/issue", {"n": 2}))
     bus.publish("a/issue", {"n": 1})
     assert seen == []  # nothing is delivered inside publish
     clock.advance(1.5)
@@ -24,7 +24,7 @@ def test_delivery_is_queued_ordered_and_recorded():
 
 def test_a_handler_loop_is_reported_not_hung():
     bus = InProcessBus(max_messages=50)
-    bus.subscribe("ping", lambda t, p: bus.publish("ping", {}))
+    bus.subscribe("ping", lambda m: bus.publish("ping", {}))
     bus.publish("ping", {})
     with pytest.raises(RuntimeError, match="handler loop"):
         bus.spin()

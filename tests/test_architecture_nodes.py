@@ -98,9 +98,9 @@ def test_robot_retry_restores_the_state_at_activation_and_runs_again():
     fresh = vars(FakeBehavior("a", 1.0, "missed"))
     at_start, at_reset = [], []
     others = lambda: {n.name: (n.active, n.done) for n in root.walk() if n is not a}  # noqa: E731
-    bus.subscribe("a/state", lambda t, p: p["event"] == "started" and at_start.append(
+    bus.subscribe("a/state", lambda m: m.payload["event"] == "started" and at_start.append(
         ((a.activation_level, a.activation_potential, False, False), others())))
-    bus.subscribe("a/state", lambda t, p: p["event"] == "reset" and at_reset.append(
+    bus.subscribe("a/state", lambda m: m.payload["event"] == "reset" and at_reset.append(
         (tuple(vars(a.state()).values()), others(), a.paused, dict(a.open_issues), tree.locks.holder("right_arm"),
          {k: vars(a.behavior)[k] for k in ("step_index", "waiting")})))
     assert tree.run(2000)

@@ -50,7 +50,7 @@ class DelayedFakeDialogue:
     def __init__(self, bus, resolutions, delay):
         self.bus, self.resolutions, self.delay = bus, resolutions, delay
         self.waiting = []
-        bus.subscribe(DIALOGUE_TOPIC, lambda t, p: self.waiting.append([Issue.from_payload(p), delay]))
+        bus.subscribe(DIALOGUE_TOPIC, lambda m: self.waiting.append([Issue.from_payload(m.payload), delay]))
 
     def tick(self):
         for entry in list(self.waiting):
@@ -87,10 +87,10 @@ def test_random_trees_with_random_faults_always_complete_cleanly(data):
     dialogue = DelayedFakeDialogue(bus, resolutions, delay)
     nodes = list(tree.root.walk())
     resolutions_sent = []
-    bus.subscribe("*/resolution", lambda t, p: resolutions_sent.append(p))
+    bus.subscribe("*/resolution", lambda m: resolutions_sent.append(m.payload))
     at_start, retry_checks = {}, []
-    bus.subscribe("*/state", lambda t, p: p["event"] == "started" and at_start.__setitem__(
-        p["node"], (tree.leaves[p["node"]].activation_level, tree.leaves[p["node"]].activation_potential)))
+    bus.subscribe("*/state", lambda m: m.payload["event"] == "started" and at_start.__setitem__(
+        m.payload["node"], (tree.leaves[m.payload["node"]].activation_level, tree.leaves[m.payload["node"]].activation_potential)))
 
     def check_retry(name):
         leaf = tree.leaves[name]
@@ -98,7 +98,7 @@ def test_random_trees_with_random_faults_always_complete_cleanly(data):
                              and not leaf.paused and not leaf.open_issues and leaf.behavior.step_index == 0
                              and not leaf.behavior.waiting and tree.locks.holder("right_arm") is None))
 
-    bus.subscribe("*/state", lambda t, p: p["event"] == "reset" and check_retry(p["node"]))
+    bus.subscribe("*/state", lambda m: m.payload["event"] == "reset" and check_retry(m.payload["node"]))
 
     for _ in range(20_000):
         if tree.done or tree.stuck:

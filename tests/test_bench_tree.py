@@ -21,8 +21,9 @@ def test_both_trees_have_the_same_number_of_nodes():
         assert count_theirs(py_trees_tree(nodes).root) == nodes
 
 
-def test_bench_tree_prints_figures(capsys):
+def test_bench_tree_prints_figures(capfd):
+    """hrc bench runs the benchmark's one entry point in a process of its own (so its output is the process's)."""
     assert main(["bench", "tree", "--nodes", "300", "--json"]) == 0
-    figures = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    figures = json.loads(capfd.readouterr().out.strip().splitlines()[-1])
     assert figures["nodes"] == 300 and figures["ours_ms"] > 0 and figures["py_trees_ms"] > 0
     assert abs(figures["ratio"] - figures["ours_ms"] / figures["py_trees_ms"]) < 0.01

@@ -223,9 +223,9 @@ def test_a_robot_retry_leaves_the_robot_idle_and_the_world_consistent_then_start
         tree = TaskTree(Then("t", [Leaf("green", pnp, "PickAndPlace", "green_leg")]), bus)
         FakeDialogue(bus, {"green": "robot_retry"})
         at_reset, restarts = [], []
-        bus.subscribe("green/state", lambda t, p: p["event"] == "reset" and at_reset.append(
+        bus.subscribe("green/state", lambda m: m.payload["event"] == "reset" and at_reset.append(
             (pnp.status, pnp.paused, pnp.step_index, world.gripper.held, pnp.holding)))
-        bus.subscribe("green/state", lambda t, p: p["event"] == "started" and restarts.append(pnp.step_index))
+        bus.subscribe("green/state", lambda m: m.payload["event"] == "started" and restarts.append(pnp.step_index))
         carried = 0
         for _ in range(800):
             tree.tick()

@@ -1,5 +1,5 @@
-"""The recorder on its own (real Rerun, no simulator) and every bad input around recordings:
-one line, exit code 2, nothing half-written."""
+"""The recorder on its own (real Rerun, no simulator), an ordinary subscriber of a real bus, and
+every bad input around recordings: one line, exit code 2, nothing half-written."""
 
 from __future__ import annotations
 
@@ -12,34 +12,47 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from transport.bus import Message
+from transport.bus import InProcessBus
 from hrc.cli import main
-from hrc.recording.recorder import NodeStatus, RunRecorder
+from hrc.recording.recorder import RunRecorder
+from hrc.recording.sampler import encoded
+from hrc.topics import LEVELS_TOPIC, MAY_PUBLISH, RECORD_TOPIC, camera_topic
 
 RERUN = str(Path(sys.executable).parent / "rerun")
 
 
-def messages() -> list[Message]:
-    """A fault, two dialogue turns and its resolution, as the bus records them."""
-    return [
-        Message(1.0, 0.1, "pink_leaf/state", {"node": "pink_leaf", "event": "started"}),
-        Message(2.5, 0.2, "dialogue", {"node": "pink_leaf", "object": "pink_bar", "issue": "dropped", "step": 5, "pauses": True}),
-        Message(3.0, 0.3, "dialogue/turn", {"node": "pink_leaf", "object": "pink_bar", "issue": "dropped",
-                                            "robot": "Should I do it?", "heard": "no", "confidence": 0.91, "end_of_speech_to_decision_ms": 280.0}),
-        Message(5.0, 0.4, "dialogue/turn", {"node": "pink_leaf", "object": "pink_bar", "issue": "dropped",
-                                            "robot": "Will you do it?", "heard": "yes", "confidence": 0.95, "end_of_speech_to_decision_ms": 290.0}),
-        Message(6.0, 0.5, "pink_leaf/resolution", {"node": "pink_leaf", "resolution": "human_finish", "issue": "dropped", "turns": 2}),
-    ]
+#: a fault, two dialogue turns and its resolution, each at its simulated time, by the role that publishes it
+MESSAGES = [
+    (1.0, "tree", "pink_leaf/state", {"node": "pink_leaf", "object": "pink_bar", "event": "started", "cycle": 20}),
+    (2.5, "tree", "dialogue", {"node": "pink_leaf", "object": "pink_bar", "issue": "dropped", "step": 5, "pauses": True}),
+    (3.0, "dialogue", "dialogue/turn", {"node": "pink_leaf", "object": "pink_bar", "issue": "dropped", "step": 5,
+                                        "robot": "Should I do it?", "heard": "no", "confidence": 0.91, "end_of_speech_to_decision_ms": 280.0}),
+    (5.0, "dialogue", "dialogue/turn", {"node": "pink_leaf", "object": "pink_bar", "issue": "dropped", "step": 5,
+                                        "robot": "Will you do it?", "heard": "yes", "confidence": 0.95, "end_of_speech_to_decision_ms": 290.0}),
+    (6.0, "dialogue", "pink_leaf/resolution", {"node": "pink_leaf", "resolution": "human_finish", "issue": "dropped", "turns": 2}),
+]
 
 
 @pytest.fixture(scope="module")
 def small_recording(tmp_path_factory) -> Path:
+    """The recorder subscribed to a real bus: it asks for the recording's topics, then logs what arrives."""
     folder = tmp_path_factory.mktemp("small")
+    bus = InProcessBus(may_publish=MAY_PUBLISH)
     recorder = RunRecorder(folder / "run.rrd")
-    recorder.catch_up(messages()[:2])
-    recorder.log_tree(2.6, [NodeStatus("root", "THEN", 0, 1.0, 0.5, "paused"), NodeStatus("pink_leaf", "leaf", 1, 1.0, 0.5, "paused")])
-    recorder.catch_up(messages())  # only the three not yet logged
-    recorder.log_camera("head_camera", 3.0, np.full((24, 32, 3), 90, np.uint8), {}, 30.0, np.eye(4), {})
+    recorder.subscribe(bus.view("tree"), camera_hz=2.0, state_hz=5.0)
+    asked = bus.on(RECORD_TOPIC)
+    assert [(m.role, m.payload) for m in asked] == [("tree", {"camera_hz": 2.0, "state_hz": 5.0})]
+    for sim_t, role, topic, payload in MESSAGES:
+        bus.clock.advance_to(sim_t)
+        bus.view(role).publish(topic, payload)
+        if topic == "dialogue":
+            bus.view("tree").publish(LEVELS_TOPIC, {"nodes": [["root", "THEN", 0, 1.0, 0.5, "paused"],
+                                                             ["pink_leaf", "leaf", 1, 1.0, 0.5, "paused"]]})
+            header = {"camera": "head_camera", "frame_t": sim_t, "width": 32, "height": 24, "focal_px": 30.0,
+                      "pose": np.eye(4).ravel().tolist(), "blobs": {"pink_bar": [2.0, 3.0, 5.0, 4.0]}}
+            bus.view("robot").publish_media(camera_topic("head_camera"), header, encoded(np.full((24, 32, 3), 90, np.uint8), ".jpg"))
+        bus.spin()
+    assert all(m.data is None for m in bus.messages) and len(bus.messages) == len(MESSAGES) + 2  # no frame in the record
     assert recorder.close()["turns"] == 2
     return folder
 
@@ -51,6 +64,7 @@ def test_the_recorder_logs_each_message_once_on_its_simulated_time(small_recordi
             re.findall(r"with (\d+) rows \([^)]*\) - (\S+) - ", printed)}
     assert rows["/events/faults"] == 1 and rows["/dialogue/turns"] == 2 and rows["/events/resolutions"] == 1
     assert rows["/events/nodes"] == 1 and rows["/tree/state"] == 1 and rows["/world/head_camera/image"] == 1
+    assert rows["/world/head_camera/image/blobs"] == 1
 
 
 def test_view_without_a_recording_is_one_line(tmp_path, capsys):

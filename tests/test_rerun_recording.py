@@ -1,11 +1,13 @@
 """The run's Rerun recording: watched live in a real browser, then opened with Rerun's own tools.
 
-One run of the paper's scenario with ``hrc run --view`` feeds every test
-here (about a minute): while it runs, Debian's Chromium, driven headless by
-Playwright, loads the web viewer at the URL the run printed; once the run
-is over the page is photographed and read back with Tesseract OCR, Ctrl-C
-stops the viewer, and the saved ``run.rrd`` is checked with
-``rerun rrd verify`` and ``rerun rrd print`` against the run's summary.
+The browser tests watch one run of the paper's scenario over Zenoh with
+``hrc run --transport zenoh --view``: while it runs, Debian's Chromium,
+driven headless by Playwright, loads the web viewer at the URL the run
+printed; once the run is over the page is photographed (until it shows the
+run, within a generous bound) and read back with Tesseract OCR, and Ctrl-C
+stops the viewer.  The tests of the saved ``run.rrd`` (``rerun rrd verify``
+and ``rerun rrd print`` against the run's summary) read the in-process
+run that other tests share, and never wait for a browser.
 """
 
 from __future__ import annotations
@@ -17,10 +19,12 @@ import socket
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from rrd_tools import ENTITIES, iso_seconds, rows_per_entity, rrd_print
 
 from hrc.recording.sampler import IDLE_CAMERA_HZ
 
@@ -29,8 +33,10 @@ BIN = Path(sys.executable).parent
 RERUN = str(BIN / "rerun")
 CHROMIUM = "/usr/bin/chromium"
 RUN_TIMEOUT_S = 600
-#: after the run, how long the viewer may take to show it (it took about 20 s here)
-RENDER_TIMEOUT_S = 180
+#: after the run, how long the viewer may take to show it (about 20 s here; a loaded fresh clone took far longer)
+RENDER_TIMEOUT_S = 300
+#: one page photograph (it took over 30 s, Playwright's default, on a loaded machine)
+SCREENSHOT_TIMEOUT_MS = 180_000
 #: words the page must show (OCR, lower case, letters and digits only) once the viewer has drawn the run's
 #: first fault: the tree's root and first leaves (tree panel, legends, 3D labels), the dialogue's log
 #: ("robot: ..."), a view of the blueprint.  The viewer may lag the run by minutes on a loaded machine.
@@ -89,7 +95,7 @@ def viewed_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("viewed") / "report"
     shots = tmp_path_factory.mktemp("shots")
     web_port, grpc_port = free_port(), free_port()
-    process = subprocess.Popen([str(BIN / "hrc"), "run", "paper", "--view", "--web-port", str(web_port),
+    process = subprocess.Popen([str(BIN / "hrc"), "run", "paper", "--transport", "zenoh", "--view", "--web-port", str(web_port),
                                 "--grpc-port", str(grpc_port), "--out", str(out)],
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=ROOT)
     output = Output(process)
@@ -100,17 +106,10 @@ def viewed_run(tmp_path_factory):
             browser = playwright.chromium.launch(executable_path=CHROMIUM, args=[
                 "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"])
             page = browser.new_page(viewport={"width": 1920, "height": 1200}, device_scale_factor=1.5)
+            page.set_default_timeout(SCREENSHOT_TIMEOUT_MS)
             page.goto(output.url)
             assert output.run_over.wait(RUN_TIMEOUT_S), "\n".join(output.lines[-20:])
-            result["loaded_during_run"] = True
-            shot = shots / "viewer.png"
-            for _ in range(RENDER_TIMEOUT_S // 10):  # the viewer draws at its own pace: look until it shows the run
-                page.wait_for_timeout(10_000)
-                page.screenshot(path=str(shot))
-                text = ocr(shot)
-                if all(word in normalised(text) for word in WORDS):
-                    break
-            result["screenshot"], result["text"] = shot, text
+            result["screenshot"], result["text"] = shows_the_run(page, shots / "viewer.png")
             browser.close()
     finally:
         if process.poll() is None:
@@ -119,6 +118,17 @@ def viewed_run(tmp_path_factory):
         output.thread.join(10)
     result["summary"] = json.loads((out / "summary.json").read_text())
     return result
+
+
+def shows_the_run(page, shot: Path) -> tuple[Path, str]:
+    """Photograph the page until its text shows the run (the condition), or the bound is over."""
+    deadline = time.monotonic() + RENDER_TIMEOUT_S
+    while True:
+        page.screenshot(path=str(shot), timeout=SCREENSHOT_TIMEOUT_MS)
+        text = ocr(shot)
+        if all(word in normalised(text) for word in WORDS) or time.monotonic() > deadline:
+            return shot, text
+        page.wait_for_timeout(5_000)  # the viewer draws at its own pace; look again
 
 
 def test_the_run_prints_a_localhost_url_and_ends_cleanly_on_ctrl_c(viewed_run):
@@ -149,38 +159,16 @@ def test_the_camera_panel_shows_an_image(viewed_run):
 
 # -- the saved recording, read with Rerun's own tools ---------------------------------------------
 
-def rrd_print(path: Path, *args: str) -> str:
-    done = subprocess.run([RERUN, "rrd", "print", *args, str(path)], capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, done.stderr
-    return done.stdout
-
-
-def rows_per_entity(printed: str) -> dict[str, int]:
-    rows: dict[str, int] = {}
-    for count, entity in re.findall(r"^Chunk\(\S+\) with (\d+) rows \([^)]*\) - (\S+) - ", printed, re.M):
-        rows[entity] = rows.get(entity, 0) + int(count)
-    return rows
-
-
-def iso_seconds(duration: str) -> float:
-    """ISO 8601 durations as Rerun prints them: PT11.05S, PT1M12.35S."""
-    match = re.fullmatch(r"PT(?:(\d+)H)?(?:(\d+)M)?(?:([\d.]+)S)?", duration)
-    hours, minutes, seconds = (float(g) if g else 0.0 for g in match.groups())
-    return 3600 * hours + 60 * minutes + seconds
-
-
-def test_rerun_verifies_the_recording(viewed_run):
-    done = subprocess.run([RERUN, "rrd", "verify", str(viewed_run["out"] / "run.rrd")], capture_output=True, text=True, timeout=300)
+def test_rerun_verifies_the_recording(paper_in_process):
+    done = subprocess.run([RERUN, "rrd", "verify", str(paper_in_process.report / "run.rrd")], capture_output=True, text=True,
+                          timeout=300)
     assert done.returncode == 0, done.stderr + done.stdout
 
 
-def test_the_recording_holds_the_runs_entities_in_the_summarys_numbers(viewed_run):
-    summary = viewed_run["summary"]
-    rows = rows_per_entity(rrd_print(viewed_run["out"] / "run.rrd"))
-    for entity in ("/world/parts", "/world/targets", "/world/gripper", "/world/robot/frames", "/world/robot/links",
-                   "/world/head_camera", "/world/head_camera/image/blobs", "/world/forearm_camera/image",
-                   "/tree/activation", "/tree/potential", "/tree/state", "/tree/status",
-                   "/events/resolutions", "/events/nodes", "/dialogue/confidence"):
+def test_the_recording_holds_the_runs_entities_in_the_summarys_numbers(paper_in_process):
+    summary = paper_in_process.summary
+    rows = rows_per_entity(rrd_print(paper_in_process.report / "run.rrd"))
+    for entity in ENTITIES:
         assert rows.get(entity, 0) > 0, f"{entity} missing from run.rrd: {sorted(rows)}"
     assert rows["/events/faults"] == len(summary["faults"]) > 0
     assert rows["/dialogue/turns"] == sum(f["turns"] for f in summary["faults"])
@@ -193,16 +181,16 @@ def test_the_recording_holds_the_runs_entities_in_the_summarys_numbers(viewed_ru
         assert summary["sim_s"] * IDLE_CAMERA_HZ - 2 <= recorded["images"][camera] <= summary["sim_s"] * 2.0 + 2
 
 
-def test_faults_sit_on_the_simulated_timeline_where_the_summary_has_them(viewed_run):
-    printed = rrd_print(viewed_run["out"] / "run.rrd", "-vvv", "--entity", "/events/faults")
+def test_faults_sit_on_the_simulated_timeline_where_the_summary_has_them(paper_in_process):
+    printed = rrd_print(paper_in_process.report / "run.rrd", "-vvv", "--entity", "/events/faults")
     assert "sim_time" in printed and "wall_time" in printed
     cells = [line.split("┆") for line in printed.splitlines() if line.lstrip("│ ").startswith("row_")]
     times = sorted(iso_seconds(cell[2].strip()) for cell in cells)
-    assert times == pytest.approx(sorted(f["sim_t"] for f in viewed_run["summary"]["faults"]), abs=0.01)
+    assert times == pytest.approx(sorted(f["sim_t"] for f in paper_in_process.summary["faults"]), abs=0.01)
     texts = " ".join(cell[5] for cell in cells)
-    for fault in viewed_run["summary"]["faults"]:
+    for fault in paper_in_process.summary["faults"]:
         assert f"'{fault['issue']}' on {fault['object']}" in texts
 
 
-def test_the_recording_stays_small(viewed_run):
-    assert (viewed_run["out"] / "run.rrd").stat().st_size < 50e6
+def test_the_recording_stays_small(paper_in_process):
+    assert (paper_in_process.report / "run.rrd").stat().st_size < 50e6

@@ -8,20 +8,19 @@ import pytest
 from transport.bus import InProcessBus
 from transport.lockstep import CLOCK_TOPIC, ClockFollower, ClockOwner
 from hrc.commands.run import resolve_scenario
-from hrc.parts import ROBOT, RobotPart, TreePart
-from hrc.report import Report
+from hrc.parts import RobotPart, TreePart
+from hrc.topics import ROBOT
 
 pytestmark = pytest.mark.slow
 
 
 @pytest.mark.parametrize("cycle_s", [0.02, 0.05, 0.1])
-def test_bus_time_and_world_time_agree_after_every_cycle(cycle_s, tmp_path):
+def test_bus_time_and_world_time_agree_after_every_cycle(cycle_s):
     scenario = dataclasses.replace(resolve_scenario("paper"), cycle_s=cycle_s)
     clock = ClockOwner()
     bus = InProcessBus(clock)
-    report = Report(tmp_path / "r")
     tree = TreePart(scenario, bus, clock, followers=(ROBOT,))
-    robot = RobotPart(scenario, bus, report)
+    robot = RobotPart(scenario, bus)
     try:
         for _ in range(50):
             tree.tree.tick()

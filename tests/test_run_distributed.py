@@ -2,10 +2,12 @@
 and a forged resolution from a session without the run's key is refused and logged."""
 
 import json
+import subprocess
 import threading
 import time
 
 import pytest
+from rrd_tools import ENTITIES, RERUN, rows_per_entity, rrd_print
 
 from transport.zenoh_bus import JOIN_KEY, PREFIX, ZenohEndpoints, open_session
 from hrc.commands.run import resolve_scenario
@@ -14,8 +16,8 @@ from hrc.run import RunOptions, run_scenario
 
 pytestmark = pytest.mark.slow
 
-#: what may differ between two runs of one scenario: timings, the report's place, what the network refused
-#: "recording": run.rrd is made by in-process runs only, so far
+#: what may differ between two runs of one scenario: timings, the report's place, what the network refused,
+#: and what the recording holds (compared below, entity by entity)
 NOT_COMPARED = ("wall_s", "report", "refused", "recording")
 
 
@@ -101,3 +103,30 @@ def test_a_forged_human_finish_from_a_foreign_session_is_refused_and_logged(over
     yellow = [f["resolution"] for f in zenoh_run.summary["faults"] if f["object"] == "yellow_bar"]
     assert yellow == ["robot_retry", "collab_finish"]  # the forged human_finish changed nothing
     assert "refused" in (zenoh_run.report / "logs" / "tree.log").read_text()
+
+
+def test_the_zenoh_run_is_recorded_like_the_in_process_one(over_zenoh, paper_in_process):
+    """The tree node's recorder, an ordinary subscriber over Zenoh, makes the run.rrd one process makes:
+    verified by Rerun, the same entity paths, the same faults, turns and resolutions, images within 10 %."""
+    zenoh_run, _ = over_zenoh
+    rrd = zenoh_run.report / "run.rrd"
+    done = subprocess.run([RERUN, "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr + done.stdout
+    ours, theirs = rows_per_entity(rrd_print(rrd)), rows_per_entity(rrd_print(paper_in_process.report / "run.rrd"))
+    assert sorted(ours) == sorted(theirs) and set(ENTITIES) <= set(ours)
+    for entity in ("/events/faults", "/dialogue/turns", "/events/resolutions"):
+        assert ours[entity] == theirs[entity] > 0, entity
+    recorded, local = zenoh_run.summary["recording"], paper_in_process.summary["recording"]
+    assert (recorded["faults"], recorded["turns"], recorded["resolutions"]) == (local["faults"], local["turns"], local["resolutions"])
+    for camera, images in local["images"].items():
+        assert abs(recorded["images"][camera] - images) <= 0.1 * images, (camera, recorded["images"], local["images"])
+
+
+def test_the_report_folder_holds_everything(over_zenoh, paper_in_process):
+    """Snapshots come over the media channel from the robot, audio from the dialogue: the same files as in one process."""
+    zenoh_run, _ = over_zenoh
+    for folder in ("snapshots", "audio/prompts", "audio/answers"):
+        ours = sorted(p.name for p in (zenoh_run.report / folder).iterdir())
+        assert ours and ours == sorted(p.name for p in (paper_in_process.report / folder).iterdir()), folder
+    events = (zenoh_run.report / "events.jsonl").read_text()
+    assert '"media/' not in events  # the media channel never enters the record

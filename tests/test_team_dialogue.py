@@ -103,7 +103,7 @@ def test_prompts_never_overlap_and_a_later_major_fault_goes_before_an_earlier_mi
     clock.attach(bus)
     queue = PromptQueue(bus, clock)
     started = []
-    queue.subscribe(DIALOGUE_TOPIC, lambda topic, payload: (started.append((payload["node"], clock.now)),
+    queue.subscribe(DIALOGUE_TOPIC, lambda m: (started.append((m.payload["node"], clock.now)),
                                                             queue.talk_clock.advance(3.0)))
     bus.publish(DIALOGUE_TOPIC, issue("pink_bar", "dropped", "A"))
     bus.spin()

@@ -9,6 +9,7 @@ from transport.clock import SimClock
 from kit.errors import InputError
 from transport.zenoh_bus import PREFIX, ZenohBus, ZenohEndpoints, open_session
 from hrc.distributed import free_port
+from hrc.topics import MAY_PUBLISH
 
 KEY = b"test-key"
 
@@ -19,8 +20,8 @@ def pair():
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     hub = open_session(ZenohEndpoints(listen=[endpoint]))
     peer = open_session(ZenohEndpoints(connect=[endpoint]))
-    tree = ZenohBus(hub, "r1", "tree", KEY, SimClock())
-    dialogue = ZenohBus(peer, "r1", "dialogue", KEY, SimClock(3.5))
+    tree = ZenohBus(hub, "r1", "tree", KEY, SimClock(), may_publish=MAY_PUBLISH)
+    dialogue = ZenohBus(peer, "r1", "dialogue", KEY, SimClock(3.5), may_publish=MAY_PUBLISH)
     tree.join()
     dialogue.join()
     tree.spin_until(lambda: "dialogue" in tree.peers, 10.0, waiting_for="the dialogue's token")
@@ -32,7 +33,7 @@ def pair():
 def test_messages_cross_in_order_recorded_with_the_senders_time(pair):
     _, tree, dialogue = pair
     got = []
-    tree.subscribe("*/resolution", lambda topic, payload: got.append((topic, payload["n"])))
+    tree.subscribe("*/resolution", lambda m: got.append((m.topic, m.payload["n"])))
     for n in range(20):
         dialogue.publish("pink_bar/resolution", {"node": "pink_bar", "resolution": "robot_retry", "n": n})
     tree.spin_until(lambda: len(got) == 20, 10.0)
@@ -40,7 +41,7 @@ def test_messages_cross_in_order_recorded_with_the_senders_time(pair):
     received = tree.on("pink_bar/resolution")
     assert len(received) == 20 and received[0].sim_t == 3.5
     own = []
-    tree.subscribe("clock", lambda topic, payload: own.append(payload))
+    tree.subscribe("clock", lambda m: own.append(m.payload))
     tree.publish("clock", {"t": 0.05})
     tree.spin()
     assert own == [{"t": 0.05}] and tree.messages[-1].topic == "clock"  # delivered to itself, recorded once
@@ -49,14 +50,14 @@ def test_messages_cross_in_order_recorded_with_the_senders_time(pair):
 def test_a_foreign_session_cannot_speak_for_the_dialogue(pair):
     endpoint, tree, dialogue = pair
     got = []
-    tree.subscribe("*/resolution", lambda topic, payload: got.append(payload))
+    tree.subscribe("*/resolution", lambda m: got.append(m.payload))
     intruder = open_session(ZenohEndpoints(connect=[endpoint]))
     try:
         forged = {"v": 1, "run": "r1", "role": "dialogue", "origin": "x", "seq": 99, "sim_t": 1.0,
                   "topic": "pink_bar/resolution", "payload": {"node": "pink_bar", "resolution": "human_finish"}, "mac": "00"}
         intruder.put(f"{PREFIX}/r1/pink_bar/resolution", json.dumps(forged))
         intruder.put(f"{PREFIX}/r1/pink_bar/resolution", b"\xff not json")
-        wrong_key = ZenohBus(intruder, "r1", "dialogue", b"guessed", SimClock())
+        wrong_key = ZenohBus(intruder, "r1", "dialogue", b"guessed", SimClock(), may_publish=MAY_PUBLISH)
         wrong_key.publish("pink_bar/resolution", {"node": "pink_bar", "resolution": "human_finish"})
         dialogue.publish("pink_bar/resolution", {"node": "pink_bar", "resolution": "robot_retry"})
         tree.spin_until(lambda: got and len(tree.refused) >= 3, 10.0)
@@ -121,7 +122,7 @@ def test_a_replayed_signed_envelope_is_refused_by_its_sequence_number(pair):
     """Red if the replay check (seq <= last) goes: the replayed robot_retry would be delivered a second time."""
     _, tree, dialogue = pair
     got = []
-    tree.subscribe("*/resolution", lambda topic, payload: got.append(payload["n"]))
+    tree.subscribe("*/resolution", lambda m: got.append(m.payload["n"]))
     key = f"{PREFIX}/r1/pink_bar/resolution"
     first = signed_by(dialogue, "pink_bar/resolution", {"node": "pink_bar", "resolution": "robot_retry", "n": 1}, seq=7)
     dialogue.session.put(key, json.dumps(first))
@@ -139,7 +140,7 @@ def test_an_envelope_signed_for_another_run_is_refused(pair):
     """Red if the foreign-run check goes (``if False:``): a human_finish of run r2 would finish r1's part."""
     _, tree, dialogue = pair
     got = []
-    tree.subscribe("*/resolution", lambda topic, payload: got.append(payload))
+    tree.subscribe("*/resolution", lambda m: got.append(m.payload))
     foreign = signed_by(dialogue, "pink_bar/resolution", {"node": "pink_bar", "resolution": "human_finish"}, run="r2")
     dialogue.session.put(f"{PREFIX}/r1/pink_bar/resolution", json.dumps(foreign))
     dialogue.publish("pink_bar/resolution", {"node": "pink_bar", "resolution": "robot_retry"})
@@ -157,7 +158,7 @@ def test_a_deep_or_huge_message_is_refused_before_it_is_parsed_and_the_bus_goes_
     """A 200,000-deep list raised RecursionError in Zenoh's callback: neither refused nor recorded."""
     _, tree, dialogue = pair
     got = []
-    tree.subscribe("*/resolution", lambda topic, payload: got.append(payload))
+    tree.subscribe("*/resolution", lambda m: got.append(m.payload))
     dialogue.session.put(f"{PREFIX}/r1/pink_bar/resolution", data)
     dialogue.publish("pink_bar/resolution", {"node": "pink_bar", "resolution": "robot_retry"})
     tree.spin_until(lambda: got and tree.refused, 60.0)
@@ -182,7 +183,7 @@ def test_refusals_are_logged_at_most_once_a_second_per_sender_with_the_count_hel
     from transport.zenoh_bus import RefusalLog
 
     now = [0.0]
-    refusals = RefusalLog(logging.getLogger("test.refusals"), clock=lambda: now[0])
+    refusals = RefusalLog(logging.getLogger("test.refusals"), senders=("tree", "robot", "dialogue"), clock=lambda: now[0])
     with caplog.at_level(logging.WARNING, logger="test.refusals"):
         for i in range(1000):
             now[0] = i * 0.01  # 100 a second for 10 s

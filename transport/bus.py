@@ -9,6 +9,16 @@ in publication order.  That keeps one run single-threaded and deterministic
 and means a handler never re-enters the code that published.
 ``spin_until`` is how a node waits for an answer (a step report, a peer's
 "ready") without knowing whether the peer lives in this process.
+
+A handler is given the whole :class:`Message`: topic, payload, the
+simulated time it was published at, the publisher's role and its sequence
+number.  Which role may publish on which topic is the application's
+policy, handed to the bus (``may_publish``), never written here.
+
+Media (camera frames, audio) take a channel of their own beside the
+messages: ``publish_media`` sends bytes with a small JSON header, only
+``subscribe_media`` handlers get them, and they are never part of the
+``messages`` record (so not of a run's events either).
 """
 
 from __future__ import annotations
@@ -21,7 +31,8 @@ from typing import Any, Callable, Protocol
 
 from .clock import SimClock
 
-Handler = Callable[[str, dict], None]
+#: topic patterns each role may publish on (the application's policy, e.g. hrc.topics.MAY_PUBLISH)
+RolePolicy = dict[str, tuple[str, ...]]
 
 #: what a networked transport says about itself, as local messages to its own node:
 #: a peer's process went or came, a message was refused
@@ -34,9 +45,27 @@ class Message:
     wall_t: float
     topic: str
     payload: dict = field(default_factory=dict)
+    #: who published it ("" for a bus's own messages) and its place in that publisher's sequence
+    role: str = ""
+    seq: int = 0
+    #: a media message's bytes (None: an ordinary message)
+    data: bytes | None = None
 
     def to_json(self) -> dict[str, Any]:
-        return {"sim_t": round(self.sim_t, 6), "wall_t": round(self.wall_t, 6), "topic": self.topic, "payload": self.payload}
+        return {"sim_t": round(self.sim_t, 6), "wall_t": round(self.wall_t, 6), "topic": self.topic, "payload": self.payload,
+                "role": self.role, "seq": self.seq}
+
+    @classmethod
+    def from_json(cls, entry: dict) -> "Message":
+        return cls(entry["sim_t"], entry["wall_t"], entry["topic"], entry["payload"], entry.get("role", ""), entry.get("seq", 0))
+
+
+Handler = Callable[[Message], None]
+
+
+def may_publish(policy: RolePolicy | None, role: str, topic: str) -> bool:
+    """Whether ``role`` may publish on ``topic`` under ``policy`` (no policy: anyone anything)."""
+    return policy is None or any(fnmatch.fnmatchcase(topic, pattern) for pattern in policy.get(role, ()))
 
 
 class NoAnswer(RuntimeError):
@@ -63,13 +92,27 @@ class Bus(Protocol):
 
     def spin_until(self, done: Callable[[], bool], timeout_s: float, waiting_for, peer) -> None: ...
 
+    def publish_media(self, topic: str, header: dict, data: bytes) -> None: ...
+
+    def subscribe_media(self, pattern: str, handler: Handler) -> None: ...
+
 
 class InProcessBus:
-    """Queued, recorded, in-process delivery; topic patterns use fnmatch."""
+    """Queued, recorded, in-process delivery; topic patterns use fnmatch.
 
-    def __init__(self, clock: SimClock | None = None, max_messages: int = 1000) -> None:
+    The parts of a run each publish through their own :meth:`view`, which
+    stamps their role (and a sequence number of that role) on every
+    message; with a ``may_publish`` policy a view that publishes outside
+    its role's topics is a programming error, raised at once.
+    """
+
+    def __init__(self, clock: SimClock | None = None, max_messages: int = 1000,
+                 may_publish: RolePolicy | None = None) -> None:
         self.clock = clock or SimClock()
+        self.may_publish = may_publish
         self.messages: list[Message] = []
+        self._seq: dict[tuple[str, bool], int] = {}
+        self._media: list[tuple[int, str, Handler]] = []
         self._exact: dict[str, list[tuple[int, Handler]]] = {}
         self._patterns: list[tuple[int, str, Handler]] = []
         self._subscribed = 0
@@ -77,10 +120,25 @@ class InProcessBus:
         self._max_messages = max_messages
         self._wall0 = time.perf_counter()
 
-    def publish(self, topic: str, payload: dict) -> None:
-        message = Message(self.clock.now, time.perf_counter() - self._wall0, topic, dict(payload))
+    def publish(self, topic: str, payload: dict, role: str = "") -> None:
+        message = self._message(topic, payload, role, None)
         self.messages.append(message)
         self._pending.append(message)
+
+    def publish_media(self, topic: str, header: dict, data: bytes, role: str = "") -> None:
+        """Bytes for the media subscribers only: delivered in order, never recorded."""
+        self._pending.append(self._message(topic, header, role, bytes(data)))
+
+    def _message(self, topic: str, payload: dict, role: str, data: bytes | None) -> Message:
+        if role and not may_publish(self.may_publish, role, topic):
+            raise ValueError(f"bus: a {role} may not publish on {topic}; declare the topic (hrc/topics.py)")
+        key = (role, data is not None)  # media count apart: a run numbers its messages alike with or without them
+        self._seq[key] = seq = self._seq.get(key, 0) + 1
+        return Message(self.clock.now, time.perf_counter() - self._wall0, topic, dict(payload), role, seq, data)
+
+    def view(self, role: str) -> "RoleView":
+        """This bus as the part of the run that has ``role`` sees it."""
+        return RoleView(self, role)
 
     def subscribe(self, pattern: str, handler: Handler) -> None:
         """Handlers run in the order they subscribed, whether by name or pattern."""
@@ -90,7 +148,14 @@ class InProcessBus:
         else:
             self._exact.setdefault(pattern, []).append((self._subscribed, handler))
 
-    def _handlers(self, topic: str) -> list[Handler]:
+    def subscribe_media(self, pattern: str, handler: Handler) -> None:
+        self._subscribed += 1
+        self._media.append((self._subscribed, pattern, handler))
+
+    def _handlers(self, message: Message) -> list[Handler]:
+        topic = message.topic
+        if message.data is not None:
+            return [handler for _, pattern, handler in self._media if fnmatch.fnmatchcase(topic, pattern)]
         found = list(self._exact.get(topic, ()))
         found += [(order, handler) for order, pattern, handler in self._patterns if fnmatch.fnmatchcase(topic, pattern)]
         return [handler for _, handler in sorted(found, key=lambda pair: pair[0])]
@@ -102,8 +167,8 @@ class InProcessBus:
             if delivered >= self._max_messages:
                 raise RuntimeError(f"bus: more than {self._max_messages} messages in one spin; a handler loop?")
             message = self._pending.popleft()
-            for handler in self._handlers(message.topic):
-                handler(message.topic, message.payload)
+            for handler in self._handlers(message):
+                handler(message)
             delivered += 1
         return delivered
 
@@ -119,3 +184,40 @@ class InProcessBus:
     def on(self, topic_pattern: str) -> list[Message]:
         """The recorded messages whose topic matches, in order."""
         return [m for m in self.messages if fnmatch.fnmatchcase(m.topic, topic_pattern)]
+
+
+class RoleView:
+    """One part's handle on a shared :class:`InProcessBus`: what it publishes carries its role."""
+
+    def __init__(self, bus: InProcessBus, role: str) -> None:
+        self.bus = bus
+        self.role = role
+
+    @property
+    def messages(self) -> list[Message]:
+        return self.bus.messages
+
+    @property
+    def clock(self) -> SimClock:
+        return self.bus.clock
+
+    def publish(self, topic: str, payload: dict) -> None:
+        self.bus.publish(topic, payload, self.role)
+
+    def subscribe(self, pattern: str, handler: Handler) -> None:
+        self.bus.subscribe(pattern, handler)
+
+    def publish_media(self, topic: str, header: dict, data: bytes) -> None:
+        self.bus.publish_media(topic, header, data, self.role)
+
+    def subscribe_media(self, pattern: str, handler: Handler) -> None:
+        self.bus.subscribe_media(pattern, handler)
+
+    def spin(self) -> int:
+        return self.bus.spin()
+
+    def spin_until(self, done: Callable[[], bool], timeout_s: float = 0.0, waiting_for="an answer", peer="") -> None:
+        self.bus.spin_until(done, timeout_s, waiting_for, peer)
+
+    def on(self, topic_pattern: str) -> list[Message]:
+        return self.bus.on(topic_pattern)

@@ -24,9 +24,9 @@ class DialogueTimeline:
         self.held: list[tuple[float, str, dict]] = []
 
     def subscribe(self, pattern: str, handler) -> None:
-        def start_talking(topic: str, payload: dict) -> None:
+        def start_talking(message) -> None:
             self.talk_clock.advance_to(self.clock.now)  # after the previous dialogue, if that is later
-            handler(topic, payload)
+            handler(message)
 
         self.bus.subscribe(pattern, start_talking)
 

@@ -54,7 +54,7 @@ class ClockOwner(SimClock):
     def follow(self, role: str, caught_up: bool = False) -> None:
         """Wait for ``role`` at every cycle from now on (``caught_up``: from the next cycle on)."""
         if role not in self.ready:
-            self.bus.subscribe(ready_topic(role), lambda topic, payload, role=role: self._on_ready(role, payload))
+            self.bus.subscribe(ready_topic(role), lambda message, role=role: self._on_ready(role, message.payload))
         self.ready[role] = {"t": self.now if caught_up else -1.0}
         self.waiting_for.add(role)
 
@@ -102,7 +102,8 @@ class ClockFollower(SimClock):
         self.on_time = list(on_time or [])
         bus.subscribe(CLOCK_TOPIC, self._on_clock)
 
-    def _on_clock(self, topic: str, payload: dict) -> None:
+    def _on_clock(self, message) -> None:
+        payload = message.payload
         t = float(payload["t"])
         self.advance_to(t)
         extra: dict = {}

@@ -5,7 +5,8 @@ is ``hrc/<run_id>/pink_bar/issue``), payloads are JSON envelopes that carry
 the sender's role, a sequence number, its simulated time, and an HMAC of
 all of it keyed by the run's secret.  A message is delivered only when it
 is signed with this run's key and its role may publish on that topic
-(:data:`MAY_PUBLISH`); anything else is refused, logged, and recorded as a
+(the ``may_publish`` policy the application hands the bus, e.g.
+:data:`hrc.topics.MAY_PUBLISH`); anything else is refused, logged, and recorded as a
 ``bus/refused`` entry, never delivered.  A payload longer than
 :data:`MAX_MESSAGE_BYTES` or nested deeper than :data:`MAX_NESTING` is
 refused before it is parsed (a 200,000-deep list would otherwise blow
@@ -24,6 +25,13 @@ interleaved with this node's own publications as they were made, just as
 from lock-step time (:mod:`transport.lockstep`), never from callback
 order.
 
+Media (``publish_media``) go under ``hrc/<run_id>/@<topic>``: a verbatim
+chunk, which the ``**`` of a node's subscriber never matches, so only a
+node that subscribes to media (``subscribe_media``) receives their bytes.
+A media sample is the 4-byte length of its JSON envelope, the envelope
+(signed like a message's, with the SHA-256 of the bytes in it), then the
+bytes, checked against that hash.
+
 Peers: every node declares a liveliness token ``hrc/<run_id>/alive/<role>``;
 a token that goes (the process died, its link broke) becomes a local
 ``peer/lost`` message, one that comes a ``peer/joined`` message, and a
@@ -41,23 +49,20 @@ import logging
 import queue
 import re
 import secrets
+import struct
 import threading
 import time
 from dataclasses import dataclass, field
 
-from .bus import JOINED_TOPIC, LOST_TOPIC, REFUSED_TOPIC, Message, NoAnswer, describe
+from .bus import JOINED_TOPIC, LOST_TOPIC, REFUSED_TOPIC, Message, NoAnswer, RolePolicy, describe, may_publish
 from .clock import SimClock
 from kit.errors import InputError
 
 PROTOCOL_VERSION = 1
 PREFIX = "hrc"
 JOIN_KEY = f"{PREFIX}/join"  # run-independent: a joining node asks here which run it found
-#: which role may publish on which topics; a message outside its role's topics is refused
-MAY_PUBLISH = {
-    "tree": ("*/command", "robot/sense", "robot/ask", "*/state", "dialogue", "clock", "run/*", "*/resolution"),
-    "robot": ("*/issue", "*/step", "robot/*"),
-    "dialogue": ("*/resolution", "dialogue/*"),
-}
+#: what tells a bus's media apart from its messages: each counts its own sequence
+MEDIA_ORIGIN = "/media"
 log = logging.getLogger(__name__)
 #: the largest message a node reads (the longest of a real run, a dialogue turn, is under 2 kB)
 MAX_MESSAGE_BYTES = 256 * 1024
@@ -118,12 +123,14 @@ def sign(secret: bytes, envelope: dict) -> dict:
 class RefusalLog:
     """Log lines about refused messages, at most one per sender per ``interval_s``, counting those held back.
 
-    The sender is the role a message claims (anything else is one "unknown sender"), so the number of
-    counters is bounded whatever a hostile peer claims.
+    The sender is the role a message claims if it is one of ``senders`` (anything else is one "unknown
+    sender"), so the number of counters is bounded whatever a hostile peer claims.
     """
 
-    def __init__(self, logger: logging.Logger, interval_s: float = REFUSAL_LOG_INTERVAL_S, clock=time.monotonic) -> None:
+    def __init__(self, logger: logging.Logger, senders=(), interval_s: float = REFUSAL_LOG_INTERVAL_S,
+                 clock=time.monotonic) -> None:
         self.logger = logger
+        self.senders = frozenset(senders)
         self.interval_s = interval_s
         self.clock = clock
         self.held_back: dict[str, int] = {}
@@ -131,7 +138,7 @@ class RefusalLog:
         self._lock = threading.Lock()  # refusals come from Zenoh's threads
 
     def refused(self, sender: str, line: str) -> None:
-        sender = sender if sender in MAY_PUBLISH else "unknown sender"
+        sender = sender if sender in self.senders else "unknown sender"
         with self._lock:
             now = self.clock()
             if now - self._last.get(sender, -float("inf")) < self.interval_s:
@@ -200,19 +207,24 @@ def topic_of(run_id: str, key: str) -> str:
 class ZenohBus:
     """One node's bus over a Zenoh session, recorded like the in-process one."""
 
-    def __init__(self, session, run_id: str, role: str, secret: bytes, clock: SimClock | None = None) -> None:
+    def __init__(self, session, run_id: str, role: str, secret: bytes, clock: SimClock | None = None, *,
+                 may_publish: RolePolicy) -> None:
         self.session = session
         self.run_id = run_id
         self.role = role
+        self.may_publish = may_publish
         self.secret = secret
         self.clock = clock or SimClock()
         self.messages: list[Message] = []
         self.refused: list[dict] = []
         self.refusals = 0  # every refusal, also those past MAX_RECORDED_REFUSALS
-        self._refusal_log = RefusalLog(log)
+        self._refusal_log = RefusalLog(log, senders=may_publish)
         self.lost: set[str] = set()
         self.peers: set[str] = set()
         self._handlers: list[tuple[str, object]] = []
+        self._media_handlers: list[tuple[str, object]] = []
+        self._media_subscribers: dict[str, object] = {}
+        self._media_seq = 0
         self._inbox: queue.Queue = queue.Queue()
         self._seq = 0
         self.origin = secrets.token_hex(8)  # this bus instance: a restarted node starts its sequence afresh
@@ -235,7 +247,7 @@ class ZenohBus:
 
     def publish(self, topic: str, payload: dict) -> None:
         self._seq += 1
-        message = Message(self.clock.now, time.perf_counter() - self._wall0, topic, dict(payload))
+        message = Message(self.clock.now, time.perf_counter() - self._wall0, topic, dict(payload), self.role, self._seq)
         envelope = sign(self.secret, {"v": PROTOCOL_VERSION, "run": self.run_id, "role": self.role, "origin": self.origin,
                                       "seq": self._seq, "sim_t": message.sim_t, "topic": topic, "payload": message.payload})
         self.session.put(f"{PREFIX}/{self.run_id}/{topic}", json.dumps(envelope), congestion_control=self._block)
@@ -244,6 +256,27 @@ class ZenohBus:
 
     def subscribe(self, pattern: str, handler) -> None:
         self._handlers.append((pattern, handler))
+
+    def publish_media(self, topic: str, header: dict, data: bytes) -> None:
+        """Bytes to the nodes that subscribe to them: signed like a message, never recorded."""
+        self._media_seq += 1
+        envelope = sign(self.secret, {"v": PROTOCOL_VERSION, "run": self.run_id, "role": self.role,
+                                      "origin": self.origin + MEDIA_ORIGIN, "seq": self._media_seq, "sim_t": self.clock.now,
+                                      "topic": topic, "payload": dict(header), "sha256": hashlib.sha256(data).hexdigest()})
+        head = json.dumps(envelope).encode()
+        self.session.put(self._media_key(topic), struct.pack(">I", len(head)) + head + data, congestion_control=self._block)
+        message = Message(self.clock.now, time.perf_counter() - self._wall0, topic, dict(header), self.role,
+                          self._media_seq, bytes(data))
+        self._inbox.put((message, True))
+
+    def subscribe_media(self, pattern: str, handler) -> None:
+        """``pattern`` in Zenoh's terms as well (``*`` is one chunk of a topic)."""
+        self._media_handlers.append((pattern, handler))
+        if pattern not in self._media_subscribers:
+            self._media_subscribers[pattern] = self.session.declare_subscriber(self._media_key(pattern), self._on_media)
+
+    def _media_key(self, topic: str) -> str:
+        return f"{PREFIX}/{self.run_id}/@{topic}"
 
     def spin(self) -> int:
         delivered = 0
@@ -279,7 +312,7 @@ class ZenohBus:
             return
         self._closed = True
         self._refusal_log.close()
-        for entity in (self._token, self._alive, self._subscriber):
+        for entity in (self._token, self._alive, self._subscriber, *self._media_subscribers.values()):
             if entity is None:
                 continue
             try:
@@ -302,11 +335,16 @@ class ZenohBus:
             self.peers.add(item.payload["role"])
         elif item.topic == REFUSED_TOPIC:
             self.refused.append(item.payload)
+        if item.data is not None:
+            for pattern, handler in list(self._media_handlers):
+                if fnmatch.fnmatchcase(item.topic, pattern):
+                    handler(item)
+            return
         if not own:  # own publications were recorded when they were made
             self.messages.append(item)
         for pattern, handler in list(self._handlers):
             if fnmatch.fnmatchcase(item.topic, pattern):
-                handler(item.topic, item.payload)
+                handler(item)
 
     def _on_sample(self, sample) -> None:
         """On a Zenoh thread: check the sample and queue it, or refuse it (nothing may escape into Zenoh)."""
@@ -314,30 +352,51 @@ class ZenohBus:
         if key.startswith(f"{PREFIX}/{self.run_id}/alive/"):
             return
         try:
-            self._check(key, sample.payload.to_bytes())
-        except Exception as err:  # a bug of ours in checking: refused and said, never lost in Zenoh's thread
-            self._refuse(key, "?", f"could not be checked ({type(err).__name__}: {err})")
-
-    def _check(self, key: str, data: bytes) -> None:
-        try:
-            envelope = read_envelope(data)
+            envelope = read_envelope(sample.payload.to_bytes())
         except ValueError as err:
             return self._refuse(key, "?", str(err))
+        try:
+            checked = self._check(key, envelope, topic_of(self.run_id, key))
+        except Exception as err:  # a bug of ours in checking: refused and said, never lost in Zenoh's thread
+            return self._refuse(key, "?", f"could not be checked ({type(err).__name__}: {err})")
+        if checked is not None:
+            self._inbox.put((checked, False))
+
+    def _on_media(self, sample) -> None:
+        """On a Zenoh thread: a media sample, checked like a message and its bytes against the signed hash."""
+        key = str(sample.key_expr)
+        try:
+            raw = sample.payload.to_bytes()
+            (length,) = struct.unpack(">I", raw[:4])
+            envelope = read_envelope(raw[4:4 + length])
+            data = raw[4 + length:]
+            if self._signed(envelope) and envelope.get("sha256") != hashlib.sha256(data).hexdigest():
+                return self._refuse(key, str(envelope.get("role", "?"))[:40], "media bytes that are not the ones signed")
+            checked = self._check(key, envelope, topic_of(self.run_id, key).removeprefix("@"), MEDIA_ORIGIN)
+        except (ValueError, struct.error) as err:
+            return self._refuse(key, "?", f"not a media message ({err})")
+        except Exception as err:  # as in _on_sample: nothing escapes into Zenoh's thread
+            return self._refuse(key, "?", f"could not be checked ({type(err).__name__}: {err})")
+        if checked is not None:
+            self._inbox.put((Message(checked.sim_t, checked.wall_t, checked.topic, checked.payload, checked.role,
+                                     checked.seq, data), False))
+
+    def _check(self, key: str, envelope: dict, topic: str, origin_suffix: str = "") -> Message | None:
+        """The message a signed envelope carries, or None (refused, or our own)."""
         role = str(envelope.get("role", "?"))[:40]
-        if envelope.get("origin") == self.origin and self._signed(envelope):
-            return  # our own publication, already delivered locally
+        if envelope.get("origin") == self.origin + origin_suffix and self._signed(envelope):
+            return None  # our own publication, already delivered locally
         if not self._signed(envelope):
             return self._refuse(key, role, "not signed with this run's key (a foreign session)")
         if envelope.get("v") != PROTOCOL_VERSION:
             self._inbox.put(InputError(f"{key}: the {role} speaks protocol version {envelope.get('v')!r}, this node "
                                        f"{PROTOCOL_VERSION}; run the same version of hrc on every node"))
-            return
+            return None
         if envelope.get("run") != self.run_id:
             return self._refuse(key, role, f"signed for run {envelope.get('run')!r}")
-        topic = topic_of(self.run_id, key)
         if envelope.get("topic") != topic:
             return self._refuse(key, role, f"signed for topic {envelope.get('topic')!r}, sent on {topic!r}")
-        if not any(fnmatch.fnmatchcase(topic, p) for p in MAY_PUBLISH.get(role, ())):
+        if not may_publish(self.may_publish, role, topic):
             return self._refuse(key, role, f"a {role} may not publish on {topic}")
         seq, origin = envelope.get("seq"), str(envelope.get("origin"))
         if not isinstance(seq, int):
@@ -349,9 +408,9 @@ class ZenohBus:
         if not isinstance(payload, dict) or not isinstance(sim_t, (int, float)):
             self._inbox.put(InputError(f"{key} from the {role}: malformed message (payload {type(payload).__name__}, "
                                        f"sim_t {sim_t!r}); are both ends the same version of hrc?"))
-            return
+            return None
         self._last_seq[origin] = seq
-        self._inbox.put((Message(float(sim_t), time.perf_counter() - self._wall0, topic, payload), False))
+        return Message(float(sim_t), time.perf_counter() - self._wall0, topic, payload, role, seq)
 
     def _on_liveliness(self, sample) -> None:
         import zenoh

@@ -1,20 +1,27 @@
-"""``hrc bench NAME [--json]``: run one benchmark of benchmarks/ and print its figures."""
+"""``hrc bench NAME [--json] [--quick] [OPTIONS...]``: one benchmark of benchmarks/, in a process of its own.
+
+The benchmarks sit above everything (they time hrc's parts), so this command runs their one entry
+point, ``python -m benchmarks NAME OPTIONS``, rather than importing them.
+"""
 
 from __future__ import annotations
 
 import argparse
-import importlib
-import inspect
-import json
-import pkgutil
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
 
 from kit.errors import InputError
 
 
 def available() -> list[str]:
-    import benchmarks
-
-    return sorted(m.name for m in pkgutil.iter_modules(benchmarks.__path__) if not m.name.startswith("_"))
+    """The benchmarks' names, found without importing them."""
+    spec = importlib.util.find_spec("benchmarks")
+    if spec is None or not spec.submodule_search_locations:
+        return []
+    folder = Path(next(iter(spec.submodule_search_locations)))
+    return sorted(p.stem for p in folder.glob("*.py") if not p.stem.startswith("_"))
 
 
 def register(commands) -> None:
@@ -42,19 +49,5 @@ def bench_command(args) -> int:
         return 0 if args.list else 2
     if args.name not in names:
         raise InputError(f"benchmark {args.name!r}: no such benchmark; choose one of {', '.join(names)}")
-    module = importlib.import_module(f"benchmarks.{args.name}")
-    if hasattr(module, "measure"):
-        figures = module.measure(quick=args.quick) if "quick" in inspect.signature(module.measure).parameters else module.measure()
-        if args.json:
-            print(json.dumps(figures, indent=2))
-        elif hasattr(module, "report"):
-            print(module.report(figures))
-        else:
-            print(json.dumps(figures, indent=2))
-        return 0
-    if inspect.signature(module.main).parameters:
-        argv = (["--json"] if args.json else []) + (["--quick"] if args.quick else []) + args.options
-        module.main(argv)
-    else:
-        module.main()
-    return 0
+    argv = (["--json"] if args.json else []) + (["--quick"] if args.quick else []) + args.options
+    return subprocess.run([sys.executable, "-m", "benchmarks", args.name, *argv]).returncode

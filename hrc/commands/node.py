@@ -8,6 +8,7 @@ from transport.zenoh_bus import ZenohEndpoints
 from hrc.commands import options
 from hrc.commands.asr import add_recogniser_option
 from hrc.commands.run import add_extension_options
+from hrc.recording.run_recording import RecordingOptions
 
 
 def register(commands) -> None:
@@ -31,7 +32,8 @@ def register(commands) -> None:
     side.add_argument("--connect", metavar="ENDPOINT", help=f"connect to the hub here (the others' default: {DEFAULT_ENDPOINT})")
     node.add_argument("--secret-file", metavar="FILE", help=f"the run's key (default: ${SECRET_ENV})")
     node.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config to start from (TLS, user/password, access control)")
-    node.add_argument("--out", metavar="DIR", help="this node's report folder (the tree's report, the robot's snapshots, the dialogue's audio)")
+    node.add_argument("--out", metavar="DIR", help="this node's report folder: the tree's holds the whole report (summary, "
+                      "transcript, events, snapshots, audio, run.rrd); the dialogue keeps its own audio there too")
     node.add_argument("--report-dir", help=argparse.SUPPRESS)  # the launcher's report folder ('hrc run --transport zenoh')
     node.add_argument("--report-final", help=argparse.SUPPRESS)
     node.add_argument("--wait", type=options.WAIT_S.argtype, default=JOIN_WAIT_S, metavar="S",
@@ -43,7 +45,12 @@ def register(commands) -> None:
     add_recogniser_option(node)
     add_extension_options(node)
     node.add_argument("--realtime", action="store_true", help="tree: simulated time no faster than the wall clock (on with --mic)")
-    node.add_argument("--quiet", action="store_true", help="tree: no progress lines")
+    node.add_argument("--quiet", action="store_true", help="no progress lines (each node says when it joins and at each "
+                      "fault, dialogue and resolution)")
+    node.add_argument("--no-record", action="store_true", help="tree: no run.rrd in the report")
+    node.add_argument("--camera-hz", type=float, default=RecordingOptions.camera_hz, metavar="HZ",
+                      help=f"tree: camera frames recorded per simulated second, each camera (default {RecordingOptions.camera_hz:g})")
+    node.add_argument("--live-url", help=argparse.SUPPRESS)  # the launcher's viewer ('hrc run --transport zenoh --view')
     node.set_defaults(func=node_command)
 
 
@@ -62,5 +69,16 @@ def node_command(args) -> int:
     options = NodeOptions(role=args.role, run_id=check_run_id(args.run), secret=read_secret(args.secret_file),
                           endpoints=endpoints, report_dir=args.report_dir, report_final=args.report_final, out=args.out,
                           quiet=args.quiet, mic=args.mic, device=args.device, recogniser=args.recogniser, realtime=args.realtime or args.mic,
-                          dialogue_timeout_s=args.dialogue_timeout, wait_s=args.wait)
+                          dialogue_timeout_s=args.dialogue_timeout, wait_s=args.wait,
+                          recording=recording_options(args))
     return run_node(scenario, options)
+
+
+def recording_options(args) -> RecordingOptions:
+    recording = RecordingOptions(enabled=args.role == "tree" and not args.no_record, camera_hz=args.camera_hz,
+                                 live_url=args.live_url).check()
+    if recording.enabled:
+        from hrc.recording import rerun_module
+
+        rerun_module()  # before the node joins: a missing Rerun is one line
+    return recording

@@ -10,6 +10,7 @@ from kit.errors import InputError
 from hrc.commands import options
 from hrc.commands.asr import add_recogniser_option
 from hrc.commands.view import add_viewer_ports
+from hrc.finish import print_summary
 from hrc.recording.run_recording import RecordingOptions
 from hrc.scenario import DEFAULT_SCENARIO, SCENARIOS, load_scenario
 
@@ -53,7 +54,7 @@ def register(commands) -> None:
     recording.add_argument("--camera-hz", type=float, default=RecordingOptions.camera_hz, metavar="HZ",
                            help=f"camera frames recorded per simulated second, each camera (default {RecordingOptions.camera_hz:g})")
     recording.add_argument("--no-record", action="store_true",
-                           help="no run.rrd (the rest of the report is the same; --transport zenoh makes none yet)")
+                           help="no run.rrd (the rest of the report is the same)")
     run.set_defaults(func=run_command)
 
 
@@ -98,9 +99,7 @@ def run_command(args) -> int:
     if args.listen and args.transport != "zenoh":
         raise InputError("--listen: only with --transport zenoh (an in-process run listens nowhere); add --transport zenoh "
                          "or leave out --listen")
-    if args.view and args.transport == "zenoh":
-        raise InputError("--view: not with --transport zenoh yet (the recording is made in-process); leave out --transport")
-    recording = RecordingOptions(enabled=not args.no_record and args.transport != "zenoh", camera_hz=args.camera_hz).check()
+    recording = RecordingOptions(enabled=not args.no_record, camera_hz=args.camera_hz).check()
     if args.view and args.no_record:
         raise InputError("--view and --no-record: the viewer shows the recording; leave out one of them")
     if args.check:
@@ -151,20 +150,3 @@ def _start_viewer(args):
     viewer = WebViewer(args.web_port, args.grpc_port).start()
     print(f"viewer: {viewer.url}  (open it in a browser to watch the run)", file=_notes(args), flush=True)
     return viewer
-
-
-def print_summary(summary: dict) -> None:
-    print()
-    print(f"faults ({len(summary['faults'])}):")
-    for fault in summary["faults"]:
-        print(f"  {fault['object']:<11} {fault['issue']:<12} step {fault['step']}  at {fault['sim_t']:7.2f} s  -> {fault['resolution']}")
-    print(f"placed:     {', '.join(summary['placed']) or 'nothing'}")
-    print(f"outcome:    {summary['outcome']}   constraint violations: {summary['constraint_violations']}")
-    for failure in summary["failures"]:
-        print(f"FAILED:     {failure}")
-    print(f"time:       {summary['sim_s']:.1f} s simulated, {summary['wall_s']:.1f} s wall")
-    expected = summary.get("expected", {})
-    if expected.get("checked"):
-        print(f"expected:   {'met' if expected['met'] else 'NOT met: ' + '; '.join(expected['differences'])}")
-    print(f"report:     {summary['report']}  (timeline.png, transcript.txt, summary.json"
-          f"{', run.rrd: hrc view ' + summary['report'] if summary.get('recording') else ''})")

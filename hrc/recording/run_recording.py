@@ -1,4 +1,4 @@
-"""The recording of one run: its recorder and its sampler, started and closed together."""
+"""The recording of one run: a recorder on the bus of the node that writes the report."""
 
 from __future__ import annotations
 
@@ -30,21 +30,19 @@ class RecordingOptions:
 
 
 class RunRecording:
-    def __init__(self, path: Path, options: RecordingOptions, world, sensing, tree, bus, name: str) -> None:
+    """Subscribes to the run's topics on ``bus`` (and asks for poses, levels and frames) until closed."""
+
+    def __init__(self, path: Path, options: RecordingOptions, bus, name: str) -> None:
         from .blueprint import run_blueprint
         from .recorder import RunRecorder
-        from .sampler import WorldSampler
 
         options.check()
         self.recorder = RunRecorder(path, options.live_url, run_blueprint(), name)
-        self.sampler = WorldSampler(self.recorder, world, sensing, tree, bus, options.camera_hz, options.state_hz)
+        self.recorder.subscribe(bus, options.camera_hz, options.state_hz)
         self._summary: dict | None = None
 
     def close(self) -> dict:
-        """Log the end of the run and close the file; returns what was recorded (for the summary)."""
+        """Close the file; returns what was recorded (for the summary)."""
         if self._summary is None:
-            try:
-                self.sampler.finish()
-            finally:
-                self._summary = {**self.recorder.close(), "rendered_for_recording": dict(self.sampler.rendered)}
+            self._summary = self.recorder.close()
         return self._summary

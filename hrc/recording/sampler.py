@@ -1,164 +1,138 @@
-"""What only the process that holds the world and the tree can see, sampled on simulated time.
+"""The robot's side of the recording: what only the robot's process sees, put on the bus when asked.
 
-The sampler rides on the world's physics steps (a step hook), so it needs
-no place in the run's loop and samples at the same simulated moments
-whatever the loop does.  It never changes what the robot perceives: a
-camera frame the robot has just rendered is reused, otherwise one is
-rendered straight from the camera, past :class:`sim.sensing.Sensing` and
-its memory of sightings, so a recorded run behaves as an unrecorded one.
+Nothing is published until a recorder asks (``run/record``, with its
+rates).  Then, at each ``clock`` message the robot has caught up with, the
+robot publishes the parts', the gripper's and every PR2 link's pose on
+``robot/poses`` (at ``state_hz``) and each camera's frame as a JPEG on the
+media channel (at ``camera_hz``), all at the bus's simulated time.
 
-Rendering is the recording's main cost (a head frame takes as long as
-about 40 physics steps), so while the robot is not looking through a
-camera (a dialogue's pause, the arm parked) that camera is recorded at
-``IDLE_CAMERA_HZ`` only.
+It never changes what the robot perceives: a camera frame the robot has
+just rendered is reused, otherwise one is rendered straight from the
+camera, past :class:`sim.sensing.Sensing` and its memory of sightings, so
+a recorded run behaves as an unrecorded one.  Rendering is the
+recording's main cost (a head frame takes as long as about 40 physics
+steps), so while the robot is not looking through a camera (a dialogue's
+pause, the arm parked) that camera is recorded at ``IDLE_CAMERA_HZ`` only.
 """
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
-from sim.bullet import pb
 
+from sim.bullet import pb
 from sim.cameras import base_pose
 
-from .recorder import BoxPose, NodeStatus, RunRecorder
+from ..topics import POSES_TOPIC, RECORD_TOPIC, SCENE_TOPIC, camera_topic
 
-#: the PR2 gripper's rough extent (m), drawn as a box at the tool frame
-GRIPPER_SIZE = (0.06, 0.09, 0.03)
 #: frames per simulated second of a camera the robot is not using, rendered for the recording alone
 IDLE_CAMERA_HZ = 0.5
+JPEG_QUALITY = 80
+CAMERAS = ("head_camera", "forearm_camera")
 
 
 class WorldSampler:
-    """Hands the recorder the world's state, the tree's levels and the cameras' frames on simulated time."""
+    """Publishes the world's poses and the cameras' frames on simulated time, once a recorder asks."""
 
-    def __init__(self, recorder: RunRecorder, world, sensing, tree, bus, camera_hz: float = 2.0, state_hz: float = 5.0) -> None:
-        self.recorder = recorder
+    def __init__(self, bus, world, sensing) -> None:
+        self.bus = bus
         self.world = world
         self.sensing = sensing
-        self.tree = tree
-        self.bus = bus
-        self.camera_period = 1.0 / camera_hz
-        self.state_period = 1.0 / state_hz
+        self.camera_period: float | None = None
+        self.state_period: float | None = None
         self._next_camera = 0.0
         self._next_state = 0.0
         self._logged_frames: dict[str, float] = {}
-        #: frames rendered for the recording alone (the robot rendered none recently): its main cost
-        self.rendered = {"head_camera": 0, "forearm_camera": 0}
-        self.colours = {name: spec.rgb for name, spec in world.scene.parts.items()}
-        self._log_static_scene()
-        world.add_step_hook(self.on_step)
+        bus.subscribe(RECORD_TOPIC, self._on_record)
 
-    def detach(self) -> None:
-        self.world.remove_step_hook(self.on_step)
+    @property
+    def asked(self) -> bool:
+        return self.state_period is not None
 
-    def on_step(self) -> None:
-        now = self.world.now
+    def _on_record(self, message) -> None:
+        self.camera_period = 1.0 / float(message.payload["camera_hz"])
+        self.state_period = 1.0 / float(message.payload["state_hz"])
+        self.bus.publish(SCENE_TOPIC, scene_payload(self.world.scene))
+
+    def on_clock(self, clock_message: dict | None = None) -> None:
+        """A ``clock`` hook, after the world has caught up: whatever is due."""
+        if not self.asked:
+            return
+        now = self.bus.clock.now
         if now + 1e-9 >= self._next_state:
             self._next_state = now + self.state_period
-            self.recorder.log_tree(now, tree_status(self.tree.root))
-            self._log_poses(now)
+            self.bus.publish(POSES_TOPIC, poses_payload(self.world))
         if now + 1e-9 >= self._next_camera:
             self._next_camera = now + self.camera_period
-            self._log_cameras(now)
-        self.recorder.catch_up(self.bus.messages)
-
-    def finish(self) -> None:
-        """The last state and every message still unlogged."""
-        self.detach()
-        self.recorder.log_tree(self.world.now, tree_status(self.tree.root))
-        self._log_poses(self.world.now)
-        self.recorder.catch_up(self.bus.messages)
+            self._publish_cameras(now)
 
     # -- cameras -------------------------------------------------------------
-    def _log_cameras(self, now: float) -> None:
+    def _publish_cameras(self, now: float) -> None:
         sensing = self.sensing
         head = sensing.latest_head_view
         if head is not None and self._fresh("head_camera", head.sim_t, now):
-            self._log_frame("head_camera", head.sim_t, head.frame, head.blobs)
+            self._publish_frame("head_camera", head.sim_t, head.frame, head.blobs)
         elif self._idle_frame_due("head_camera", now):
-            self._log_frame("head_camera", now, *self._render("head_camera", sensing.head_camera))
+            self._publish_frame("head_camera", now, *self._render(sensing.head_camera), rendered=True)
         forearm = sensing.last_forearm
         if forearm is not None and self._fresh("forearm_camera", forearm[0], now):
             frame = forearm[1]
-            self._log_frame("forearm_camera", forearm[0], frame, sensing.detector.detect(frame.rgb, frame.robot_mask))
+            self._publish_frame("forearm_camera", forearm[0], frame, sensing.detector.detect(frame.rgb, frame.robot_mask))
         elif self._idle_frame_due("forearm_camera", now):
-            self._log_frame("forearm_camera", now, *self._render("forearm_camera", sensing.forearm_camera))
+            self._publish_frame("forearm_camera", now, *self._render(sensing.forearm_camera), rendered=True)
 
     def _fresh(self, camera: str, frame_t: float, now: float) -> bool:
-        """Rendered by the robot within the last period, and not logged yet."""
+        """Rendered by the robot within the last period, and not published yet."""
         return now - frame_t < self.camera_period and frame_t > self._logged_frames.get(camera, -1.0)
 
     def _idle_frame_due(self, camera: str, now: float) -> bool:
         return now - self._logged_frames.get(camera, -1e9) >= 1.0 / IDLE_CAMERA_HZ - 1e-9
 
-    def _render(self, name: str, camera):
-        self.rendered[name] += 1
+    def _render(self, camera):
         frame = camera.render(self.world)
         return frame, self.sensing.detector.detect(frame.rgb, frame.robot_mask)
 
-    def _log_frame(self, camera: str, sim_t: float, frame, blobs: dict) -> None:
-        self._logged_frames[camera] = sim_t
-        self.recorder.log_camera(camera, sim_t, frame.rgb, blobs, frame.intrinsics.focal,
-                                 base_pose(self.world) @ frame.pose, self.colours)
-
-    # -- poses -----------------------------------------------------------------
-    def _log_static_scene(self) -> None:
-        scene = self.world.scene
-        targets = {name: BoxPose(scene.place_xyz(name), tuple(pb.getQuaternionFromEuler((0, 0, spec.place.yaw))),
-                                 spec.size, spec.rgb) for name, spec in scene.parts.items()}
-        self.recorder.log_boxes("world/targets", targets, static=True, solid=False)
-        x0, x1, y0, y1 = scene.table_extent
-        table = BoxPose(((x0 + x1) / 2, (y0 + y1) / 2, scene.table_top_z - 0.01), (0, 0, 0, 1),
-                        (x1 - x0, y1 - y0, 0.02), (0.75, 0.62, 0.45))
-        self.recorder.log_boxes("world/table", {"table": table}, static=True)
-
-    def _log_poses(self, now: float) -> None:
-        world = self.world
-        parts = {}
-        for name, spec in world.scene.parts.items():
-            position, quaternion = world.part_pose(name)
-            parts[name] = BoxPose(tuple(position), tuple(quaternion), spec.size, spec.rgb)
-        self.recorder.log_boxes("world/parts", parts, sim_t=now)
-        for index, robot in enumerate(getattr(world, "robots", {"": world}).values()):
-            _, positions, quaternions, parents = robot.link_frames()
-            rotations = rotation_matrices(quaternions)
-            tool_position, tool_quaternion = robot.link_pose("r_gripper_tool_frame")
-            held = robot.gripper.held
-            gripper = BoxPose(tuple(tool_position), tuple(tool_quaternion), GRIPPER_SIZE, (0.55, 0.55, 0.6),
-                              f"gripper holding {held}" if held else "gripper")
-            self.recorder.log_robot(now, positions, rotations, parents, gripper, "robot" if index == 0 else f"robot_{robot.name}")
+    def _publish_frame(self, camera: str, frame_t: float, frame, blobs: dict, rendered: bool = False) -> None:
+        self._logged_frames[camera] = frame_t
+        height, width = frame.rgb.shape[:2]
+        header = {"camera": camera, "frame_t": round(frame_t, 4), "width": width, "height": height,
+                  "focal_px": float(frame.intrinsics.focal),
+                  "pose": [round(float(v), 5) for v in (base_pose(self.world) @ frame.pose).ravel()],
+                  "blobs": {name: [float(v) for v in blob.bbox] for name, blob in blobs.items()},
+                  "rendered_for_recording": rendered}
+        self.bus.publish_media(camera_topic(camera), header, encoded(frame.rgb, ".jpg"))
 
 
-def tree_status(root) -> list[NodeStatus]:
-    """Every node, depth first, with its level, potential and state."""
-    found = []
-
-    def visit(node, depth: int) -> None:
-        found.append(NodeStatus(node.name, node.kind, depth, float(node.activation_level),
-                                float(node.activation_potential), _state(node)))
-        for child in node.children:
-            visit(child, depth + 1)
-
-    visit(root, 0)
-    return found
+def encoded(rgb: np.ndarray, suffix: str) -> bytes:
+    """An RGB image as the bytes of a JPEG (``.jpg``) or PNG (``.png``) file."""
+    quality = [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY] if suffix == ".jpg" else []
+    ok, data = cv2.imencode(suffix, np.ascontiguousarray(rgb[..., ::-1]), quality)
+    if not ok:
+        raise RuntimeError(f"OpenCV could not encode a camera frame as {suffix}")
+    return data.tobytes()
 
 
-def _state(node) -> str:
-    if getattr(node, "given_up", False) and not node.done:
-        return "given up"
-    if node.done:
-        return "done"
-    if node.kind == "leaf":
-        return "paused" if node.paused else "running" if node.active else "waiting"
-    running = node.running_leaf()
-    return "waiting" if running is None else "paused" if running.paused else "running"
+def _pose(position, quaternion) -> list[float]:
+    return [round(float(v), 4) for v in (*position, *quaternion)]
 
 
-def rotation_matrices(quaternions: np.ndarray) -> np.ndarray:
-    """N x 3 x 3 rotations from N quaternions (x, y, z, w), all at once."""
-    x, y, z, w = np.asarray(quaternions, float).T
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-    ], 1)
+def poses_payload(world) -> dict:
+    """Every part, and each robot's gripper and links, as [x, y, z, qx, qy, qz, qw]; the first robot is
+    ``robot``, a team's others ``robot_<name>``."""
+    robots = {}
+    for index, robot in enumerate(getattr(world, "robots", {"": world}).values()):
+        _, positions, quaternions, parents = robot.link_frames()
+        robots["robot" if index == 0 else f"robot_{robot.name}"] = {
+            "gripper": _pose(*robot.link_pose("r_gripper_tool_frame")), "held": robot.gripper.held,
+            "links": [_pose(p, q) for p, q in zip(positions, quaternions)], "parents": list(parents)}
+    return {"parts": {name: _pose(*world.part_pose(name)) for name in world.scene.parts}, "robots": robots}
+
+
+def scene_payload(scene) -> dict:
+    """What does not move: each part's size, colour and target, and the table."""
+    parts = {name: {"size": list(spec.size), "rgb": list(spec.rgb),
+                    "target": _pose(scene.place_xyz(name), pb.getQuaternionFromEuler((0, 0, spec.place.yaw)))}
+             for name, spec in scene.parts.items()}
+    x0, x1, y0, y1 = scene.table_extent
+    table = {"centre": [(x0 + x1) / 2, (y0 + y1) / 2, scene.table_top_z - 0.01], "size": [x1 - x0, y1 - y0, 0.02]}
+    return {"parts": parts, "table": table}
