@@ -124,7 +124,7 @@ def paper_figures(repeats: int) -> dict:
                 start = time.perf_counter()
                 summary = run_scenario(resolve_scenario("paper"), RunOptions(out=f"{out}/r", quiet=True, transport=transport)).summary
                 walls[transport].append(time.perf_counter() - start)
-                summaries[transport] = {k: v for k, v in summary.items() if k not in ("wall_s", "report", "refused")}
+                summaries[transport] = {k: v for k, v in summary.items() if k not in ("wall_s", "report", "refused", "recording")}
             print(f"  paper, {transport:<9} run {i + 1}: {walls[transport][-1]:6.1f} s wall, "
                   f"expected met: {summary['expected']['met']}", file=sys.stderr, flush=True)
     ratios = [z / p for z, p in zip(walls["zenoh"], walls["inprocess"])]

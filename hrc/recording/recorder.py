@@ -190,6 +190,7 @@ class RunRecorder:
             array=[blobs[n] for n in names] or np.zeros((0, 4)), array_format=rr.Box2DFormat.XYWH,
             labels=names, colors=[_rgb8(colours.get(n, (1, 1, 1))) for n in names], show_labels=False))
         self.counts[f"{camera}_images"] += 1
+        self.counts[f"{camera}_bytes"] += len(jpeg)
 
     def log_scene(self, scene: dict) -> None:
         """The parts' sizes and colours, their targets and the table: once, as the robot describes them."""
@@ -256,7 +257,7 @@ class RunRecorder:
             self.stream.flush()
             self.stream.disconnect()
         return {"file": self.path.name, "images": self._per_camera("_images"),
-                "rendered_for_recording": self._per_camera("_rendered"),
+                "rendered_for_recording": self._per_camera("_rendered"), "media_bytes": self._per_camera("_bytes"),
                 "faults": self.counts["faults"], "turns": self.counts["turns"], "resolutions": self.counts["resolutions"],
                 "mb": round(self.path.stat().st_size / 1e6, 2) if self.path.exists() else 0.0}
 
