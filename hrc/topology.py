@@ -18,9 +18,9 @@ BOXES = {  # name: (x, y, what it holds)
     ROBOT: (0.16, 0.25, "PR2 world (PyBullet)\ncameras + fault monitors\nPickAndPlace behaviours\nsimulated human"),
     DIALOGUE: (0.84, 0.25, "dialogue manager\nrecogniser (speech embedding)\nvoice (espeak-ng)\nmicrophone or replayed WAVs"),
 }
-#: where each arrow's label sits, relative to the middle of the arrow, and how much the arrow bends
-PLACES = {(TREE, ROBOT): (-0.17, 0.05, 0.18), (ROBOT, TREE): (0.05, -0.14, 0.18), (TREE, DIALOGUE): (0.17, 0.05, -0.18),
-          (DIALOGUE, TREE): (-0.05, -0.14, -0.18), (DIALOGUE, ROBOT): (0.0, -0.12, 0.0), (ROBOT, DIALOGUE): (0.0, 0.02, 0.0)}
+#: where each arrow's label sits (x, y, topics per line), and how much the arrow bends
+PLACES = {(TREE, ROBOT): (0.13, 0.56, 3, 0.18), (ROBOT, TREE): (0.37, 0.43, 2, 0.18), (TREE, DIALOGUE): (0.87, 0.56, 3, -0.18),
+          (DIALOGUE, TREE): (0.63, 0.43, 2, -0.18), (DIALOGUE, ROBOT): (0.5, 0.2, 3, 0.0), (ROBOT, DIALOGUE): (0.5, 0.3, 3, 0.0)}
 COLOURS = {TREE: "#4e79a7", ROBOT: "#59a14f", DIALOGUE: "#f28e2b"}
 
 
@@ -63,10 +63,10 @@ def draw_topology(out: str | Path) -> Path:
         ax.text(x, y - 0.025, text, ha="center", va="center", fontsize=8.5)
     for (start, end), topics in flows().items():
         (x0, y0, _), (x1, y1, _) = BOXES[start], BOXES[end]
-        dx, dy, bend = PLACES[(start, end)]
+        x, y, per_line, bend = PLACES[(start, end)]
         ax.add_patch(FancyArrowPatch((x0, y0), (x1, y1), connectionstyle=f"arc3,rad={bend}", arrowstyle="-|>",
                                      mutation_scale=16, shrinkA=70, shrinkB=70, color=COLOURS[start], lw=1.6))
-        ax.text((x0 + x1) / 2 + dx, (y0 + y1) / 2 + dy, _label(topics), ha="center", va="center", fontsize=7.5,
+        ax.text(x, y, _label(topics, per_line), ha="center", va="center", fontsize=7.5,
                 color=COLOURS[start], bbox={"fc": "white", "ec": "none", "alpha": 0.85})
     ax.text(0.5, 0.985, "one run over Zenoh: every key under hrc/<run_id>/ (media under hrc/<run_id>/@media/), every "
             "message signed with the run's key; drawn from hrc/topics.py", ha="center", va="top", fontsize=10)

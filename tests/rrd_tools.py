@@ -29,6 +29,11 @@ def rows_per_entity(printed: str) -> dict[str, int]:
     return rows
 
 
+def recorded_paths(rows: dict[str, int]) -> list[str]:
+    """The run's own entity paths (the blueprint's containers and views carry random ids)."""
+    return sorted(entity for entity in rows if entity.split("/")[1] in ("world", "tree", "events", "dialogue", "run"))
+
+
 def iso_seconds(duration: str) -> float:
     """ISO 8601 durations as Rerun prints them: PT11.05S, PT1M12.35S."""
     match = re.fullmatch(r"PT(?:(\d+)H)?(?:(\d+)M)?(?:([\d.]+)S)?", duration)

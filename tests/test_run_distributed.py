@@ -7,7 +7,7 @@ import threading
 import time
 
 import pytest
-from rrd_tools import ENTITIES, RERUN, rows_per_entity, rrd_print
+from rrd_tools import ENTITIES, RERUN, recorded_paths, rows_per_entity, rrd_print
 
 from transport.zenoh_bus import JOIN_KEY, PREFIX, ZenohEndpoints, open_session
 from hrc.commands.run import resolve_scenario
@@ -113,7 +113,7 @@ def test_the_zenoh_run_is_recorded_like_the_in_process_one(over_zenoh, paper_in_
     done = subprocess.run([RERUN, "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr + done.stdout
     ours, theirs = rows_per_entity(rrd_print(rrd)), rows_per_entity(rrd_print(paper_in_process.report / "run.rrd"))
-    assert sorted(ours) == sorted(theirs) and set(ENTITIES) <= set(ours)
+    assert recorded_paths(ours) == recorded_paths(theirs) and set(ENTITIES) <= set(ours)
     for entity in ("/events/faults", "/dialogue/turns", "/events/resolutions"):
         assert ours[entity] == theirs[entity] > 0, entity
     recorded, local = zenoh_run.summary["recording"], paper_in_process.summary["recording"]

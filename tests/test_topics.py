@@ -64,3 +64,14 @@ def test_every_message_of_the_paper_scenario_is_declared_and_fits_its_payload_ty
     assert problems == []
     published = {m.role for m in paper_in_process.messages}
     assert published == set(ROLES)  # every part published through its own role
+
+
+def test_the_topology_picture_shows_every_topic_that_crosses_processes():
+    """docs/distributed.png is drawn from the catalogue: a topic between two processes missing from it turns this red."""
+    from hrc.topology import flows
+    from hrc.topics import BUS, RECORDER, TREE
+
+    drawn = {label.split(" ")[0].replace("<node>", "*") for labels in flows().values() for label in labels}
+    crossing = {t.key for t in TOPICS if t.role != BUS
+                and any((TREE if listener == RECORDER else listener) != t.role for listener in t.listeners)}
+    assert crossing and drawn == crossing
