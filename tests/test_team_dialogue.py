@@ -31,7 +31,8 @@ class Human:
 def teammate(bus, name, can, why="ok"):
     asked = []
 
-    def reply(topic, payload):
+    def reply(message):
+        payload = message.payload
         if payload["to"] == name:
             asked.append(payload)
             bus.publish(REPLY_TOPIC, {"seq": payload["seq"], "from": name, "to": payload["from"], "can": can, "why": why})
