@@ -74,7 +74,7 @@ def main(argv: list[str] | None = None) -> None:
                     wall, cpu, summary = one_run(transport, record, f"{out}/r", args.camera_hz)
                 walls[(transport, record)].append(wall)
                 cpus[(transport, record)].append(cpu)
-                ends.add(outcome(summary))
+                ends.add(json.dumps(outcome(summary)))
                 extra = ""
                 if record:
                     sizes.append(summary["recording"]["mb"])

@@ -1,10 +1,12 @@
 """A run as a Rerun recording: ``run.rrd`` in the report, live in a browser with ``hrc run --view``.
 
-- :mod:`.recorder`: turns the run's messages (faults, dialogue turns,
-  resolutions, node events) and the samples it is handed into Rerun
-  entities on the simulated-time and wall-time timelines;
-- :mod:`.sampler`: what only the process holding the world and the tree
-  can see: camera frames with their blobs, poses, link frames, node levels;
+- :mod:`.recorder`: a bus subscriber that turns the run's messages (faults,
+  dialogue turns, resolutions, node events, poses, the tree's levels) and
+  the camera frames of the media channel into Rerun entities on the
+  simulated-time and wall-time timelines;
+- :mod:`.sampler`: the robot's side, which puts what only the robot's
+  process sees on the bus when a recorder asks: poses, link frames and
+  camera frames (JPEG) with their blobs;
 - :mod:`.blueprint`: the layout a newcomer sees without arranging anything;
 - :mod:`.viewer`: the Rerun web viewer on localhost, and checks of a saved recording.
 
