@@ -17,7 +17,7 @@ def test_claims_robot_turns_and_a_second_robot_are_recorded(tmp_path):
                                            "decoded": "the pink bar is beyond my reach", "confidence": 1.0})
     gripper = BoxPose((0.0, 0.0, 1.0), (0, 0, 0, 1), (0.1, 0.1, 0.1), (0.5, 0.5, 0.5), "gripper")
     for robot in ("robot", "robot_B"):
-        recorder.log_robot(1.0, np.zeros((3, 3)), np.tile(np.eye(3), (3, 1, 1)), [-1, 0, 1], gripper, robot)
+        recorder.log_robot(np.zeros((3, 3)), np.tile(np.eye(3), (3, 1, 1)), [-1, 0, 1], gripper, robot)
     assert recorder.counts["claims"] == 2 and recorder.counts["turns"] == 1
     assert recorder._frame_colours_logged == {"robot", "robot_B"}
     recorder.close()
