@@ -142,6 +142,7 @@ def main(argv: list[str] | None = None) -> None:
         out["speedup_cpu"] = round(out["before_cpu_s"] / out["run_cpu_s"], 2)
     if drawn is not None and args.baseline:
         out["campaign_speedup_wall"] = round(out["campaign_before_wall_s"] / out["campaign_run_wall_s"], 2)
+        out["campaign_speedup_cpu"] = round(out["campaign_before_cpu_s"] / out["campaign_run_cpu_s"], 2)
     out["goal_met"] = out["run_wall_s"] <= GOAL_WALL_S
     print(json.dumps(out))
 
