@@ -31,11 +31,15 @@ import time
 from contextlib import contextmanager, nullcontext
 from pathlib import Path
 
+from hrc.commands.options import SEED, OneLineParser
 from hrc.commands.run import resolve_scenario
 from hrc.recording.run_recording import RecordingOptions
 from hrc.run import RunOptions, run_scenario
+from kit.schema import Bounds
 
 GOAL_WALL_S = 15.0
+#: each repeat is one to four whole runs (minutes each on a loaded machine): more is a typing slip
+REPEATS = Bounds(1, 20, whole=True)
 
 
 @contextmanager
@@ -96,13 +100,13 @@ def _median(runs: list[dict], key: str) -> float:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--repeats", type=int, default=3)
+    parser = OneLineParser(prog="hrc bench run", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--repeats", type=REPEATS.argtype, default=3, help=f"repeats, {REPEATS.text} (default 3)")
     parser.add_argument("--quick", action="store_true", help="one repeat")
     parser.add_argument("--baseline", action="store_true", help="also run each as before the speed-ups")
     parser.add_argument("--campaign", action="store_true", help="also time one campaign run (draw --index of --seed)")
-    parser.add_argument("--seed", type=int, default=2026, help="campaign seed (default 2026)")
-    parser.add_argument("--index", type=int, default=0, help="campaign run index (default 0)")
+    parser.add_argument("--seed", type=SEED.argtype, default=2026, help=f"campaign seed, {SEED.text} (default 2026)")
+    parser.add_argument("--index", type=SEED.argtype, default=0, help="campaign run index (default 0)")
     parser.add_argument("--no-record", action="store_true", help="runs without the recording (run.rrd)")
     parser.add_argument("--json", action="store_true", help="print only the JSON line")
     args = parser.parse_args(argv if argv is not None else [])

@@ -32,6 +32,8 @@ EKET = ROOT / "data" / "trees" / "eket.yaml"
     (["node", "tree", "--run", "r", "--wait", "0"], "argument --wait: 0.0 is outside 0.1..3600"),
     (["dialogue", "run", "missed", "--object", "pink_bar", "--rate", "99999"], "--rate: 99999 is outside 80..450"),
     (["node", "tree", "--run", "r", "--dialogue-timeout", "-1"], "--dialogue-timeout: -1.0 is outside 1..3600"),
+    (["bench", "run", "--repeats", "0"], "argument --repeats: 0 is outside 1..20"),
+    (["bench", "run", "--campaign", "--seed", "-1"], "argument --seed: -1 is outside 0..4294967295"),
 ])
 def test_a_flag_out_of_its_range_is_one_line_and_exit_2_before_any_work(tmp_path, monkeypatch, capsys, argv, expected):
     argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
