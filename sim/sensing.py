@@ -14,11 +14,13 @@ every cycle, so a head frame is reused: for ``locate_max_age_s`` simulated
 seconds, and after that for as long as no part and not the head camera
 has moved since it was rendered (:class:`~sim.cameras.SceneStamp`; the
 simulator decides that, the robot is told nothing of the parts' poses).
-The arm's own motion does not count, nor that of the part in its gripper:
-the arm can only hide parts, and a hidden part is answered from its last
-clear sighting either way; the part it carries is where the gripper is,
-and no decision looks for it in the head camera until it is let go (then
-it counts again, and a frame rendered while it was held is stale).  A
+The arm's own motion does not count, nor that of the part in its gripper,
+for a part the frame saw clear: the arm can only hide it; the part it
+carries is where the gripper is, and no decision looks for it in the head
+camera until it is let go (then it counts again, and a frame rendered
+while it was held is stale).  A part the frame saw hidden or cut off (or
+not at all) is looked for afresh at the old age, as the arm may have moved
+off it, or it may have moved while hidden (a part just put down).  A
 caller that asks for a frame no older than 0 s (the reach check, a fault's
 snapshot) always gets a new one.
 """
@@ -92,11 +94,11 @@ class Sensing:
         return frame
 
     # -- head camera ----------------------------------------------------
-    def head_view(self, max_age_s: float = 0.0) -> HeadView:
+    def head_view(self, max_age_s: float = 0.0, part: str | None = None) -> HeadView:
         """The parts seen by the head camera, re-rendered when older than ``max_age_s``
         unless nothing has moved since (with ``max_age_s`` 0: re-rendered unless rendered at this instant)."""
         now = self.world.now
-        if self._needs_render(now, max_age_s):
+        if self._needs_render(now, max_age_s, part):
             stamp = self._stamp() if self.reuse_still_frames else None
             frame = self._noisy(self.head_camera.render(self.world))
             self.frames_rendered["head"] += 1
@@ -110,14 +112,16 @@ class Sensing:
             self.last_seen.update({c: s for c, s in sightings.items() if _clear(s)})
         return self._head
 
-    def _needs_render(self, now: float, max_age_s: float) -> bool:
+    def _needs_render(self, now: float, max_age_s: float, part: str | None = None) -> bool:
         head = self._head
         if head is None or now < head.sim_t:
             return True
         if now - head.sim_t <= max_age_s:
             return False
-        if max_age_s <= 0 or head.stamp is None:
+        if max_age_s <= 0 or head.stamp is None or part is None:
             return True
+        if part != self._held() and not (part in head.sightings and _clear(head.sightings[part])):
+            return True  # hidden or cut off in that frame: the arm may have moved off it since (or it moved while hidden)
         if self._still_at != now:  # every leaf asks in the same cycle: look at the scene once per instant
             if self._stamp().moved_since(head.stamp):
                 return True
@@ -125,9 +129,11 @@ class Sensing:
         self.frames_reused += 1
         return False
 
+    def _held(self) -> str | None:
+        return getattr(getattr(self.world, "gripper", None), "held", None)
+
     def _stamp(self) -> SceneStamp:
-        gripper = getattr(self.world, "gripper", None)
-        held = getattr(gripper, "held", None)
+        held = self._held()
         return SceneStamp.now(self.world, self.head_camera, leave_out=(held,) if held else ())
 
     @property
@@ -164,7 +170,7 @@ class Sensing:
         cycle for its potential.
         """
         age = self.locate_max_age_s if max_age_s is None else max_age_s
-        current = self.head_view(age).sightings.get(name)
+        current = self.head_view(age, name).sightings.get(name)
         if current is None or not _clear(current):
             current = self.last_seen.get(name, current)
         return None if current is None else np.array(current.centre)

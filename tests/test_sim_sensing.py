@@ -91,6 +91,28 @@ def test_the_part_in_the_gripper_keeps_the_frame_until_it_is_let_go(world, sensi
         _shift(world, "green_leg", -0.03)
 
 
+def test_a_part_the_frame_did_not_see_clear_is_looked_for_afresh(world, sensing):
+    """Red if _needs_render reuses a frame for a part it saw hidden or not at all (a part put down under
+    the arm was then answered from its last clear sighting, where it had been picked up)."""
+    body = world.parts["orange_top"]
+    position, orientation = world.part_pose("orange_top")
+    pb.resetBasePositionAndOrientation(body, (-1.0, 0.36, 0.05), orientation.tolist(), physicsClientId=world.client)
+    try:
+        for _ in range(20):  # behind the robot, out of the camera's view, come to rest on the floor
+            _later(world)
+        sensing.head_view(0.0)  # a frame without it
+        _later(world)
+        sensing.locate("green_leg", max_age_s=AGE_S)
+        assert sensing.frames_rendered["head"] == 2  # green_leg seen clear, nothing moved: reused
+        _later(world)
+        sensing.locate("orange_top", max_age_s=AGE_S)
+        assert sensing.frames_rendered["head"] == 3
+    finally:
+        pb.resetBasePositionAndOrientation(body, position.tolist(), orientation.tolist(), physicsClientId=world.client)
+        for _ in range(4):
+            _later(world)
+
+
 def test_moving_the_head_renders_again(world, sensing):
     """Red if SceneStamp leaves out the camera's pose."""
     pan = world.joint_position("head_pan_joint")
