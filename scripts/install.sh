@@ -6,11 +6,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # sphinxtrain, sphinxbase-utils and pocketsphinx: only 'hrc asr calibrate' uses them (model adaptation).
+# flite: voices from elsewhere than espeak-ng, which the recogniser never learns from ('hrc bench asr', tests).
 # procps: pgrep, which the campaign test uses to check no worker process is left behind.
 # git: the campaign benchmark plays today's throughput with the code of a baseline commit (git archive).
 # chromium and tesseract-ocr: the test that watches 'hrc run --view' in a headless browser (Playwright drives
 # Debian's chromium, no browser download) and reads the page back; xvfb: 'hrc run --gui' on a machine without a display.
-DEBIAN_PACKAGES=(espeak-ng libespeak-ng1 libportaudio2 alsa-utils pulseaudio pulseaudio-utils libasound2-plugins
+DEBIAN_PACKAGES=(espeak-ng libespeak-ng1 flite libportaudio2 alsa-utils pulseaudio pulseaudio-utils libasound2-plugins
                  sphinxtrain sphinxbase-utils pocketsphinx procps chromium tesseract-ocr xvfb git)
 
 missing=()

@@ -29,12 +29,18 @@ Two more recognisers hear far better than PocketSphinx alone (figures in
 the README), and the ``recogniser`` argument chooses among the three:
 
 * ``embedding`` (the default): Google's speech-embedding model
-  (embedding.py) turns the segment into 96 numbers, and a yes / no / other
-  logistic model over them decides; PocketSphinx only endpoints.
-* ``fused``: the same, with PocketSphinx's calibrated belief
-  in each answer as two more inputs of the yes / no / other model; the
-  embedding is computed while the PocketSphinx workers decode.
-* ``pocketsphinx``: the rejecting PocketSphinx recogniser described above.
+  (embedding.py) turns the segment into a sequence of 96-number frames,
+  summed up so that their order survives (pooling.py), and the intent
+  model (intent_model.py) decides among every intent it learned and
+  "other", narrowed to the question's context: speech that means an
+  intent the question does not understand is ``not_understood``.
+  PocketSphinx only endpoints.
+* ``fused``: the same intent model, whose yes or no stands only if a
+  yes / no / other model over the mean embedding and PocketSphinx's
+  calibrated belief in each answer hears the same (the embedding is
+  computed while the PocketSphinx workers decode).
+* ``pocketsphinx``: the rejecting PocketSphinx recogniser described
+  above; it knows only yes and no.
 
 Whichever decides, the audio is conditioned first (DC offset removed, and
 a deterministic +-1 LSB dither so that stretches of exact digital silence,
@@ -49,7 +55,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from dialogue.answers import NO, NO_SPEECH, NOT_UNDERSTOOD, YES, Answer
+from dialogue.answers import NO, NO_SPEECH, NOT_UNDERSTOOD, YES, YES_NO, Answer, Context
 from .asr_decoder import (ALL, ANSWER_FORMS, ANSWER_PART, COMPETITOR_PART, PLAIN, REJECTING, competitor_features,
                           nbest_features)
 from .asr_params import CALIBRATION_FILE, EMBEDDING, FUSED, Calibration
@@ -113,11 +119,13 @@ class YesNoRecognizer:
         rejecting = grammar == REJECTING
         if not rejecting:                      # the paper's baseline: its grammar on the model as shipped
             self.calibration = replace(self.calibration, mllr_matrix=None)
-        self.embedding = self.answer_model = None
+        self.embedding = self.answer_model = self.intent_model = None
         if recogniser in (EMBEDDING, FUSED):
             from .embedding import SpeechEmbedding
 
-            self.answer_model, self.answer_threshold = self.calibration.answer_model(recogniser)
+            self.intent_model = self.calibration.intent_model()
+            if recogniser == FUSED:
+                self.answer_model, self.answer_threshold = self.calibration.answer_model(FUSED)
             self.embedding = SpeechEmbedding(self.calibration.preparation())
         self.worker = self.helper = None
         if recogniser != EMBEDDING:
@@ -143,22 +151,36 @@ class YesNoRecognizer:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def decode(self, pcm: np.ndarray) -> Answer:
+    def intents(self) -> list[str]:
+        """The intents this recogniser can hear (PocketSphinx: yes and no)."""
+        return self.intent_model.intents if self.intent_model else [YES, NO]
+
+    def require(self, context: Context | None) -> tuple[str, ...]:
+        """The context's intents; an intent the model was never taught is one line naming it (InputError)."""
+        intents = tuple((context or YES_NO).intents)
+        if self.intent_model is not None:
+            self.intent_model.require(intents)
+        return intents
+
+    def decode(self, pcm: np.ndarray, context: Context | None = None) -> Answer:
+        """What ``pcm`` says among the intents of ``context`` (None: the yes / no question)."""
         t0 = time.perf_counter()
+        intents = self.require(context)
         pcm = np.asarray(pcm, dtype=np.int16)
         if self.grammar == REJECTING:
             pcm = condition(pcm)
         audio_s = len(pcm) / 16000.0
         level = loudest_frame_dbfs(pcm)
-        timings = {"level_dbfs": round(level, 1), "recogniser": self.recogniser}
+        timings = {"level_dbfs": round(level, 1), "recogniser": self.recogniser,
+                   "context": context.name if context else YES_NO.name}
         if self.grammar == REJECTING and level < self.calibration.energy_gate_dbfs:
             return self._answer(NO_SPEECH, 1.0, "", t0, audio_s, timings, gate="energy")
         if len(pcm) < 480:
             return self._answer(NO_SPEECH, 1.0, "", t0, audio_s, timings, gate="too_short")
         if self.recogniser == EMBEDDING:
-            return self._decide(self.embedding.vector(pcm), "", t0, audio_s, timings)
+            return self._decide_intent(self._frames(pcm), intents, "", t0, audio_s, timings)
         sent = self._submit(pcm.tobytes())
-        vector = self.embedding.vector(pcm) if self.recogniser == FUSED else None   # while the workers decode
+        frames = self._frames(pcm) if self.recogniser == FUSED else None   # while the workers decode
         result = self._collect(sent)
         if result is None:
             return self._answer(NOT_UNDERSTOOD, 0.0, "", t0, audio_s, timings, gate="watchdog")
@@ -174,23 +196,43 @@ class YesNoRecognizer:
             timings["features"] = {k: round(v, 3) for k, v in features.items()}
         if self.recogniser == FUSED:
             timings["pocketsphinx"] = {"word": result["word"], "confidence": round(p, 3)}
-            fused = np.r_[vector, ps_fused_features(result["word"], p)]
-            return self._decide(fused, result["hyp"] or "", t0, audio_s, timings)
+            return self._decide_fused(frames, ps_fused_features(result["word"], p), intents, result["hyp"] or "",
+                                      t0, audio_s, timings)
         if result["word"] is None:             # no match, or the grammar failed
             return self._answer(NOT_UNDERSTOOD, 0.5, result["hyp"] or "", t0, audio_s, timings, gate="no_match")
         if p < self.calibration.threshold:
             return self._answer(NOT_UNDERSTOOD, 1.0 - p, result["hyp"], t0, audio_s, timings, gate="confidence")
+        if result["word"] not in intents:
+            return self._answer(NOT_UNDERSTOOD, p, result["hyp"], t0, audio_s, timings, gate="context")
         return self._answer(result["word"], p, result["hyp"], t0, audio_s, timings)
 
-    def _decide(self, x: np.ndarray, heard: str, t0: float, audio_s: float, timings: dict) -> Answer:
-        """The yes / no / other model's verdict: an answer only if it is the likeliest class and sure enough."""
-        word, p = self.answer_model.decide(x)
-        timings["model"] = {"class": word, "probability": round(p, 3)}
-        if word == OTHER:
-            return self._answer(NOT_UNDERSTOOD, p, heard, t0, audio_s, timings, gate="other")
-        if p < self.answer_threshold:
-            return self._answer(NOT_UNDERSTOOD, 1.0 - p, heard, t0, audio_s, timings, gate="confidence")
-        return self._answer(word, p, heard, t0, audio_s, timings)
+    def _frames(self, pcm: np.ndarray) -> np.ndarray:
+        return self.embedding.frames(self.embedding.preparation.prepare(pcm))
+
+    def _decide_intent(self, frames: np.ndarray, intents: tuple[str, ...], heard: str, t0: float, audio_s: float,
+                       timings: dict) -> Answer:
+        """The intent model's verdict in the context: an intent only if it beats other and is sure enough."""
+        intent, p, phrase = self.intent_model.decide(self.intent_model.scores(frames), intents)
+        timings["model"] = {"class": intent, "probability": round(p, 3), "phrase": phrase}
+        if intent == OTHER:
+            return self._answer(NOT_UNDERSTOOD, p, heard or phrase, t0, audio_s, timings, gate="other")
+        return self._answer(intent, p, heard or phrase, t0, audio_s, timings)
+
+    def _decide_fused(self, frames: np.ndarray, ps: list[float], intents: tuple[str, ...], heard: str, t0: float,
+                      audio_s: float, timings: dict) -> Answer:
+        """The intent model's verdict, a yes or a no only if the fused yes / no / other model hears the same."""
+        intent, p, phrase = self.intent_model.decide(self.intent_model.scores(frames), intents)
+        timings["intent_model"] = {"class": intent, "probability": round(p, 3), "phrase": phrase}
+        if intent == OTHER:
+            return self._answer(NOT_UNDERSTOOD, p, heard or phrase, t0, audio_s, timings, gate="other")
+        if intent not in (YES, NO):
+            return self._answer(intent, p, heard or phrase, t0, audio_s, timings)
+        word, q = self.answer_model.decide(np.r_[frames.mean(axis=0), ps])
+        timings["model"] = {"class": word, "probability": round(q, 3)}
+        if word != intent or q < self.answer_threshold:
+            return self._answer(NOT_UNDERSTOOD, 1.0 - q if word == intent else q, heard or phrase, t0, audio_s,
+                                timings, gate="fused")
+        return self._answer(intent, min(p, q), heard or phrase, t0, audio_s, timings)
 
     def _submit(self, pcm: bytes) -> list[bool]:
         """Both searches start at once, one per worker process."""

@@ -2,13 +2,14 @@
 
 For each answer word PocketSphinx proposes, a logistic model over its own
 scores says how likely it is that the clip really is that word.  The
-embedding and fused recognisers get a yes / no / other model over the
-clip's speech embedding (and, fused, PocketSphinx's belief), learned from
-each clip and its noisy copies.  Every threshold is chosen on out-of-fold
-predictions (folds by speaker) so that false accepts stay under a target,
-not on the fit's own optimism.  Only the calibration part of the speakers
-is used; the report part stays unseen for ``hrc asr eval --part report``
-and the benchmark.
+fused recogniser gets a yes / no / other model over the clip's mean speech
+embedding and PocketSphinx's belief, learned from each clip and its noisy
+copies.  Every threshold is chosen on out-of-fold predictions (folds by
+speaker) so that false accepts stay under a target, not on the fit's own
+optimism.  Only the calibration part of the speakers is used here; the
+report part stays unseen for ``hrc asr eval --part report`` and the
+benchmark.  The intent model, which learns from every speaker and from
+synthesised speech, is intent_calibration.py's.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from . import noise
 from .asr_adapt import Adapter
 from .asr_decoder import DecoderCore, trim_to_speech
 from .asr_eval import CALIBRATION, expected_word, labelled_clips, speaker_of
-from .asr_params import EMBEDDING, FEATURE_NAMES, FUSED
+from .asr_params import FEATURE_NAMES, FUSED
 from .audio_source import read_wav
 from .embedding import SpeechEmbedding
 from .softmax import OTHER, SoftmaxModel
@@ -333,22 +334,6 @@ def embedding_vectors(rows: list[dict], embedding: SpeechEmbedding,
     return np.array(vectors)
 
 
-def embedding_rows(root: str | Path, part: str = "all") -> tuple[list[dict], np.ndarray]:
-    """Rows of every clip and its noisy copies with their embeddings, no PocketSphinx (for the embedding model alone)."""
-    clips = conditioned_clips(root, part)
-    rows = [{"folder": folder, "path": path, "speaker": speaker_of(path), "noise": kind, "pcm": audio}
-            for (folder, path, pcm), copies in zip(clips, noisy_copies(clips))
-            for kind, audio in [(None, pcm)] + copies]
-    return rows, embedding_vectors(rows, SpeechEmbedding())
-
-
-def clip_rows(root: str | Path, part: str, calibration: Calibration,
-              progress: Callable[[int, int], None] | None = None) -> tuple[list[dict], np.ndarray]:
-    """Rows as calibration makes them (noisy copies included), by the given calibration's model, with their embeddings."""
-    rows, _, _ = clip_features(root, calibration, progress, adapt=False, part=part)
-    return rows, embedding_vectors(rows, SpeechEmbedding(calibration.preparation()))
-
-
 def fused_inputs(rows: list[dict], vectors: np.ndarray, ps_scores: list) -> np.ndarray:
     """The embedding beside PocketSphinx's belief in each answer (out of fold, as for an unseen speaker)."""
     ps = [ps_fused_features(r["word"], s or 0.0) for r, s in zip(rows, ps_scores)]
@@ -405,14 +390,17 @@ def answer_model(rows: list[dict], x: np.ndarray, max_false_accept: float = ANSW
 def calibrate_answer_models(rows: list[dict], calibration: Calibration, max_false_accept: float = ANSWER_MAX_FALSE_ACCEPT,
                             progress: Callable[[int, int], None] | None = None,
                             l2: float = 3.0) -> tuple[Calibration, dict]:
-    """The embedding and fused recognisers' models, learned on the same rows as PocketSphinx's and their noisy copies.
+    """The fused recogniser's yes / no / other model, learned on the same rows as PocketSphinx's and their noisy copies.
 
-    ``l2`` is PocketSphinx's logistic penalty, for its out-of-fold scores.
+    Its embedding half is the mean of the frames, prepared as the intent
+    model prepares them.  ``l2`` is PocketSphinx's logistic penalty, for its
+    out-of-fold scores.
     """
-    preparation = calibration.preparation()
+    from .intent_calibration import WINDOW_S
+
+    preparation = replace(calibration.preparation(), window_s=WINDOW_S)
     vectors = embedding_vectors(rows, SpeechEmbedding(preparation), progress)
-    embedding, embedding_summary = answer_model(rows, vectors, max_false_accept)
     ps_scores = out_of_fold(clean(rows), l2, apply_to=rows)
     fused, fused_summary = answer_model(rows, fused_inputs(rows, vectors, ps_scores), max_false_accept)
-    embedding["preparation"] = dict(preparation.__dict__)
-    return replace(calibration, embedding=embedding, fused=fused), {EMBEDDING: embedding_summary, FUSED: fused_summary}
+    return (replace(calibration, embedding={"preparation": dict(preparation.__dict__)}, fused=fused),
+            {FUSED: fused_summary})

@@ -18,6 +18,7 @@ from kit.schema import load
 from dialogue.answers import NO, YES
 from .embedding import EMBEDDING_SIZE, Preparation
 from .calibration_schema import FEATURE_NAMES, CalibrationFile
+from .intent_model import IntentModel
 from .softmax import OTHER, SoftmaxModel
 
 CALIBRATION_FILE = Path(__file__).with_name("asr_calibration.yaml")
@@ -67,6 +68,7 @@ class Calibration:
     mllr_matrix: str | None = None      # an MLLR transform of the acoustic model (see asr_adapt.py)
     embedding: dict | None = None       # the speech-embedding recogniser: preparation, model, threshold
     fused: dict | None = None           # the fused recogniser: model over the embedding and PocketSphinx, threshold
+    intents: dict | None = None         # the intent model (intent_model.py): pools, model, threshold, phrases
     source: str = "defaults"
 
     @classmethod
@@ -95,13 +97,23 @@ class Calibration:
                 raise ValueError(f"models.{word} needs a bias and one weight per feature ({len(self.features)})")
         if self.mllr_matrix is not None:
             mllr_numbers(self.mllr_matrix)
-        for name, features in ((EMBEDDING, EMBEDDING_SIZE), (FUSED, EMBEDDING_SIZE + len(PS_FUSED_FEATURES))):
-            if getattr(self, name) is not None:
-                self.answer_model(name, features)
+        if self.fused is not None:
+            self.answer_model(FUSED, EMBEDDING_SIZE + len(PS_FUSED_FEATURES))
+        if self.intents is not None:
+            self.intent_model()
         return self
 
+    def intent_model(self) -> IntentModel:
+        """The model the embedding recogniser decides with (the fused one too, for intents beyond yes and no)."""
+        if not isinstance(self.intents, dict):
+            raise ValueError("intents: no intent model; learn one with 'hrc asr calibrate'")
+        try:
+            return IntentModel.from_dict(self.intents)
+        except ValueError as err:
+            raise ValueError(f"intents: {err}") from None
+
     def answer_model(self, name: str, features: int | None = None) -> tuple["SoftmaxModel", float]:
-        """The yes / no / other model of the ``embedding`` or ``fused`` recogniser, and its threshold."""
+        """The yes / no / other model of the ``fused`` recogniser, and its threshold."""
         section = getattr(self, name)
         if not isinstance(section, dict):
             raise ValueError(f"{name}: no model; learn one with 'hrc asr calibrate DIR'")

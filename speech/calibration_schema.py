@@ -69,6 +69,37 @@ class AnswerModelFile(Schema):
     preparation: PreparationFile | None = Field(None, description="how segments are prepared (the embedding recogniser)")
 
 
+class EmbeddingFile(Schema):
+    """How the embedding recognisers prepare a segment."""
+
+    preparation: PreparationFile | None = Field(None, description="how segments are prepared for the embedding model")
+
+
+Packed = Annotated[str, Field(max_length=4_000_000, pattern=r"^[A-Za-z0-9+/=]*$")]
+
+
+class PackedSoftmaxFile(Schema):
+    """A softmax of many classes with its numbers packed as base64 of little-endian float32."""
+
+    classes: list[Annotated[str, Field(max_length=200)]] = Field(min_length=2, max_length=5000,
+                                                                 description="'intent:phrase' names")
+    packed: Literal["float32-base64"] = Field(description="how the numbers are stored")
+    shape: list[Annotated[int, Field(ge=1, le=100_000)]] = Field(min_length=2, max_length=2,
+                                                                 description="rows (features + 1) x classes")
+    mean: Packed = Field(description="feature means")
+    scale: Packed = Field(description="feature scales")
+    weights: Packed = Field(description="weights, row-major")
+
+
+class IntentsFile(Schema):
+    """The intent model (speech/intent_model.py): pools, the phrase softmax, the threshold."""
+
+    pools: list[Literal["mean", "thirds", "max", "duration"]] = Field(min_length=1, max_length=4,
+                                                                      description="how the frames are pooled")
+    threshold: number(OPEN_PROBABILITY) = OPEN_PROBABILITY.field(description="below this probability: not understood")
+    model: PackedSoftmaxFile = Field(description="the phrase classes' softmax")
+
+
 class CalibrationFile(Schema):
     """The numbers the yes / no recognisers decide with (`speech/asr_calibration.yaml`, `hrc asr calibrate --out`)."""
 
@@ -86,8 +117,9 @@ class CalibrationFile(Schema):
         description="PocketSphinx's model of each answer word")
     threshold: number(PROBABILITY) = PROBABILITY.field(default=0.5, description="PocketSphinx: below this, not understood")
     mllr_matrix: Annotated[str, Field(max_length=200_000)] | None = Field(None, description="an MLLR transform of the acoustic model")
-    embedding: AnswerModelFile | None = Field(None, description="the speech-embedding recogniser (the default)")
+    embedding: EmbeddingFile | None = Field(None, description="how the embedding recognisers prepare audio")
     fused: AnswerModelFile | None = Field(None, description="the embedding and PocketSphinx fused")
+    intents: IntentsFile | None = Field(None, description="the intent model of the embedding (default) recogniser")
     source: Text = Field("defaults", description="what it was learned from")
 
     @field_validator("mllr_matrix")

@@ -32,12 +32,13 @@ class FrameListener:
 
     def hear(self, frames: Iterable[bytes], context: Context | None = None) -> Answer:
         """One answer out of ``frames``; ``context`` is what the question understands (None: yes/no)."""
+        self.recognizer.require(context)       # an intent with no model is refused before anyone speaks
         self.recognizer.warm_up()              # decoder start-up is not answer latency
         segment, consumed = self.endpointing.capture(dithered(frames))
         if segment is None:
             return Answer(intent=NO_SPEECH, confidence=1.0, audio_s=consumed,
                           timings={"rejected_by": "no_speech_in_time", "waited_s": round(consumed, 3)})
-        answer = self.recognizer.decode(segment.pcm)
+        answer = self.recognizer.decode(segment.pcm, context)
         answer.latency_ms = 1000 * (time.perf_counter() - segment.end_wall)
         answer.audio_s = consumed
         answer.timings.update(speech_start_s=round(segment.start_s, 3), speech_end_s=round(segment.end_s, 3),

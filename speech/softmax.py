@@ -1,12 +1,16 @@
-"""A three-way logistic model, yes / no / other, as data.
+"""A softmax (multinomial logistic) model, yes / no / other or intents / other, as data.
 
-Learned by ``hrc asr calibrate`` (Newton's method, L2 on the weights, so
-the same clips always give the same numbers) and shipped in
+Learned by ``hrc asr calibrate`` (Newton's method with L2 on the weights,
+or, for the intent model's hundreds of features and classes, linear
+discriminant analysis; both closed or convergent, so the same clips always
+give the same numbers) and shipped in
 ``asr_calibration.yaml``; deciding is a dot product and a softmax.
 """
 
 from __future__ import annotations
 
+import base64
+import binascii
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,6 +35,22 @@ class SoftmaxModel:
         weights = _newton(z, targets, l2, np.ones(len(x)) if sample_weight is None else sample_weight)
         return cls(list(classes), mean, scale, weights)
 
+    @classmethod
+    def fit_lda(cls, x: np.ndarray, labels: list[str], classes: list[str], shrinkage: float = 0.1) -> "SoftmaxModel":
+        """Linear discriminant analysis (scikit-learn, shrunk covariance): Gaussian classes sharing one covariance,
+        whose posterior is exactly a softmax of linear scores.  Closed form, so hundreds of features and classes
+        learn in seconds, and the same samples always give the same numbers."""
+        from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
+
+        x = np.asarray(x, dtype=np.float64)
+        mean, scale = x.mean(axis=0), x.std(axis=0) + 1e-6
+        fitted = LinearDiscriminantAnalysis(solver="lsqr", shrinkage=shrinkage).fit((x - mean) / scale, labels)
+        missing = [k for k in classes if k not in fitted.classes_]
+        if missing:
+            raise ValueError(f"nothing to learn class {missing[0]!r} from")
+        order = [list(fitted.classes_).index(k) for k in classes]
+        return cls(list(classes), mean, scale, np.r_[fitted.coef_[order].T, fitted.intercept_[order][None, :]])
+
     def probabilities(self, x: np.ndarray) -> np.ndarray:
         """(n, features) or (features,) -> class probabilities, rows summing to 1."""
         x = np.atleast_2d(np.asarray(x, dtype=np.float64))
@@ -46,7 +66,11 @@ class SoftmaxModel:
         best = int(np.argmax(p))
         return self.classes[best], float(p[best])
 
-    def to_dict(self) -> dict:
+    def to_dict(self, packed: bool = False) -> dict:
+        """As data; ``packed``: the numbers as base64 of little-endian float32 (a model of many classes)."""
+        if packed:
+            return {"classes": list(self.classes), "packed": "float32-base64", "shape": list(self.weights.shape),
+                    "mean": _pack(self.mean), "scale": _pack(self.scale), "weights": _pack(self.weights)}
         return {"classes": list(self.classes), "mean": _rounded(self.mean), "scale": _rounded(self.scale),
                 "weights": [_rounded(row) for row in self.weights]}
 
@@ -54,9 +78,14 @@ class SoftmaxModel:
     def from_dict(cls, data: dict, features: int | None = None) -> "SoftmaxModel":
         """Raise ValueError naming what is wrong with a stored model."""
         try:
-            model = cls(list(data["classes"]), np.asarray(data["mean"], dtype=np.float64),
-                        np.asarray(data["scale"], dtype=np.float64), np.asarray(data["weights"], dtype=np.float64))
-        except (KeyError, TypeError, ValueError) as err:
+            if data.get("packed"):
+                rows, columns = (int(v) for v in data["shape"])
+                model = cls(list(data["classes"]), _unpack(data["mean"]), _unpack(data["scale"]),
+                            _unpack(data["weights"]).reshape(rows, columns))
+            else:
+                model = cls(list(data["classes"]), np.asarray(data["mean"], dtype=np.float64),
+                            np.asarray(data["scale"], dtype=np.float64), np.asarray(data["weights"], dtype=np.float64))
+        except (KeyError, TypeError, ValueError, binascii.Error) as err:
             raise ValueError(f"needs classes, mean, scale and weights ({type(err).__name__}: {err})") from None
         n = len(model.mean)
         if features is not None and n != features:
@@ -91,6 +120,14 @@ def _newton(z: np.ndarray, targets: np.ndarray, l2: float, sample_weight: np.nda
         if np.abs(step).max() < 1e-7:
             break
     return np.c_[w, np.zeros(d)]
+
+
+def _pack(values: np.ndarray) -> str:
+    return base64.b64encode(np.asarray(values, dtype="<f4").tobytes()).decode()
+
+
+def _unpack(text: str) -> np.ndarray:
+    return np.frombuffer(base64.b64decode(text, validate=True), dtype="<f4").astype(np.float64)
 
 
 def _rounded(values) -> list[float]:

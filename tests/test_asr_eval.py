@@ -79,7 +79,8 @@ def test_the_plain_grammar_with_the_embedding_recogniser_is_one_line_and_exit_2(
 def test_decode_keeps_its_line_format_with_a_recogniser(capsys):
     assert main(["asr", "decode", str(FIXTURES / "yes_gb_175.wav"), "--recogniser", "pocketsphinx"]) == 0
     line = capsys.readouterr().out.strip()
-    assert line.startswith(f"{FIXTURES / 'yes_gb_175.wav'}: yes (confidence ") and line.endswith(" ms)")
+    assert line.startswith(f"{FIXTURES / 'yes_gb_175.wav'}: yes (confidence ")
+    assert line.endswith(" ms; context yes_no: yes, no, repeat, wait)")
 
 
 def test_decode_prints_each_file(capsys):
@@ -138,7 +139,7 @@ def test_a_bad_calibration_file_is_one_line_and_exit_2(tmp_path, capsys, text):
 
 def test_calibrate_writes_a_calibration_that_eval_can_use(clip_dir, tmp_path, capsys):
     out = tmp_path / "mine.yaml"
-    assert main(["asr", "calibrate", str(clip_dir), "--out", str(out), "--no-adapt"]) == 0
+    assert main(["asr", "calibrate", str(clip_dir), "--out", str(out), "--no-adapt", "--quick"]) == 0
     assert json.loads(capsys.readouterr().out)["written"] == str(out)
     assert main(["asr", "eval", str(clip_dir), "--json", "--calibration", str(out)]) == 0
     report = json.loads(capsys.readouterr().out)
@@ -148,14 +149,14 @@ def test_calibrate_writes_a_calibration_that_eval_can_use(clip_dir, tmp_path, ca
 def test_calibrate_is_deterministic_and_learns_every_recogniser(clip_dir, tmp_path, capsys):
     first, second = tmp_path / "a.yaml", tmp_path / "b.yaml"
     for out in (first, second):
-        assert main(["asr", "calibrate", str(clip_dir), "--out", str(out), "--no-adapt"]) == 0
+        assert main(["asr", "calibrate", str(clip_dir), "--out", str(out), "--no-adapt", "--quick"]) == 0
     out = capsys.readouterr().out
     summary, _ = json.JSONDecoder().raw_decode(out[out.rindex('{\n  "written"'):])    # the second run's summary
-    assert summary["embedding"]["rows"] > summary["clips"]          # noisy copies were learned from too
+    assert summary["fused"]["rows"] > summary["pocketsphinx"]["clips"]          # noisy copies were learned from too
     assert first.read_bytes() == second.read_bytes()
     from speech.asr_params import Calibration
     calibration = Calibration.load(first).check()
-    assert calibration.answer_model("embedding")[0].classes == ["yes", "no", "other"]
+    assert {"yes", "no", "repeat", "wait"} <= set(calibration.intent_model().intents)
     assert calibration.answer_model("fused")[0].mean.shape == (98,)
 
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from dialogue.answers import NO, NO_SPEECH, NOT_UNDERSTOOD, YES
-from speech.asr import DEFAULT_RECOGNISER, RECOGNISERS, Calibration, YesNoRecognizer, loudest_frame_dbfs
+from speech.asr import DEFAULT_RECOGNISER, Calibration, YesNoRecognizer, loudest_frame_dbfs
 from speech.audio_source import read_wav
 
 FIXTURES = Path(__file__).resolve().parent.parent / "audio_fixtures"
@@ -109,7 +109,7 @@ def test_the_default_recogniser_is_the_embedding_model_with_no_decoder_process(d
     assert default.worker is None and default.helper is None
     answer = default.decode(read_wav(FIXTURES / "no_gb_175.wav"))
     assert answer.word == NO and answer.timings["model"]["class"] == NO
-    assert answer.confidence >= default.answer_threshold
+    assert answer.confidence >= default.intent_model.threshold
     assert answer.confidence == pytest.approx(answer.timings["model"]["probability"], abs=1e-3)
 
 
@@ -144,7 +144,7 @@ def test_impossible_recognisers_are_refused(grammar, recogniser, match):
 
 def test_every_recogniser_has_a_model_in_the_shipped_calibration():
     calibration = Calibration.load().check()
-    for name in RECOGNISERS:
-        if name != "pocketsphinx":
-            model, threshold = calibration.answer_model(name)
-            assert model.classes == ["yes", "no", "other"] and 1 / 3 < threshold < 1
+    model, threshold = calibration.answer_model("fused")
+    assert model.classes == ["yes", "no", "other"] and 1 / 3 < threshold < 1
+    intents = calibration.intent_model()
+    assert {"yes", "no", "repeat", "wait"} <= set(intents.intents) and 0 < intents.threshold < 1

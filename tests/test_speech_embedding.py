@@ -100,9 +100,8 @@ def test_a_broken_stored_model_is_refused_with_a_reason(change, message):
         SoftmaxModel.from_dict(data, features=3)
 
 
-def test_a_calibration_whose_embedding_model_has_the_wrong_size_is_refused():
+def test_a_calibration_whose_intent_model_has_the_wrong_size_is_refused():
     calibration = Calibration.load()
-    broken = dict(calibration.embedding, model=dict(calibration.embedding["model"], mean=[0.0] * 5))
-    calibration.embedding = broken
-    with pytest.raises(ValueError, match="embedding.model"):
+    calibration.intents = dict(calibration.intents, model=dict(calibration.intents["model"], shape=[5, 2]))
+    with pytest.raises(ValueError, match="intents: "):
         calibration.check()

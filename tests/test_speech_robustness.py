@@ -143,7 +143,7 @@ def test_an_answer_inside_a_long_segment_is_classified_as_the_answer_alone(recog
     assert len(segment) > 3 * SAMPLE_RATE
     alone, inside = recognizer.decode(word), recognizer.decode(segment)
     assert inside.word == alone.word == ANSWERS[text]
-    assert min(inside.confidence, alone.confidence) >= recognizer.answer_threshold
+    assert min(inside.confidence, alone.confidence) >= recognizer.intent_model.threshold
 
 
 def test_every_english_espeak_voice_at_three_rates(recognizer, spoken):

@@ -1,0 +1,121 @@
+"""Speech to intent: one model over every known intent and "other", narrowed to a question's context.
+
+The model is a softmax over the order-aware summary of the speech
+embedding (pooling.py), learned by ``hrc asr calibrate`` over every intent
+the shipped and given dialogues use, plus ``other`` (near-misses, the
+robot's own prompts, other words, silence).  Its classes are phrases, not
+intents, named ``intent:phrase`` (``yes:sure``, ``other:yesterday``): an
+intent is many unlike sounds ("yes", "sure", "go ahead"), which no linear
+boundary keeps together, while one phrase in many voices is one cloud.  An
+intent's probability is the sum of its phrases'.  On voices held out from
+learning, intent classes understood 53 % of the in-context phrases, phrase
+classes 89 % (the same features, one fold; the benchmark has the figures).  A question understands only
+some intents (its :class:`~dialogue.answers.Context`): at decode time the
+probability of every intent outside the context is added to ``other``, so
+speech outside the context is ``not_understood``, as Picovoice Rhino
+returns nothing for an expression outside its context file.  The answer
+is the likeliest intent in the context if it beats ``other`` and reaches
+the calibrated threshold.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Iterable
+
+import numpy as np
+
+from kit.errors import InputError
+from . import pooling
+from .softmax import OTHER, SoftmaxModel
+
+CALIBRATE_HINT = "hrc asr calibrate --dialogues DIR"
+
+
+def class_name(intent: str, phrase: str) -> str:
+    return f"{intent}:{phrase}"
+
+
+def intent_of(name: str) -> str:
+    return name.split(":", 1)[0]
+
+
+@dataclass
+class IntentModel:
+    softmax: SoftmaxModel            # classes: "intent:phrase", "other:phrase"
+    threshold: float
+    pools: tuple[str, ...] = pooling.POOLS
+
+    @property
+    def intents(self) -> list[str]:
+        return sorted({intent_of(c) for c in self.softmax.classes} - {OTHER})
+
+    @property
+    def phrases(self) -> dict[str, list[str]]:
+        """Each intent's phrases (and other's) as learned."""
+        out: dict[str, list[str]] = {}
+        for name in self.softmax.classes:
+            out.setdefault(intent_of(name), []).append(name.split(":", 1)[1])
+        return out
+
+    def require(self, intents: Iterable[str]) -> None:
+        """One line naming the first intent this model was never taught, and how to teach it."""
+        known = set(self.intents)
+        for intent in intents:
+            if intent not in known:
+                raise InputError(f"intent {intent!r}: the recogniser has no model for it (it knows "
+                                 f"{', '.join(sorted(known))}); learn it with '{CALIBRATE_HINT}' "
+                                 "(DIR: the folder of the dialogue that uses it)")
+
+    def scores(self, frames: np.ndarray) -> np.ndarray:
+        """The probability of every class, for one segment's embedding frames."""
+        return self.softmax.probabilities(pooling.pooled(frames, self.pools))[0]
+
+    def decide(self, p: np.ndarray, context: Iterable[str]) -> tuple[str, float, str]:
+        """(intent, probability, likeliest phrase), or OTHER with its probability once the intents outside the
+        context are other."""
+        intent, probability = decide(self.softmax.classes, p, context, self.threshold)
+        phrase = max((k for k in range(len(p)) if intent_of(self.softmax.classes[k]) == intent), key=lambda k: p[k])
+        return intent, probability, self.softmax.classes[phrase].split(":", 1)[1]
+
+    def to_dict(self) -> dict:
+        return {"pools": list(self.pools), "threshold": self.threshold, "model": self.softmax.to_dict(packed=True)}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "IntentModel":
+        """Raise ValueError naming what is wrong with a stored intent model."""
+        if not isinstance(data, dict):
+            raise ValueError("needs pools, threshold and model")
+        pools = tuple(data.get("pools") or ())
+        try:
+            features = pooling.size(pools)
+        except ValueError as err:
+            raise ValueError(f"pools: {err}") from None
+        softmax = SoftmaxModel.from_dict(data.get("model") or {}, features)
+        names = softmax.classes
+        if len(set(names)) != len(names) or not all(":" in n for n in names) or OTHER not in map(intent_of, names):
+            raise ValueError(f"model classes must be distinct 'intent:phrase' names, some of them {OTHER!r}")
+        threshold = data.get("threshold")
+        if not isinstance(threshold, (int, float)) or not 0 < threshold < 1:
+            raise ValueError(f"threshold {threshold!r}: give a probability between 0 and 1")
+        return cls(softmax, float(threshold), pools)
+
+
+def narrow(classes: list[str], p: np.ndarray, context: Iterable[str]) -> dict[str, float]:
+    """Intent -> probability (its phrases' summed) with every intent outside ``context`` counted as other."""
+    wanted = set(context)
+    out = {OTHER: 0.0}
+    for c, v in zip(classes, p):
+        intent = intent_of(c)
+        key = intent if intent in wanted else OTHER
+        out[key] = out.get(key, 0.0) + float(v)
+    return out
+
+
+def decide(classes: list[str], p: np.ndarray, context: Iterable[str], threshold: float) -> tuple[str, float]:
+    """The likeliest intent of the context if it beats other and reaches ``threshold``; else OTHER."""
+    narrowed = narrow(classes, p, context)
+    best = max((c for c in narrowed if c != OTHER), key=narrowed.get, default=OTHER)
+    if best == OTHER or narrowed[best] < max(threshold, narrowed[OTHER]):
+        return OTHER, narrowed[OTHER]
+    return best, narrowed[best]
