@@ -333,7 +333,7 @@ intents:
   - thirds
   - max
   - duration
-  threshold: 0.99
+  threshold: 0.8
   model:
     classes:
     - either:any of them
