@@ -31,7 +31,7 @@ from .asr_decoder import DecoderCore, trim_to_speech
 from .asr_eval import CALIBRATION, expected_word, labelled_clips, speaker_of
 from .asr_params import FEATURE_NAMES, FUSED
 from .audio_source import read_wav
-from .embedding import SpeechEmbedding
+from .embedding import INTENT_WINDOW_S, SpeechEmbedding
 from .softmax import OTHER, SoftmaxModel
 
 FEATURES = list(FEATURE_NAMES)
@@ -396,9 +396,7 @@ def calibrate_answer_models(rows: list[dict], calibration: Calibration, max_fals
     model prepares them.  ``l2`` is PocketSphinx's logistic penalty, for its
     out-of-fold scores.
     """
-    from .intent_calibration import WINDOW_S
-
-    preparation = replace(calibration.preparation(), window_s=WINDOW_S)
+    preparation = replace(calibration.preparation(), window_s=INTENT_WINDOW_S)
     vectors = embedding_vectors(rows, SpeechEmbedding(preparation), progress)
     ps_scores = out_of_fold(clean(rows), l2, apply_to=rows)
     fused, fused_summary = answer_model(rows, fused_inputs(rows, vectors, ps_scores), max_false_accept)

@@ -30,6 +30,8 @@ SAMPLE_RATE = 16000
 EMBEDDING_SIZE = 96
 MODEL_PACKAGE = "lwake"              # the import name of the local-wake wheel
 MODEL_FILE = "models/speech-embedding.onnx"
+#: the longest stretch of a segment the intent model hears: long enough for "could you repeat that" at a slow rate
+INTENT_WINDOW_S = 2.0
 INSTALL_HINT = "run ./scripts/install.sh (it installs the local-wake wheel without its dependencies)"
 
 

@@ -20,7 +20,7 @@ from dialogue.answers import NO, REPEAT, WAIT, YES
 from . import pooling
 from .asr import condition
 from .asr_params import Calibration
-from .embedding import SpeechEmbedding
+from .embedding import INTENT_WINDOW_S, SpeechEmbedding
 from .intent_corpus import REAL, Sample, babble_sources, learning_phrases, real_rows, real_samples, synthetic_samples
 from .intent_model import IntentModel, decide, intent_of
 from .softmax import OTHER, SoftmaxModel
@@ -124,8 +124,7 @@ def learn(samples: list[Sample], x: np.ndarray, pools: tuple[str, ...] = pooling
     return model, summary
 
 
-#: the longest stretch of a segment the model hears: long enough for "could you repeat that" at a slow rate
-WINDOW_S = 2.0
+WINDOW_S = INTENT_WINDOW_S
 
 
 def calibrate_intents(root, intents: Mapping[str, Iterable[str]], prompts: Iterable[str], calibration: Calibration,
