@@ -15,8 +15,9 @@ def names() -> list[str]:
     return sorted(m.name for m in pkgutil.iter_modules(benchmarks.__path__) if not m.name.startswith("_"))
 
 
-def run(name: str, options: list[str]) -> int:
-    print(f"== benchmark {name}", file=sys.stderr, flush=True)
+def run(name: str, options: list[str], header: bool = False) -> int:
+    if header:  # only when all of them run one after another
+        print(f"== benchmark {name}", file=sys.stderr, flush=True)
     outcome = importlib.import_module(f"benchmarks.{name}").main(options)
     return outcome if isinstance(outcome, int) else 0
 
@@ -30,7 +31,7 @@ def main(argv: list[str]) -> int:
             print(f"benchmarks: {argv[0]!r}: no such benchmark; choose one of {', '.join(names())}", file=sys.stderr)
             return 2
         return run(argv[0], argv[1:])
-    return max([run(name, []) for name in names()], default=0)
+    return max([run(name, [], header=True) for name in names()], default=0)
 
 
 if __name__ == "__main__":

@@ -9,8 +9,7 @@ from __future__ import annotations
 
 from pydantic import Field
 
-from hrc.commands.options import SEED
-from kit.schema import Bounds, Name, Schema, number
+from kit.schema import SEED, Bounds, Name, Schema, number
 
 RUNS = Bounds(1, 10_000, whole=True)
 JOBS = Bounds(1, 16, whole=True)

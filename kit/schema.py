@@ -123,6 +123,8 @@ def number(bounds: Bounds) -> Any:
 
 
 FINITE = Bounds(-1e6, 1e6)
+#: a random generator's seed (NumPy takes 32-bit seeds)
+SEED = Bounds(0, 2**32 - 1, whole=True)
 
 
 def _check_name(value: Any) -> str:

@@ -17,7 +17,7 @@ from kit.outputs import write_atomically
 from kit.schema import load
 from dialogue.answers import NO, YES
 from .embedding import EMBEDDING_SIZE, Preparation
-from .calibration_schema import FEATURE_NAMES, CalibrationFile
+from .calibration_schema import FEATURE_NAMES, CalibrationFile, mllr_numbers
 from .intent_model import IntentModel
 from .softmax import OTHER, SoftmaxModel
 
@@ -40,16 +40,6 @@ _BlockDumper.add_representer(str, lambda dumper, text: dumper.represent_scalar(
     "tag:yaml.org,2002:str", text, style="|" if "\n" in text else None))
 _BlockDumper.add_representer(list, lambda dumper, items: dumper.represent_sequence(
     "tag:yaml.org,2002:seq", items, flow_style=all(isinstance(v, (int, float)) for v in items) and bool(items)))
-
-
-def mllr_numbers(text: str) -> list[float]:
-    """The numbers of an MLLR file; ValueError unless it is one class of 3 streams of 13."""
-    numbers = [float(token) for token in str(text).split()]
-    expected = 2 + 3 * (1 + 13 * 13 + 13 + 13)
-    if len(numbers) != expected or numbers[:3] != [1, 3, 13]:
-        raise ValueError(f"mllr_matrix: expected one class of 3 streams of 13 ({expected} numbers), "
-                         f"got {len(numbers)}; recalibrate with 'hrc asr calibrate DIR'")
-    return numbers
 
 
 @dataclass

@@ -34,6 +34,16 @@ Weight = number(WEIGHT)
 Word = Annotated[str, Field(min_length=1, max_length=40, pattern=r"^[a-z']+$")]
 
 
+
+def mllr_numbers(text: str) -> list[float]:
+    """The numbers of an MLLR file; ValueError unless it is one class of 3 streams of 13."""
+    numbers = [float(token) for token in str(text).split()]
+    expected = 2 + 3 * (1 + 13 * 13 + 13 + 13)
+    if len(numbers) != expected or numbers[:3] != [1, 3, 13]:
+        raise ValueError(f"mllr_matrix: expected one class of 3 streams of 13 ({expected} numbers), "
+                         f"got {len(numbers)}; recalibrate with 'hrc asr calibrate DIR'")
+    return numbers
+
 class WordModel(Schema):
     """PocketSphinx's logistic model of one answer word over the features."""
 
@@ -126,7 +136,5 @@ class CalibrationFile(Schema):
     @classmethod
     def _mllr(cls, text: str | None) -> str | None:
         if text is not None:
-            from speech.asr_params import mllr_numbers
-
             mllr_numbers(text)  # a ValueError saying what is wrong
         return text

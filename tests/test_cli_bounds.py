@@ -35,13 +35,16 @@ EKET = ROOT / "data" / "trees" / "eket.yaml"
     (["bench", "run", "--repeats", "0"], "argument --repeats: 0 is outside 1..20"),
     (["bench", "run", "--campaign", "--seed", "-1"], "argument --seed: -1 is outside 0..4294967295"),
 ])
-def test_a_flag_out_of_its_range_is_one_line_and_exit_2_before_any_work(tmp_path, monkeypatch, capsys, argv, expected):
+def test_a_flag_out_of_its_range_is_one_line_and_exit_2_before_any_work(tmp_path, monkeypatch, capfd, argv, expected):
+    """hrc bench runs its benchmark in a process of its own, hence capfd and a returned code."""
     argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
     monkeypatch.chdir(tmp_path)  # a campaign would make campaigns/ here
-    with pytest.raises(SystemExit) as stop:
-        main(argv)
-    assert stop.value.code == 2
-    captured = capsys.readouterr()
+    try:
+        code = main(argv)
+    except SystemExit as stop:
+        code = stop.code
+    assert code == 2
+    captured = capfd.readouterr()
     assert captured.out == "" and len(captured.err.splitlines()) == 1, captured.err
     assert expected in captured.err and "--help" in captured.err
     assert list(tmp_path.iterdir()) == []  # no campaign folder, no model, nothing

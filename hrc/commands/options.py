@@ -13,10 +13,8 @@ from __future__ import annotations
 import argparse
 import re
 
-from kit.schema import Bounds
+from kit.schema import SEED, Bounds  # noqa: F401  (SEED: the flags' seed range)
 
-#: a seed is what numpy's and Python's generators take alike
-SEED = Bounds(0, 2**32 - 1, whole=True)
 #: wall seconds a node waits for the others to join
 WAIT_S = Bounds(0.1, 3600.0)
 #: simulated seconds an issue waits for a lost dialogue (a scenario's max_sim_s is at most 3600)
