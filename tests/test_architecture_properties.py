@@ -115,8 +115,9 @@ def test_random_trees_with_random_faults_always_complete_cleanly(data):
     assert check_run(root_spec, events_from_messages(bus.messages), claimed_done=tree.done) == []
     assert all(ok for _, ok in retry_checks), [name for name, ok in retry_checks if not ok]
     assert all(leaf.attempts <= tree.max_attempts for leaf in tree.leaves.values()), "retries are not bounded"
-    assert all(fault_times.get(leaf.name, 1) >= tree.max_attempts and resolutions[leaf.name] == "robot_retry"
-               for leaf in gave_up), "a leaf gave up that had attempts left"
+    assert all(resolutions[leaf.name] == "give_up"
+               or (fault_times.get(leaf.name, 1) >= tree.max_attempts and resolutions[leaf.name] == "robot_retry")
+               for leaf in gave_up), "a leaf gave up that had attempts left and was not told to give up"
     assert set(tree.done_order) <= {l.name for l in leaves}
     OUTCOMES["completed" if tree.done else "stuck"] += 1
     OUTCOMES["leaves gave up"] += len(gave_up)
