@@ -147,31 +147,24 @@ def test_dropped_no_then_no_says_it_will_retry_later():
 
 # -- the recogniser's answer threshold ---------------------------------------------------------------------
 
-class FixedModel:
-    """The yes / no / other model's output, fixed: the decision is under test, not the model."""
-
-    def __init__(self, word, p):
-        self.word, self.p = word, p
-
-    def decide(self, x):
-        return self.word, self.p
+CLASSES = ["yes:yes", "yes:sure", "no:no", "other:yesterday"]
 
 
-def verdict(word, p, threshold):
+def verdict(p, context=("yes", "no"), threshold=0.7):
+    """The intent model's decision on fixed phrase probabilities: the decision is under test, not the model."""
     import numpy as np
-    from speech.asr import YesNoRecognizer
+    from speech.intent_model import decide
 
-    if not hasattr(YesNoRecognizer, "_decide"):
-        pytest.skip("the recogniser's decision function moved (#15b): point this guard at the new one")
-    recogniser = YesNoRecognizer.__new__(YesNoRecognizer)  # no model files, no worker processes
-    recogniser.answer_model, recogniser.answer_threshold = FixedModel(word, p), threshold
-    return recogniser._decide(np.zeros(4), "", 0.0, 1.0, {}).intent
+    return decide(CLASSES, np.array(p), context, threshold)[0]
 
 
-def test_an_answer_under_the_threshold_is_not_understood_and_one_at_it_is_heard():
-    """Mutation: speech/asr.py _decide 'if p < self.answer_threshold:' -> 'if p < 0.0:' (every guess accepted)."""
-    from dialogue.answers import NOT_UNDERSTOOD
+def test_an_intent_under_the_threshold_is_other_and_one_at_it_is_heard():
+    """Mutation: speech/intent_model.py decide 'narrowed[best] < max(threshold, ...)' -> '< 0.0' (every guess taken)."""
+    assert verdict([0.40, 0.29, 0.10, 0.21]) == "other"                   # yes sums to 0.69, under 0.7
+    assert verdict([0.45, 0.30, 0.05, 0.20]) == "yes"                     # its phrases summed: 0.75
+    assert verdict([0.05, 0.05, 0.10, 0.80], threshold=0.05) == "other"   # other beats every intent
 
-    assert verdict("yes", 0.69, 0.7) == NOT_UNDERSTOOD and verdict("no", 0.1, 0.7) == NOT_UNDERSTOOD
-    assert verdict("yes", 0.7, 0.7) == "yes" and verdict("no", 0.95, 0.7) == "no"
-    assert verdict("other", 0.99, 0.7) == NOT_UNDERSTOOD
+
+def test_an_intent_outside_the_question_is_other():
+    """Mutation: narrow() keeping intents outside the context ('key = intent') turns this red."""
+    assert verdict([0.05, 0.05, 0.85, 0.05], context=("yes",), threshold=0.5) == "other"
