@@ -171,7 +171,8 @@ def test_bad_script_rules_get_one_line(world, rules, field):
         HumanScript.from_data(SimulatedHuman(world), rules, source="scenario.yaml")
     assert isinstance(err.value, InputError)
     message = str(err.value)
-    assert "scenario.yaml" in message and field in message and "\n" not in message
+    where = field.replace("rule 1.", "[0].")  # the schema names the rule by its index in the list
+    assert "scenario.yaml" in message and where in message and "\n" not in message
 
 
 def test_take_away_puts_a_part_out_of_sight_and_a_rule_can_name_another_part(world):
