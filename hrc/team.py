@@ -30,7 +30,7 @@ from transport.bus import LOST_TOPIC
 from transport.lockstep import ClockFollower
 
 from .prompt_queue import PromptQueue
-from .parts import DialoguePart, KeptAudio, RobotPart, TreePart, tree_spec
+from .parts import DialoguePart, KeptAudio, RobotPart, TreePart, dialogue_library, tree_spec
 from .scenario import Scenario
 from .topics import DIALOGUE, ROBOT_STATUS_TOPIC
 
@@ -199,7 +199,6 @@ class TeamDialoguePart(DialoguePart):
     """The one dialogue of a team: teammates first, then the human; one voice per robot; prompts queued."""
 
     def __init__(self, scenario: Scenario, bus, report, robots: list[str], recogniser: str | None = None) -> None:
-        from dialogue.config import DialogueLibrary
         from dialogue.team import TeamDialogueManager
         from speech.asr import YesNoRecognizer
         from speech.tts import TtsSpeaker
@@ -212,7 +211,7 @@ class TeamDialoguePart(DialoguePart):
             listener = self._listener(scenario, report, False, None, None)
             voices = {name: TtsSpeaker(voice=scenario.robot_voices.get(name, scenario.robot_voice), rate=scenario.robot_rate,
                                        out_dir=report.file(f"audio/prompts/{name}")) for name in robots}
-            library = DialogueLibrary(extra_dirs=[scenario.dialogues] if scenario.dialogues else [])
+            library = dialogue_library(scenario)
             self.clock = ClockFollower(bus, DIALOGUE)
             self.talk = PromptQueue(bus, self.clock)
             self.clock.on_time.append(self.talk.release)
