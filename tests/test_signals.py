@@ -94,9 +94,9 @@ def test_sigterm_to_the_zenoh_launcher_stops_its_three_nodes_and_removes_the_rep
 
 def test_sigterm_to_an_in_process_run_says_so_and_removes_the_report(tmp_path):
     run = start_run(tmp_path)
-    # under way: the report exists and the recogniser's worker has started
-    stderr = sigterm_once_under_way(run, lambda: (tmp_path / ".r.partial" / "audio").is_dir() and descendants(run.pid),
-                                    "under way")
+    # under way: the robot has spoken its first prompt into the unfinished report
+    prompts = tmp_path / ".r.partial" / "audio" / "prompts"
+    stderr = sigterm_once_under_way(run, lambda: any(prompts.glob("*.wav")), "under way")
     assert run.returncode == 128 + signal.SIGTERM
     assert "hrc: stopped by SIGTERM; the run did not finish, and its unfinished report" in stderr, stderr
     assert list(tmp_path.iterdir()) == []
