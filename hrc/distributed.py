@@ -13,7 +13,7 @@ signed with the run's key over the nonce too, so an answer that is not
 signed (a neighbour's, or a replayed one) is ignored and logged, never
 believed: a stranger who answers "protocol version 99" first cannot make
 a starting node exit.  The tree waits until the robot and the dialogue
-have joined (their liveliness tokens), then runs in lock-step.
+have joined (a signed hello over a nonce each, see :mod:`transport.zenoh_bus`), then runs in lock-step.
 
 Trust: every message is signed with the run's key (``HRC_RUN_SECRET`` or
 ``--secret-file``), so a session that has not got the key cannot speak for

@@ -72,7 +72,8 @@ def draw_topology(out: str | Path) -> Path:
             "message signed with the run's key; drawn from hrc/topics.py", ha="center", va="top", fontsize=10)
     ax.text(0.5, 0.015, "lock-step: the tree advances the clock, the robot steps physics to it and the dialogue releases "
             "what it has said by then; each answers <role>/ready before the next cycle.\nliveliness tokens "
-            "hrc/<run_id>/alive/<role>: a process that dies is noticed at once (robot lost -> the run ends; dialogue "
+            "hrc/<run_id>/alive/<role>/<bus>, each proved by a hello signed over a nonce: a process that dies is noticed at once "
+            "(robot lost -> the run ends; dialogue "
             "lost -> asked again or fallback)", ha="center", va="bottom", fontsize=8.5, color="#333333")
     try:
         save_figure(fig, Path(out), dpi=110)

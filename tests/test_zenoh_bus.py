@@ -206,3 +206,58 @@ def test_a_flood_is_recorded_up_to_a_bound_and_counted(pair):
     tree.spin_until(lambda: tree.refusals >= MAX_RECORDED_REFUSALS + 50, 60.0)
     tree.spin()
     assert len(tree.refused) == MAX_RECORDED_REFUSALS == len(tree.on("bus/refused"))
+
+
+# -- peers: a liveliness token is a hint, a signed hello the proof (#16) ------------------------------------------
+
+def test_a_keyless_session_cannot_make_a_part_look_joined(pair):
+    """Red if a liveliness token alone makes a peer joined (as it did): the robot would be in ``tree.peers``.
+
+    The intruder declares the robot's token (as a bus does now, and as one did before, ``alive/robot``) and
+    serves the robot's hello, answering unsigned and with a correctly signed hello recorded for another nonce
+    (a replay); both answers are refused, and the token too.
+    """
+    from transport.zenoh_bus import sign
+
+    endpoint, tree, dialogue = pair
+    recorded = sign(KEY, {"v": 1, "run": "r1", "role": "robot", "nonce": "an-old-question"})
+    intruder = open_session(ZenohEndpoints(connect=[endpoint]))
+    try:
+        def answer(query):
+            query.reply(f"{PREFIX}/r1/hello/robot", json.dumps({"v": 1, "run": "r1", "role": "robot", "nonce": "?"}))
+            query.reply(f"{PREFIX}/r1/hello/robot", json.dumps(recorded))
+
+        hello = intruder.declare_queryable(f"{PREFIX}/r1/hello/robot", answer)
+        tokens = [intruder.liveliness().declare_token(f"{PREFIX}/r1/alive/robot{bus}") for bus in ("/x", "")]
+        tree.spin_until(lambda: "robot" in tree.peers or any("liveliness token" in r["why"] for r in tree.refused), 60.0)
+        whys = [r["why"] for r in tree.refused]
+        assert "robot" not in tree.peers and all(m.payload["role"] != "robot" for m in tree.on("peer/joined"))
+        assert "a hello that is not signed with this run's key" in whys
+        assert "a hello that is signed, but for another question (a replay)" in whys
+        for token in tokens:
+            token.undeclare()
+        hello.undeclare()
+    finally:
+        intruder.close()
+
+
+def test_a_strangers_tokens_neither_make_a_live_part_look_lost_nor_hide_its_going(pair):
+    """Red if a token that goes is believed without asking the hello (the dialogue would be in ``tree.lost``
+    while it is there), or if tokens shared one key per role (the stranger's would hide the dialogue's going)."""
+    endpoint, tree, dialogue = pair
+    checked = tree.peer_checks
+    intruder = open_session(ZenohEndpoints(connect=[endpoint]))
+    try:
+        kept = intruder.liveliness().declare_token(f"{PREFIX}/r1/alive/dialogue/x")
+        dropped = intruder.liveliness().declare_token(f"{PREFIX}/r1/alive/dialogue/y")
+        tree.spin_until(lambda: tree.peer_checks >= checked + 2, 60.0, waiting_for="the checks of the new tokens")
+        dropped.undeclare()
+        tree.spin_until(lambda: tree.peer_checks >= checked + 3, 60.0, waiting_for="the check of the dropped token")
+        tree.spin()
+        assert "dialogue" not in tree.lost and "dialogue" in tree.peers and not tree.on("peer/lost")
+        assert len(tree.on("peer/joined")) == 1  # the dialogue's own answers to the stranger's tokens are no news
+        dialogue.close()  # the dialogue does go, the stranger's token ``kept`` still there
+        tree.spin_until(lambda: "dialogue" in tree.lost, 60.0, waiting_for="the dialogue to go")
+        kept.undeclare()
+    finally:
+        intruder.close()

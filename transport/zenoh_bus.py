@@ -32,9 +32,18 @@ A media sample is the 4-byte length of its JSON envelope, the envelope
 (signed like a message's, with the SHA-256 of the bytes in it), then the
 bytes, checked against that hash.
 
-Peers: every node declares a liveliness token ``hrc/<run_id>/alive/<role>``;
-a token that goes (the process died, its link broke) becomes a local
-``peer/lost`` message, one that comes a ``peer/joined`` message, and a
+Peers: every node declares a liveliness token ``hrc/<run_id>/alive/<role>/<origin>``
+(one per bus, since Zenoh tells a subscriber only of the first and the last
+token on one key: a stranger's token on ``alive/<role>`` would hide the
+going of the real one) and a queryable ``hrc/<run_id>/hello/<role>`` that answers a nonce with a
+hello signed with the run's key over that nonce.  A token is only a hint,
+since any session can declare one: when a token comes or goes, the bus asks
+that role's hello with a fresh nonce.  The role counts as joined (a local
+``peer/joined`` message) only on a signed answer over that nonce, and as
+gone (``peer/lost``) only when its token went and no signed answer comes.
+So a keyless session cannot make a part look joined, nor a replayed hello,
+and one that drops a token of its own cannot make a live part look lost.  A
+token with no signed answer is refused like a forged message.  A
 ``spin_until`` waiting on a lost peer stops at once with
 :class:`~transport.bus.NoAnswer` instead of waiting out its timeout.
 """
@@ -72,6 +81,8 @@ MAX_NESTING = 16
 REFUSAL_LOG_INTERVAL_S = 1.0
 #: refusals recorded in full (bus/refused) per bus; beyond, they are counted
 MAX_RECORDED_REFUSALS = 200
+#: wall seconds a bus waits for a peer's signed hello (a query that no one serves ends at once)
+HELLO_TIMEOUT_S = 10.0
 _JSON_STRING = re.compile(rb'"(?:[^"\\]|\\.)*"')
 _JSON_BRACKET = re.compile(rb"[\[\]{}]")
 
@@ -221,6 +232,8 @@ class ZenohBus:
         self._refusal_log = RefusalLog(log, senders=may_publish)
         self.lost: set[str] = set()
         self.peers: set[str] = set()
+        self.peer_checks = 0  # tokens that came or went, checked against their role's hello
+        self._peer_lock = threading.Lock()  # checks end on Zenoh's threads
         self._handlers: list[tuple[str, object]] = []
         self._media_handlers: list[tuple[str, object]] = []
         self._media_subscribers: dict[str, object] = {}
@@ -232,8 +245,10 @@ class ZenohBus:
         self._wall0 = time.perf_counter()
         self._closed = False
         self._subscriber = session.declare_subscriber(f"{PREFIX}/{run_id}/**", self._on_sample)
-        self._alive = session.liveliness().declare_subscriber(f"{PREFIX}/{run_id}/alive/*", self._on_liveliness, history=True)
+        self._alive = session.liveliness().declare_subscriber(f"{PREFIX}/{run_id}/alive/*/*", self._on_liveliness,
+                                                              history=True)
         self._token = None
+        self._hello = None
         import zenoh
 
         # Zenoh's default for a put is to drop it when the link is congested; lock-step time needs every message
@@ -241,7 +256,8 @@ class ZenohBus:
 
     def join(self) -> None:
         """Say this node is here, once every subscription it needs is declared (so no message meant for it is lost)."""
-        self._token = self.session.liveliness().declare_token(f"{PREFIX}/{self.run_id}/alive/{self.role}")
+        self._hello = self.session.declare_queryable(self._hello_key(self.role), self._answer_hello)
+        self._token = self.session.liveliness().declare_token(f"{PREFIX}/{self.run_id}/alive/{self.role}/{self.origin}")
 
     # -- the Bus protocol ------------------------------------------------
 
@@ -312,7 +328,8 @@ class ZenohBus:
             return
         self._closed = True
         self._refusal_log.close()
-        for entity in (self._token, self._alive, self._subscriber, *self._media_subscribers.values()):
+        # the hello first: peers that see the token go must find no one to answer for this role
+        for entity in (self._hello, self._token, self._alive, self._subscriber, *self._media_subscribers.values()):
             if entity is None:
                 continue
             try:
@@ -327,12 +344,12 @@ class ZenohBus:
         if isinstance(item, Exception):
             raise item
         item, own = item
-        if item.topic == LOST_TOPIC:
-            self.lost.add(item.payload["role"])
-            self.peers.discard(item.payload["role"])
-        elif item.topic == JOINED_TOPIC:
-            self.lost.discard(item.payload["role"])
-            self.peers.add(item.payload["role"])
+        if item.topic in (LOST_TOPIC, JOINED_TOPIC):
+            role = item.payload["role"]
+            if (role in self.peers) == (item.topic == JOINED_TOPIC):
+                return  # a second token of a part already here, or one that never joined going: no news
+            (self.lost.add if item.topic == LOST_TOPIC else self.lost.discard)(role)
+            (self.peers.discard if item.topic == LOST_TOPIC else self.peers.add)(role)
         elif item.topic == REFUSED_TOPIC:
             self.refused.append(item.payload)
         if item.data is not None:
@@ -412,13 +429,70 @@ class ZenohBus:
         self._last_seq[origin] = seq
         return Message(float(sim_t), time.perf_counter() - self._wall0, topic, payload, role, seq)
 
+    # -- peers: a liveliness token is a hint, a signed hello over our nonce the proof ----------------------
+
+    def _hello_key(self, role: str) -> str:
+        return f"{PREFIX}/{self.run_id}/hello/{role}"
+
+    def _answer_hello(self, query) -> None:
+        """On a Zenoh thread: this node's hello, signed over the asker's nonce."""
+        nonce = query.payload.to_bytes().decode(errors="replace")[:64] if query.payload is not None else ""
+        hello = sign(self.secret, {"v": PROTOCOL_VERSION, "run": self.run_id, "role": self.role, "nonce": nonce})
+        query.reply(self._hello_key(self.role), json.dumps(hello))
+
     def _on_liveliness(self, sample) -> None:
+        """On a Zenoh thread: a token of ``role`` came or went; ask that role's hello to know which is true."""
         import zenoh
 
-        role = str(sample.key_expr).rsplit("/", 1)[-1]
-        if role == self.role:
+        role = str(sample.key_expr).split("/")[-2]
+        if role == self.role or self._closed:
             return
-        self._local(LOST_TOPIC if sample.kind == zenoh.SampleKind.DELETE else JOINED_TOPIC, {"role": role})
+        leaving = sample.kind == zenoh.SampleKind.DELETE
+        nonce = secrets.token_hex(16)
+        answered: list[bool] = []
+
+        def on_reply(reply) -> None:
+            if reply.ok is None:
+                return
+            why = self._hello_problem(reply.ok.payload.to_bytes(), role, nonce)
+            if why:
+                self._refuse(self._hello_key(role), role, f"a hello that is {why}")
+            else:
+                answered.append(True)
+
+        def on_done() -> None:
+            self._peer_checked(role, leaving, bool(answered))
+
+        try:
+            self.session.get(self._hello_key(role), zenoh.handlers.Callback(on_reply, on_done), payload=nonce,
+                             consolidation=zenoh.ConsolidationMode.NONE, timeout=HELLO_TIMEOUT_S)
+        except zenoh.ZError:
+            pass  # the session is closing
+
+    def _peer_checked(self, role: str, leaving: bool, answered: bool) -> None:
+        if answered and not leaving:
+            self._local(JOINED_TOPIC, {"role": role})
+        elif not answered and leaving:
+            self._local(LOST_TOPIC, {"role": role})
+        elif not answered:
+            self._refuse(f"{PREFIX}/{self.run_id}/alive/{role}", role,
+                         "a liveliness token with no hello signed with this run's key (a foreign session)")
+        with self._peer_lock:  # after the message it makes, so a test that waits for it finds that message queued
+            self.peer_checks += 1
+
+    def _hello_problem(self, data: bytes, role: str, nonce: str) -> str | None:
+        """Why an answer to our hello query is not the proof that ``role`` is here, or None."""
+        try:
+            hello = read_envelope(data)
+        except ValueError as err:
+            return str(err)
+        if not self._signed(hello):
+            return "not signed with this run's key"
+        if hello.get("nonce") != nonce:
+            return "signed, but for another question (a replay)"
+        if hello.get("run") != self.run_id or hello.get("role") != role:
+            return f"signed for the {str(hello.get('role'))[:40]} of run {str(hello.get('run'))[:40]!r}"
+        return None
 
     def _refuse(self, key: str, role: str, why: str) -> None:
         key = key[:200]
