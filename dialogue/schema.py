@@ -16,7 +16,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BeforeValidator, Field
 
 from architecture.messages import RESOLUTIONS, TEAM_OUTCOMES
-from kit.schema import Bounds, Schema, Text, number
+from kit.schema import Bounds, Schema, Text
 
 #: what a prompt template may name; `question` and `prompt` (all of `say`) only in a re-prompt
 PROMPT_FIELDS = ("object", "part", "colour", "issue")
@@ -115,7 +115,7 @@ class TransitionFile(Schema):
 class RetryFile(Schema):
     """Answers that do not count (not understood, no speech) re-prompt; after `max_tries` of them, `fallback`."""
 
-    max_tries: number(MAX_TRIES) = MAX_TRIES.field(default=3, description="answers that do not count before the fallback")
+    max_tries: MAX_TRIES.typed(default=3, description="answers that do not count before the fallback")
     fallback: LowerName = Field(description="the final state taken when the tries run out (or the dialogue fails)")
     not_understood: Reprompt = Field(DEFAULT_REPROMPTS["not_understood"], description="re-prompt after an answer not understood")
     no_speech: Reprompt = Field(DEFAULT_REPROMPTS["no_speech"], description="re-prompt after silence")
@@ -124,15 +124,15 @@ class RetryFile(Schema):
 class RepeatFile(Schema):
     """The human says "repeat" (or "say that again"): the robot says `say`; not a try."""
 
-    max: number(MAX_COMMON) = MAX_COMMON.field(default=3, description="repeats per question")
+    max: MAX_COMMON.typed(default=3, description="repeats per question")
     say: Reprompt = Field("{prompt}", description="what the robot says")
 
 
 class WaitFile(Schema):
     """The human says "wait": the robot says `say`, waits `seconds`, says `again`; not a try."""
 
-    seconds: number(WAIT_S) = WAIT_S.field(default=5.0, description="how long a wait lasts, simulated s")
-    max: number(MAX_COMMON) = MAX_COMMON.field(default=2, description="waits per question")
+    seconds: WAIT_S.typed(default=5.0, description="how long a wait lasts, simulated s")
+    max: MAX_COMMON.typed(default=2, description="waits per question")
     say: Reprompt = Field("All right, I will wait.", description="what the robot says first")
     again: Reprompt = Field("{question}", description="what it says after the wait")
 
@@ -143,7 +143,7 @@ class DialogueFile(Schema):
     issue: LowerName = Field(description="the fault it talks through (a fault type's name, or `failure`)")
     description: Text = Field("", description="what happened, for people")
     initial: LowerName = Field(description="the first state")
-    max_turns: number(MAX_TURNS) = MAX_TURNS.field(default=12, description="turns before the dialogue takes its fallback")
+    max_turns: MAX_TURNS.typed(default=12, description="turns before the dialogue takes its fallback")
     intents: dict[LowerName, Annotated[list[Annotated[str, Field(max_length=100)]], Field(min_length=1, max_length=50)]] = Field(
         {}, max_length=50, description="the dialogue's own intents, each with the phrases a person says for it, e.g. "
         "`pink: [\"the pink one\", \"pink\"]`")

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pydantic import Field
 
-from kit.schema import SEED, Bounds, Name, Schema, number
+from kit.schema import SEED, Bounds, Name, Schema
 
 RUNS = Bounds(1, 10_000, whole=True)
 JOBS = Bounds(1, 16, whole=True)
@@ -19,10 +19,10 @@ WALL_BOUND_S = Bounds(1.0, 86_400.0)
 class CampaignOptions(Schema):
     """What `hrc campaign` draws and how it plays it (`--runs`, `--seed`, `--jobs`, `--wall-bound`, `--parts`)."""
 
-    runs: number(RUNS) = RUNS.field(default=10, description="how many scenarios are drawn and played (`--runs`)")
-    seed: number(SEED) = SEED.field(default=0, description="the draw's seed: run i depends only on (seed, i) (`--seed`)")
-    jobs: number(JOBS) = JOBS.field(default=1, description="runs at a time (`--jobs`; with `--ray` default the CPUs)")
-    wall_bound_s: number(WALL_BOUND_S) = WALL_BOUND_S.field(
+    runs: RUNS.typed(default=10, description="how many scenarios are drawn and played (`--runs`)")
+    seed: SEED.typed(default=0, description="the draw's seed: run i depends only on (seed, i) (`--seed`)")
+    jobs: JOBS.typed(default=1, description="runs at a time (`--jobs`; with `--ray` default the CPUs)")
+    wall_bound_s: WALL_BOUND_S.typed(
         default=2000.0, description="wall-clock s a run may take before it is killed and counts as a hang (`--wall-bound`)")
     parts: list[Name] | None = Field(None, max_length=6, description="draw only these parts, the tree cut down to them "
                                      "(`--parts P,Q`; default all six)")

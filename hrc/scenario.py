@@ -33,7 +33,7 @@ from typing import Annotated, Any, Literal, Union
 from pydantic import BeforeValidator, Discriminator, Field, Tag, ValidationInfo, field_validator, model_validator
 
 from kit.errors import InputError
-from kit.schema import Bounds, Name, Problem, Schema, Text, load, number
+from kit.schema import Bounds, Name, Problem, Schema, Text, load
 from architecture.loader import load_tree_spec
 from architecture.messages import FAILURE_ISSUE, RESOLUTIONS
 from dialogue.answers import INTENT_NAME, SHIPPED_INTENTS, normal_phrase
@@ -163,7 +163,7 @@ class SpokenFile(Schema):
 
     say: Said = Field(description="the words the human says, e.g. \"sure, go ahead\"")
     voice: Voice | None = Field(None, description="the espeak-ng voice (default: the answer's `voice`)")
-    rate: number(RATE) | None = RATE.field(default=None, description="words per minute (default: the answer's `rate`)")
+    rate: RATE.typed(optional=True, description="words per minute (default: the answer's `rate`)")
     means: Intent | None = Field(None, description="the intent it should be heard as (`yes`, `no`, `repeat`, a "
                                  "dialogue's own); default: the shipped intent whose phrase it is, if any")
 
@@ -200,8 +200,8 @@ class AnswerFile(Schema):
     wav: Annotated[list[Annotated[str, Field(min_length=1, max_length=4096)]], BeforeValidator(_listed)] | None = Field(
         None, max_length=20, description="answers as mono 16-bit PCM WAV files (relative to the scenario)")
     voice: Voice = Field("en-us", description="the espeak-ng voice of `say` (see `espeak-ng --voices`)")
-    rate: number(RATE) = RATE.field(default=150, description="words per minute of `say`")
-    times: number(TIMES) = TIMES.field(default=1, description="how many attempts of this fault these answers cover, each in turn")
+    rate: RATE.typed(default=150, description="words per minute of `say`")
+    times: TIMES.typed(default=1, description="how many attempts of this fault these answers cover, each in turn")
 
     @field_validator("object", "issue")
     @classmethod
@@ -242,8 +242,7 @@ class ExpectFile(Schema):
         None, max_length=1000, description="every fault in order, as [object, issue, resolution]")
     placed: list[Name] | None = Field(None, max_length=1000, description="the parts at their places at the end")
     given_up: list[Name] | None = Field(None, max_length=1000, description="the leaves given up")
-    not_understood: number(NOT_UNDERSTOOD) | None = NOT_UNDERSTOOD.field(
-        default=None, description="how many answers were not understood")
+    not_understood: NOT_UNDERSTOOD.typed(optional=True, description="how many answers were not understood")
 
     @model_validator(mode="after")
     def _names_of_this_run(self, info: ValidationInfo) -> "ExpectFile":
@@ -275,10 +274,10 @@ class ScenarioFile(Schema):
     robot_voice: Voice | None = Field(None, description="the espeak-ng voice the robot speaks with (default en-us)")
     robot_voices: dict[Name, Voice] = Field({}, max_length=4, description="a team (a scene with robots): each robot's own "
                                             "voice, e.g. {A: en-us, B: en-gb}; a robot not named speaks with robot_voice")
-    robot_rate: number(RATE) | None = RATE.field(default=None, description="the robot's words per minute (default 150)")
-    cycle_s: number(CYCLE_S) = CYCLE_S.field(default=0.05, description="the tree's cycle, simulated s (20 Hz = 0.05)")
-    max_sim_s: number(MAX_SIM_S) = MAX_SIM_S.field(default=900.0, description="simulated s a run may take; past it the run stops, exit 1")
-    max_wall_s: number(MAX_WALL_S) = MAX_WALL_S.field(default=1800.0, description="wall-clock s a run may take; past it the run stops, exit 1")
+    robot_rate: RATE.typed(optional=True, description="the robot's words per minute (default 150)")
+    cycle_s: CYCLE_S.typed(default=0.05, description="the tree's cycle, simulated s (20 Hz = 0.05)")
+    max_sim_s: MAX_SIM_S.typed(default=900.0, description="simulated s a run may take; past it the run stops, exit 1")
+    max_wall_s: MAX_WALL_S.typed(default=1800.0, description="wall-clock s a run may take; past it the run stops, exit 1")
     needs_human: list[Name] | None = Field(None, max_length=100, description="parts a human aligns while the robot places "
                                            "them (`positioning`); default: the faults file's list")
     human: list[HumanRuleFile] = Field([], max_length=1000, description="what the simulated human does, rule by rule")

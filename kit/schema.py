@@ -2,7 +2,7 @@
 
 A schema is a pydantic model built on :class:`Schema` (unknown fields
 refused, each field typed and described) with the field types below:
-:func:`number` and :func:`whole` carry their range as ``Field(ge=, le=)``
+:func:`number` (and a field's whole declaration, :meth:`Bounds.typed`) carries its range as ``Field(ge=, le=)``
 (so the reference page and the command-line flags state the same range)
 and refuse booleans, text, NaN and infinity; :data:`Name` is a name that
 is safe as a Zenoh key (no ``#``, ``*``, ``$``, ``/`` or space).
@@ -26,7 +26,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 from types import UnionType
-from typing import Annotated, Any, Literal, Union, get_args, get_origin
+from typing import Annotated, Any, Literal, Optional, Union, get_args, get_origin
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
 from pydantic_core import PydanticCustomError
@@ -114,6 +114,18 @@ class Bounds:
         """The pydantic ``Field`` of a number in these bounds (its range shown in the reference)."""
         limits = {("gt" if self.low_open else "ge"): self.low, ("lt" if self.high_open else "le"): self.high}
         return Field(**limits, **kwargs)
+
+    def typed(self, optional: bool = False, **kwargs) -> Any:
+        """A schema field of a number in these bounds in one call, ``Field`` arguments and all::
+
+            max_tries: MAX_TRIES.typed(default=3, description="answers that do not count")
+
+        ``optional``: the field may also be null (its default then None unless given).
+        """
+        kind = number(self)
+        if optional:
+            kind, kwargs = Optional[kind], {"default": None, **kwargs}
+        return Annotated[kind, self.field(**kwargs)]
 
 
 def number(bounds: Bounds) -> Any:

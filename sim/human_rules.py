@@ -38,7 +38,7 @@ class WhenFile(Schema):
     object: Name = Field(description="the part whose behaviour or messages trigger the rule")
     event: Literal[EVENTS] = Field("step", description="`step` (the behaviour reaches `step`), `resolution` "
                                    "(the dialogue resolved with `resolution`) or `issue` (the fault `issue` was raised)")
-    step: number(STEP) | None = STEP.field(default=None, description="with event `step`: the step, 0-8")
+    step: STEP.typed(optional=True, description="with event `step`: the step, 0-8")
     resolution: Literal[RESOLUTIONS] | None = Field(None, description="with event `resolution`: which one")
     issue: Name | None = Field(None, description="with event `issue`: the fault's name")
 
@@ -57,7 +57,7 @@ class HumanRuleFile(Schema):
     when: WhenFile = Field(description="what triggers it")
     do: Literal[ACTIONS] = Field(description="the action: " + ", ".join(ACTIONS))
     part: Name | None = Field(None, description="the part acted on (default: `when.object`)")
-    times: number(TIMES) = TIMES.field(default=1, description="how often the rule may fire")
+    times: TIMES.typed(default=1, description="how often the rule may fire")
     xyz: list[number(XY)] | None = Field(None, min_length=2, max_length=3, description="for take_from_gripper, "
                                          "move_part (required), put_back, take_away: where to, [x, y] or [x, y, z], m")
 

@@ -39,7 +39,7 @@ import numpy as np
 from pydantic import Field, field_validator, model_validator
 
 from kit.errors import InputError
-from kit.schema import Bounds, Flag, Name, Problem, Schema, Text, load, number
+from kit.schema import Bounds, Flag, Name, Problem, Schema, Text, load
 from architecture.messages import FAILURE_ISSUE, Issue
 from perception.held import GraspWatch, HeldCheck
 
@@ -137,15 +137,15 @@ class FaultFile(Schema):
 
     name: Name = Field(description="the fault's name: the `issue` of its messages, scenario answers and dialogue")
     description: Text = Field("", description="what happened, for people")
-    from_step: number(STEP) = STEP.field(description="first step watched (0 started, 1 above pick, 2 to pick, 3 close "
-                                         "gripper, 4 back above pick, 5 above place, 6 to place, 7 open gripper, 8 back up)")
-    to_step: number(STEP) = STEP.field(description="last step watched (inclusive)")
+    from_step: STEP.typed(description="first step watched (0 started, 1 above pick, 2 to pick, 3 close "
+                                    "gripper, 4 back above pick, 5 above place, 6 to place, 7 open gripper, 8 back up)")
+    to_step: STEP.typed(description="last step watched (inclusive)")
     check: Literal[tuple(CHECK_DESCRIPTIONS)] = Field(description="what the monitor observes (see below)")
     gripper_closed: Flag = Field(False, description="watched only once the gripper has closed")
     pauses: Flag = Field(True, description="true: a major fault, the leaf holds until the dialogue resolves it; "
                          "false: minor, talk while the task goes on")
-    frames: number(FRAMES) | None = FRAMES.field(
-        default=None, description="forearm frames in a row the check must see (default: `confirm_frames` for "
+    frames: FRAMES.typed(
+        optional=True, description="forearm frames in a row the check must see (default: `confirm_frames` for "
         "`never_held`, `lost_frames` for `lost_from_gripper`)")
     dialogue: Name | None = Field(None, description="the dialogue that handles it (default: the one whose `issue` is "
                                   "the fault's name)")
@@ -164,11 +164,11 @@ class FaultsFile(Schema):
     faults: list[FaultFile] = Field(min_length=1, max_length=100, description="the fault types")
     needs_human: list[Name] = Field([], max_length=100, description="parts a human aligns while the robot places them "
                                     "(what `needs_human` observes)")
-    forearm_period_s: number(FOREARM_PERIOD_S) = FOREARM_PERIOD_S.field(
+    forearm_period_s: FOREARM_PERIOD_S.typed(
         default=0.02, description="the forearm camera is checked at most this often, simulated s")
-    confirm_frames: number(FRAMES) = FRAMES.field(default=2, description="not-held frames in a row before `never_held` fires")
-    lost_frames: number(FRAMES) = FRAMES.field(default=1, description="lost frames in a row before `lost_from_gripper` fires")
-    drop_ratio: number(DROP_RATIO) = DROP_RATIO.field(
+    confirm_frames: FRAMES.typed(default=2, description="not-held frames in a row before `never_held` fires")
+    lost_frames: FRAMES.typed(default=1, description="lost frames in a row before `lost_from_gripper` fires")
+    drop_ratio: DROP_RATIO.typed(
         default=0.8, description="`lost_from_gripper`: coverage under this share of its running level counts as lost")
 
     @field_validator("faults")

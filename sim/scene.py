@@ -120,36 +120,36 @@ def _triple(bounds: Bounds, what: str):
 class TableFile(Schema):
     position: list[number(POSITION)] = Field(min_length=3, max_length=3,
                                              description="x, y, z of the table's centre on the floor, m")
-    yaw_deg: number(YAW_DEG) = YAW_DEG.field(default=90.0, description="the table's turn about z, degrees")
+    yaw_deg: YAW_DEG.typed(default=90.0, description="the table's turn about z, degrees")
     size: list[number(TABLE_SIZE)] = Field([1.0, 1.5], min_length=2, max_length=2,
                                            description="length and width of the top, m")
-    top_z: number(TOP_Z) = TOP_Z.field(description="height of the table top, m")
+    top_z: TOP_Z.typed(description="height of the table top, m")
 
 
 class RobotFile(Schema):
-    torso_lift: number(TORSO_LIFT) = TORSO_LIFT.field(default=0.30, description="the PR2's torso lift joint, m")
-    head_pan: number(HEAD_PAN) = HEAD_PAN.field(default=0.0, description="head pan joint, rad")
-    head_tilt: number(HEAD_TILT) = HEAD_TILT.field(default=0.75, description="head tilt joint, rad (down is positive)")
-    reach_radius: number(REACH_RADIUS) = REACH_RADIUS.field(
+    torso_lift: TORSO_LIFT.typed(default=0.30, description="the PR2's torso lift joint, m")
+    head_pan: HEAD_PAN.typed(default=0.0, description="head pan joint, rad")
+    head_tilt: HEAD_TILT.typed(default=0.75, description="head tilt joint, rad (down is positive)")
+    reach_radius: REACH_RADIUS.typed(
         default=0.88, description="how far from r_shoulder_pan_link the arm reaches, m; farther is `unreachable`")
 
 
 class PoseFile(Schema):
-    x: number(POSITION) = POSITION.field(description="m forward of the robot")
-    y: number(POSITION) = POSITION.field(description="m to the robot's left")
-    yaw_deg: number(PART_YAW_DEG) = PART_YAW_DEG.field(default=0.0, description="the part's turn about z, degrees")
+    x: POSITION.typed(description="m forward of the robot")
+    y: POSITION.typed(description="m to the robot's left")
+    yaw_deg: PART_YAW_DEG.typed(default=0.0, description="the part's turn about z, degrees")
 
 
 class BaseFile(Schema):
-    x: number(POSITION) = POSITION.field(description="m forward of the first robot's base")
-    y: number(POSITION) = POSITION.field(description="m to the first robot's left")
-    yaw_deg: number(YAW_DEG) = YAW_DEG.field(default=0.0, description="which way the robot faces, degrees (0: as the first)")
+    x: POSITION.typed(description="m forward of the first robot's base")
+    y: POSITION.typed(description="m to the first robot's left")
+    yaw_deg: YAW_DEG.typed(default=0.0, description="which way the robot faces, degrees (0: as the first)")
 
 
 class PartFile(Schema):
     size: _triple(PART_SIZE, f"length, width across the fingers (at most {MAX_GRASP_WIDTH} m), height, m")
     color: _triple(COLOUR, "red, green, blue in 0..1; must fall in the part's own colour band (perception)")
-    mass: number(MASS) = MASS.field(default=0.1, description="kg")
+    mass: MASS.typed(default=0.1, description="kg")
     start: PoseFile = Field(description="where the part lies at the beginning")
     place: PoseFile = Field(description="where the robot must put it")
 

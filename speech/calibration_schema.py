@@ -64,18 +64,18 @@ class SoftmaxFile(Schema):
 class PreparationFile(Schema):
     """How a segment was prepared for the embedding model when it learned."""
 
-    trim_relative_db: number(RELATIVE_DB) = RELATIVE_DB.field(default=35.0, description="keep what is this close to the loudest, dB")
-    trim_margin_s: number(MARGIN_S) = MARGIN_S.field(default=0.2, description="and this much either side, s")
-    window_s: number(WINDOW_S) = WINDOW_S.field(default=1.2, description="the loudest stretch kept, s")
-    peak: number(PEAK) = PEAK.field(default=0.5, description="the peak the samples are scaled to (full scale 1)")
-    pad_s: number(PAD_S) = PAD_S.field(default=0.5, description="zeros each side, s")
+    trim_relative_db: RELATIVE_DB.typed(default=35.0, description="keep what is this close to the loudest, dB")
+    trim_margin_s: MARGIN_S.typed(default=0.2, description="and this much either side, s")
+    window_s: WINDOW_S.typed(default=1.2, description="the loudest stretch kept, s")
+    peak: PEAK.typed(default=0.5, description="the peak the samples are scaled to (full scale 1)")
+    pad_s: PAD_S.typed(default=0.5, description="zeros each side, s")
 
 
 class AnswerModelFile(Schema):
     """The `embedding` or `fused` recogniser: its model and threshold."""
 
     model: SoftmaxFile = Field(description="the yes / no / other model")
-    threshold: number(OPEN_PROBABILITY) = OPEN_PROBABILITY.field(description="below this probability: not understood")
+    threshold: OPEN_PROBABILITY.typed(description="below this probability: not understood")
     preparation: PreparationFile | None = Field(None, description="how segments are prepared (the embedding recogniser)")
 
 
@@ -106,26 +106,26 @@ class IntentsFile(Schema):
 
     pools: list[Literal["mean", "thirds", "max", "duration"]] = Field(min_length=1, max_length=4,
                                                                       description="how the frames are pooled")
-    threshold: number(OPEN_PROBABILITY) = OPEN_PROBABILITY.field(description="below this probability: not understood")
+    threshold: OPEN_PROBABILITY.typed(description="below this probability: not understood")
     model: PackedSoftmaxFile = Field(description="the phrase classes' softmax")
 
 
 class CalibrationFile(Schema):
     """The numbers the yes / no recognisers decide with (`speech/asr_calibration.yaml`, `hrc asr calibrate --out`)."""
 
-    energy_gate_dbfs: number(DBFS) = DBFS.field(default=-45.0, description="segments quieter than this are no speech, dBFS")
-    trim_relative_db: number(RELATIVE_DB) = RELATIVE_DB.field(default=35.0, description="PocketSphinx: trim what is quieter, dB")
-    trim_margin_s: number(MARGIN_S) = MARGIN_S.field(default=0.2, description="PocketSphinx: margin kept either side, s")
+    energy_gate_dbfs: DBFS.typed(default=-45.0, description="segments quieter than this are no speech, dBFS")
+    trim_relative_db: RELATIVE_DB.typed(default=35.0, description="PocketSphinx: trim what is quieter, dB")
+    trim_margin_s: MARGIN_S.typed(default=0.2, description="PocketSphinx: margin kept either side, s")
     decoder_options: dict[Annotated[str, Field(pattern=r"^-?[a-z_]{1,40}$")], str | int | float | bool] = Field(
         {}, max_length=50, description="extra PocketSphinx options")
     garbage_words: list[Word] = Field([], max_length=10_000, description="confusable words PocketSphinx may hear instead")
-    garbage_word_prob: number(GARBAGE_PROB) = GARBAGE_PROB.field(default=1e-6, description="their prior probability")
+    garbage_word_prob: GARBAGE_PROB.typed(default=1e-6, description="their prior probability")
     features: list[Literal[FEATURE_NAMES]] = Field(["word_ascore"], min_length=1, max_length=len(FEATURE_NAMES),
                                                    description="what PocketSphinx's word models look at")
     models: dict[Literal["yes", "no"], WordModel] = Field(
         default_factory=lambda: {w: WordModel(weights=[0.3], bias=7.5) for w in ("yes", "no")},
         description="PocketSphinx's model of each answer word")
-    threshold: number(PROBABILITY) = PROBABILITY.field(default=0.5, description="PocketSphinx: below this, not understood")
+    threshold: PROBABILITY.typed(default=0.5, description="PocketSphinx: below this, not understood")
     mllr_matrix: Annotated[str, Field(max_length=200_000)] | None = Field(None, description="an MLLR transform of the acoustic model")
     embedding: EmbeddingFile | None = Field(None, description="how the embedding recognisers prepare audio")
     fused: AnswerModelFile | None = Field(None, description="the embedding and PocketSphinx fused")

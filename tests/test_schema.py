@@ -6,19 +6,19 @@ import pytest
 
 from architecture.loader import TreeError, load_tree_spec
 from kit.errors import InputError
-from kit.schema import Bounds, Name, Schema, number, parse
+from kit.schema import Bounds, Name, Schema, parse
 
 PART = Bounds(0.0, 1.0)
 TIMES = Bounds(1, 20, whole=True)
 
 
 class Inner(Schema):
-    share: number(PART) = PART.field(default=0.5, description="a share")
+    share: PART.typed(default=0.5, description="a share")
 
 
 class Outer(Schema):
     name: Name
-    times: number(TIMES) = TIMES.field(default=1, description="how often")
+    times: TIMES.typed(default=1, description="how often")
     inner: list[Inner] = []
 
 
@@ -69,3 +69,21 @@ def test_a_leaf_name_that_would_break_a_zenoh_key_is_refused_at_check(tmp_path, 
     path.write_text(f"root: {{type: leaf, name: {name!r}, behavior: PickAndPlace, object: green_leg}}\n")
     with pytest.raises(TreeError, match=r"t.yaml:1: root.name: .* is not a name"):
         load_tree_spec(path)
+
+
+class Maybe(Schema):
+    times: TIMES.typed(optional=True, description="how often, if at all")
+
+
+def test_typed_declares_type_range_default_and_description_in_one_call():
+    """Red if Bounds.typed drops the range, the default, null for an optional field or the description
+    (the reference page and the fuzzer read them from the field)."""
+    from pydantic import ValidationError
+
+    info = Outer.model_fields["times"]
+    assert (info.default, info.description, info.is_required()) == (1, "how often", False)
+    assert Maybe().times is None and Maybe(times=None).times is None and Maybe(times=3).times == 3
+    for bad in (21, 0, True, 2.5, "3"):
+        with pytest.raises(ValidationError):
+            Maybe(times=bad)
+    assert parse(Outer, "name: a\n", "f.yaml").times == 1
