@@ -57,9 +57,12 @@ def potentials_topic(robot: str = ROBOT_ROLE) -> str:
 class RobotLink:
     """The tree's end of the robot: sends commands, waits for the answers that must come back."""
 
-    def __init__(self, bus, clock, nodes: list[str], timeout_s: float = ANSWER_TIMEOUT_S, robot: str = ROBOT_ROLE) -> None:
+    def __init__(self, bus, clock, nodes: list[str], timeout_s: float = ANSWER_TIMEOUT_S, robot: str = ROBOT_ROLE,
+                 peer: str | None = None) -> None:
         self.bus = bus
         self.robot = robot
+        #: the process that answers (a team robot's topics are under robot/<name>/, its process is robot_<name>)
+        self.peer = peer or robot
         self.clock = clock
         self.nodes = list(nodes)
         self.timeout_s = timeout_s
@@ -81,7 +84,7 @@ class RobotLink:
     def step(self, node: str) -> dict:
         seq = self.command(node, "step")
         self.bus.spin_until(lambda: self.reports.get(node, {}).get("seq") == seq, self.timeout_s,
-                            waiting_for=f"the robot's report of {node}'s step", peer=self.robot)
+                            waiting_for=f"the robot's report of {node}'s step", peer=self.peer)
         return self.reports[node]
 
     def potential(self, node: str) -> float:
@@ -90,7 +93,7 @@ class RobotLink:
             self.sent += 1
             asked = self.sent
             self.bus.publish(sense_topic(self.robot), {"seq": asked, "nodes": self.nodes})
-            self.bus.spin_until(lambda: self._asked == asked, self.timeout_s, waiting_for="the robot's potentials", peer=self.robot)
+            self.bus.spin_until(lambda: self._asked == asked, self.timeout_s, waiting_for="the robot's potentials", peer=self.peer)
             self.potentials_t = now
         return self.potentials.get(node, 0.0)
 

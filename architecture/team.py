@@ -22,6 +22,8 @@ the pool.
 
 from __future__ import annotations
 
+from transport.bus import NoAnswer
+
 from .behavior import Behavior, Status
 from .claims import ClaimBoard, arbitrate
 from .messages import DIALOGUE_TOPIC, TEAMMATE_FINISH, Issue
@@ -130,6 +132,16 @@ class TeamTaskTree(TaskTree):
                 if robot in bids:
                     bids[robot][name] = value
         arbitrate(eligible, bids, self.busy_robots(), self.reserved, grant=self._grant)
+
+    def _step(self, leaf: Leaf) -> None:
+        """As one robot's tree, except that a robot lost while the tree waits for its step has its leaf back in the pool."""
+        if leaf not in self.running:
+            return  # its robot went while an earlier leaf was stepped
+        try:
+            super()._step(leaf)
+        except NoAnswer:
+            if leaf.behavior.assigned not in self.lost:
+                raise
 
     def _grant(self, node: str, robot: str, bid: float) -> None:
         leaf = self.leaves[node]

@@ -104,12 +104,15 @@ class TaskTree:
 
     def _step_running_leaves(self) -> None:
         for leaf in [leaf for leaf in self.running if not leaf.paused]:
-            status = leaf.behavior.step()
-            if status is Status.SUCCESS:
-                self._finish(leaf, "done")
-            elif status is Status.FAILURE:
-                self._raise(leaf, Issue(FAILURE_ISSUE, leaf.object_name, leaf.behavior.step_index,
-                                        node=leaf.name, detail=str(leaf.behavior.failure)))
+            self._step(leaf)
+
+    def _step(self, leaf: Leaf) -> None:
+        status = leaf.behavior.step()
+        if status is Status.SUCCESS:
+            self._finish(leaf, "done")
+        elif status is Status.FAILURE:
+            self._raise(leaf, Issue(FAILURE_ISSUE, leaf.object_name, leaf.behavior.step_index,
+                                    node=leaf.name, detail=str(leaf.behavior.failure)))
 
     # -- the fault interface ----------------------------------------------
 

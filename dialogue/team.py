@@ -45,6 +45,11 @@ def robot_role(name: str) -> str:
     return f"robot/{name}"
 
 
+def robot_peer(name: str) -> str:
+    """A team robot's controller as a peer on the bus (its process, one word, as a Zenoh key is made of)."""
+    return f"robot_{name}"
+
+
 class TextSpeaker:
     """What one robot says to another: text on the bus, no sound, no time taken."""
 
@@ -89,7 +94,7 @@ class TeammateListener:
                                      "object": self.issue.object, "issue": self.issue.issue})
         try:
             self.bus.spin_until(lambda: seq in self.replies, self.timeout_s,
-                                waiting_for=f"robot {self.teammate}'s reply", peer=robot_role(self.teammate))
+                                waiting_for=f"robot {self.teammate}'s reply", peer=robot_peer(self.teammate))
         except Exception as err:  # a teammate that does not reply cannot help
             return Answer(NO, 1.0, heard=f"no reply ({err})")
         reply = self.replies.pop(seq)
@@ -114,7 +119,7 @@ class TeamDialogueManager(DialogueManager):
 
     def _on_lost(self, message) -> None:
         payload = message.payload
-        self.lost.update(name for name in self.robots if robot_role(name) == payload.get("role"))
+        self.lost.update(name for name in self.robots if robot_peer(name) == payload.get("role"))
 
     def _on_issue(self, message) -> None:
         payload = message.payload

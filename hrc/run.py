@@ -126,12 +126,14 @@ class _InProcessParts:
 
     def _team(self, scenario: Scenario, options: RunOptions, report: Report, robots: list[str]):
         """A team's parts (:mod:`hrc.team`): one tree, the robots in their one world, one dialogue."""
-        from .team import TeamDialoguePart, TeamRobotPart, TeamTreePart
+        from .team import TeamDialoguePart, TeamMind, TeamTreePart, TeamWorldPart
 
         if options.mic:
             raise InputError(f"{scenario.path}: a team run ({', '.join(robots)}) takes its answers from the scenario; --mic is for one robot")
         self.tree = TeamTreePart(scenario, self.bus, self.clock, robots)
-        self.parts.append(TeamRobotPart(scenario, self.bus, gui=options.gui))
+        world = TeamWorldPart(scenario, self.bus, gui=options.gui)
+        self.parts.append(world)
+        self.minds = [TeamMind(self.bus, name, [leaf.name for leaf in world.spec.root.leaves()]) for name in robots]
         self.parts.append(TeamDialoguePart(scenario, self.bus, report, robots, recogniser=options.recogniser))
 
     def close(self) -> None:

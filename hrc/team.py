@@ -1,19 +1,25 @@
-"""The parts of a team run: one tree, several robots in one world, one dialogue with one human.
+"""The parts of a team run: one tree, one world with every robot's body, a controller per robot, one dialogue.
 
 A scene with more than one robot (``robots:`` in the scene file) makes a
-team run.  The parts still talk only through the bus, each robot on topics
-of its own (``robot/<name>/...``, :func:`architecture.remote.robot_prefix`):
+team run.  The parts talk only through the bus, each robot on topics of its
+own (``robot/<name>/...``, :func:`architecture.remote.robot_prefix`):
 
 - :class:`TeamTreePart`: the :class:`~architecture.team.TeamTaskTree`; each
   leaf a :class:`~architecture.team.SharedBehavior` of one
   :class:`~architecture.remote.RemoteBehavior` per robot; the claims are
   granted here.
-- :class:`TeamRobotPart`: the world, and one :class:`TeamMember` per robot
-  (its cameras, fault monitors, behaviours, bids, its own clock follower,
-  the simulated human's hands near it, and its answers to a teammate's
-  "can you...?").  The robots share one PyBullet world, so in one process.
+- :class:`TeamWorldPart` (role ``world``): the one PyBullet world the robots
+  share, with one :class:`TeamBody` per robot (its cameras, fault monitors,
+  PickAndPlace behaviours, the simulated human's hands near it, its answers
+  to a teammate's "can you...?"), and the physics on the run's clock.
+- :class:`TeamMind` (role ``robot_<name>``), one per robot: its controller.
+  It bids from what its body perceives and what it knows of the claims, and
+  every command of the tree to its arm, and every step report back, passes
+  through it (``robot/<name>/...`` <-> ``world/<name>/...``).  Over Zenoh
+  each is a process of its own, so one robot can be lost (killed) while the
+  world and the other robot go on.
 - :class:`TeamDialoguePart`: :class:`~dialogue.team.TeamDialogueManager` on
-  a :class:`~dialogue.team.PromptQueue`, one voice per robot.
+  a :class:`~hrc.prompt_queue.PromptQueue`, one voice per robot.
 """
 
 from __future__ import annotations
@@ -23,16 +29,18 @@ import math
 from architecture.claims import ClaimView, bid_value
 from architecture.loader import build_tree
 from architecture.messages import IssuePublisher
-from architecture.remote import BehaviorHost, RemoteBehavior, RobotLink
+from architecture.remote import (BehaviorHost, RemoteBehavior, RobotLink, command_topic, potentials_topic, sense_topic,
+                                 step_topic)
 from architecture.team import SharedBehavior, TeamTaskTree, startable
-from dialogue.team import ASK_TOPIC, REPLY_TOPIC, robot_role
+from dialogue.team import ASK_TOPIC, REPLY_TOPIC, robot_peer, robot_role
 from transport.bus import LOST_TOPIC
-from transport.lockstep import ClockFollower
+from transport.clock import SimClock
+from transport.lockstep import CLOCK_TOPIC, TIME_EPSILON, ClockFollower, ready_topic
 
 from .prompt_queue import PromptQueue
 from .parts import DialoguePart, KeptAudio, RobotPart, TreePart, dialogue_library, tree_spec
 from .scenario import Scenario
-from .topics import DIALOGUE, ROBOT_STATUS_TOPIC
+from .topics import DIALOGUE, ROBOT_STATUS_TOPIC, WORLD
 
 #: robots closer than this count as touching (m)
 CONTACT_M = 0.01
@@ -47,6 +55,16 @@ def team_robots(scenario: Scenario) -> list[str]:
     return list(load_scene(scenario.scene).robots)
 
 
+def body_prefix(name: str) -> str:
+    """Where a robot's body takes its commands and reports its steps: ``world/<name>/<node>/...``."""
+    return f"{WORLD}/{name}"
+
+
+def tick_topic(name: str) -> str:
+    """A robot's controller has passed on every command of the cycle: the world may catch up."""
+    return f"{body_prefix(name)}/tick"
+
+
 def spoken(name: str) -> str:
     return name.replace("_", " ")
 
@@ -56,12 +74,13 @@ class TeamTreePart(TreePart):
 
     def __init__(self, scenario: Scenario, bus, clock, robots: list[str], **kwargs) -> None:
         self.robots = list(robots)
-        super().__init__(scenario, bus, clock, followers=(*map(robot_role, self.robots), DIALOGUE), **kwargs)
+        super().__init__(scenario, bus, clock, followers=(WORLD, *map(robot_role, self.robots), DIALOGUE), **kwargs)
         bus.subscribe(LOST_TOPIC, self._on_robot_lost)
 
     def build_tree(self):
         nodes = [leaf.name for leaf in self.spec.root.leaves()]
-        self.links = {name: RobotLink(self.bus, self.clock, nodes, self.timeout_s, robot=robot_role(name)) for name in self.robots}
+        self.links = {name: RobotLink(self.bus, self.clock, nodes, self.timeout_s, robot=robot_role(name), peer=robot_peer(name))
+                      for name in self.robots}
         self.link = self.links[self.robots[0]]  # its announcement asks every robot for its bids
 
         def shared(leaf):
@@ -74,16 +93,21 @@ class TeamTreePart(TreePart):
         return {} if self.tree.done else {"sense": [leaf.name for leaf in startable(self.tree.root)]}
 
     def _on_robot_lost(self, message) -> None:
-        name = next((n for n in self.robots if robot_role(n) == message.payload.get("role")), None)
+        name = next((n for n in self.robots if robot_peer(n) == message.payload.get("role")), None)
         if name is not None:
             self.clock.drop(robot_role(name))
             self.tree.lose_robot(name)
 
 
-class TeamMember:
-    """One robot of a team world on the bus: cameras, monitors, behaviours, bids, clock, human's hands."""
+class TeamBody:
+    """One robot's body in the team's world: its cameras, fault monitors, behaviours and the human's hands near it.
 
-    def __init__(self, part: "TeamRobotPart", name: str, scenario: Scenario, bus, rules) -> None:
+    It runs the motions its controller (:class:`TeamMind`, maybe another
+    process) sends on ``world/<name>/<node>/command``, perceives for its
+    bids, and answers a teammate's "can you...?" from its perception and reach.
+    """
+
+    def __init__(self, part: "TeamWorldPart", name: str, scenario: Scenario, bus, rules) -> None:
         from sim.human import HumanScript, SimulatedHuman
         from sim.monitor import FaultMonitor, load_faults
         from sim.pick_and_place import PickAndPlace
@@ -102,8 +126,8 @@ class TeamMember:
             monitor = FaultMonitor(self.robot, leaf.object, faults, cameras=self.sensing, needs_human=scenario.needs_human,
                                    report=IssuePublisher(bus, leaf.name))
             behaviors[leaf.name] = PickAndPlace(self.robot, leaf.object, monitor=monitor, locate=self.locate, steps_physics=False)
-        self.host = BehaviorHost(bus, behaviors, robot_role(name), bid=self.bid)
-        self.clock = ClockFollower(bus, robot_role(name), on_time=[part.catch_up_for(self), self.host.on_clock])
+        self.host = BehaviorHost(bus, behaviors, body_prefix(name), bid=self.percept_of)
+        self.parked = True  # a robot starts at its neutral pose
         bus.subscribe(ASK_TOPIC, self._on_asked)
 
     def locate(self, part: str):
@@ -125,16 +149,25 @@ class TeamMember:
             return False, f"the place of the {spoken(part)} is beyond my reach"
         return True, f"I can reach the {spoken(part)} and its place"
 
-    def bid(self, node: str, behavior) -> float:
-        """This robot's activation potential for a leaf: nearer bids higher, out of reach much lower;
-        nothing for a leaf another robot works on."""
-        if self.claims.worked_on_by_other(node):
-            return 0.0
+    def percept_of(self, node: str, behavior) -> list:
+        """What the controller bids from: [the leaf's PickAndPlace potential, whether its part and place are within reach]."""
         potential = behavior.potential()
-        if potential <= 0.0:
-            return 0.0
-        reachable, _ = self.can_take(behavior.object_name)
-        return bid_value(potential, reachable, busy=False)
+        return [potential, potential > 0.0 and self.can_take(behavior.object_name)[0]]
+
+    def catch_up(self) -> None:
+        for behavior in list(self.host.running.values()):
+            self.script.observe(behavior)
+        self.park_when_idle()
+
+    def park_when_idle(self) -> None:
+        """A robot whose leaf is done waits with its arm at neutral, so its next leaf starts from there
+        (it looks at the parts unoccluded without first backing off)."""
+        from sim.pick_and_place import back_to_neutral
+
+        idle = not self.host.running
+        if idle and not self.parked:
+            back_to_neutral(self.robot)
+        self.parked = idle
 
     def _on_asked(self, message) -> None:
         payload = message.payload
@@ -149,33 +182,79 @@ class TeamMember:
         self.bus.publish(REPLY_TOPIC, {"seq": payload["seq"], "from": self.name, "to": payload["from"], "can": can, "why": why})
 
 
-class TeamRobotPart(RobotPart):
-    """The robots of a team in their one world; the world's physics follows the run's clock once per cycle."""
+class WorldClock(SimClock):
+    """The world's view of the run's clock.  The world catches up with a cycle once every robot controller
+    still there has passed on its commands for it (its ``world/<name>/tick``, sent after them), so a
+    command always reaches the arm before the physics it belongs before; then it answers on ``world/ready``."""
+
+    def __init__(self, bus, robots: list[str], on_time: list) -> None:
+        super().__init__(0.0)
+        self.bus = bus
+        self.on_time = list(on_time)
+        self.controllers = set(robots)
+        self.ticked: dict[str, float] = {}
+        self.pending: dict | None = None
+        bus.subscribe(CLOCK_TOPIC, self._on_clock)
+        bus.subscribe(LOST_TOPIC, self._on_lost)
+        for name in robots:
+            bus.subscribe(tick_topic(name), lambda message, name=name: self._on_tick(name, message))
+
+    def _on_clock(self, message) -> None:
+        self.pending = message.payload
+        self._catch_up_when_all_ticked()
+
+    def _on_tick(self, name: str, message) -> None:
+        self.ticked[name] = float(message.payload["t"])
+        self._catch_up_when_all_ticked()
+
+    def _on_lost(self, message) -> None:
+        self.controllers -= {name for name in self.controllers if robot_peer(name) == message.payload.get("role")}
+        self._catch_up_when_all_ticked()
+
+    def _catch_up_when_all_ticked(self) -> None:
+        payload = self.pending
+        if payload is None:
+            return
+        t = float(payload["t"])
+        if any(self.ticked.get(name, -1.0) < t - TIME_EPSILON for name in self.controllers):
+            return
+        self.pending = None
+        self.advance_to(t)
+        extra: dict = {}
+        for hook in self.on_time:
+            extra.update(hook(payload) or {})
+        self.bus.publish(ready_topic(WORLD), {"t": t, **extra})
+
+
+class TeamWorldPart(RobotPart):
+    """A team's one world: the PyBullet physics, every robot's body, the simulated human; follows the run's clock."""
 
     def build(self, scenario: Scenario, bus) -> None:
         from sim.human import parse_rules
 
         rules = parse_rules(scenario.human, self.world, source=f"{scenario.path}: human")  # one human: each rule fires once
-        self.members = {name: TeamMember(self, name, scenario, bus, rules) for name in self.world.robots}
-        self.speaking = next(iter(self.members.values()))  # whose cameras a fault's snapshot shows
+        self.bodies = {name: TeamBody(self, name, scenario, bus, rules) for name in self.world.robots}
+        self.speaking = next(iter(self.bodies.values()))  # whose cameras a fault's snapshot shows
         self.closest_m = math.inf
         self.contacts = 0
+        self.clock = WorldClock(bus, list(self.bodies), on_time=[self._catch_up, self._percepts])
 
     @property
     def sensing(self):
         return self.speaking.sensing
 
-    def followers(self) -> list:
-        return [member.clock for member in self.members.values()]
+    def _catch_up(self, clock_message: dict) -> None:
+        if self.world.now < clock_message["t"]:
+            self.world.advance_to(clock_message["t"])
+            self._watch_robots()
+        for body in self.bodies.values():
+            body.catch_up()
 
-    def catch_up_for(self, member: TeamMember):
-        def catch_up(clock_message: dict) -> None:
-            if self.world.now < clock_message["t"]:
-                self.world.advance_to(clock_message["t"])
-                self._watch_robots()
-            for behavior in list(member.host.running.values()):
-                member.script.observe(behavior)
-        return catch_up
+    def _percepts(self, clock_message: dict) -> dict | None:
+        """With the world's ready answer: what each robot perceives of the leaves the tree will want bids for."""
+        if "sense" not in clock_message:
+            return None
+        return {"percepts": {name: body.host.potentials(clock_message["sense"]) for name, body in self.bodies.items()}}
 
     def _watch_robots(self) -> None:
         closest = self.world.robots_closest_m(CLOSEST_WATCH_M)
@@ -183,16 +262,76 @@ class TeamRobotPart(RobotPart):
         self.contacts += closest <= CONTACT_M
 
     def _on_ask(self, message) -> None:
-        busy = any(member.human.busy() for member in self.members.values())
+        busy = any(body.human.busy() for body in self.bodies.values())
         self.bus.publish(ROBOT_STATUS_TOPIC, {"seq": message.payload["seq"], "human_busy": busy})
 
     def _snapshot(self, message) -> None:
-        self.speaking = self.members.get(message.payload.get("robot"), self.speaking)
+        self.speaking = self.bodies.get(message.payload.get("robot"), self.speaking)
         super()._snapshot(message)
 
     def final_report(self) -> dict:
         return {**super().final_report(), "robots_closest_m": None if math.isinf(self.closest_m) else round(self.closest_m, 3),
                 "robot_contacts": self.contacts}
+
+
+class TeamMind:
+    """One robot's controller: its view of the claims, its bids, and every command to its arm.
+
+    It bids from what its body perceives (the world's ready answer) and
+    what it knows of the claims (nothing for a leaf another robot works
+    on), and passes the tree's commands on to its body and the body's step
+    reports back.  Its own process in a run over Zenoh (``hrc node robot
+    --name``): when it goes, its arm gets no more commands and the tree
+    gives its leaves back to the pool.
+    """
+
+    def __init__(self, bus, name: str, nodes: list[str]) -> None:
+        self.bus = bus
+        self.name = name
+        self.role = robot_role(name)
+        self.clock = SimClock()
+        self.claims = ClaimView(bus, name)
+        bus.subscribe(CLOCK_TOPIC, self._on_clock)
+        bus.subscribe(ready_topic(WORLD), self._on_world_ready)
+        bus.subscribe(sense_topic(self.role), lambda message: bus.publish(sense_topic(body_prefix(name)), message.payload))
+        bus.subscribe(potentials_topic(body_prefix(name)), self._on_percepts)
+        for node in nodes:
+            bus.subscribe(command_topic(node, self.role), self._pass_on(step_to=False))
+            bus.subscribe(step_topic(node, body_prefix(name)), self._pass_on(step_to=True))
+
+    def bid(self, node: str, potential: float, reachable: bool) -> float:
+        """Nearer bids higher, out of reach much lower; nothing for a leaf another robot works on."""
+        if self.claims.worked_on_by_other(node) or potential <= 0.0:
+            return 0.0
+        return bid_value(potential, reachable, busy=False)
+
+    def _pass_on(self, step_to: bool):
+        def relay(message) -> None:
+            payload = message.payload
+            node = payload["node"]
+            self.bus.publish(step_topic(node, self.role) if step_to else command_topic(node, body_prefix(self.name)), payload)
+        return relay
+
+    def _on_clock(self, message) -> None:
+        t = float(message.payload["t"])
+        self.clock.advance_to(t)
+        self.bus.publish(tick_topic(self.name), {"t": t})  # after every command of the cycle
+
+    def _bids(self, percepts: dict) -> dict[str, float]:
+        return {node: self.bid(node, float(potential), bool(reachable)) for node, (potential, reachable) in percepts.items()}
+
+    def _on_world_ready(self, message) -> None:
+        payload = message.payload
+        ready: dict = {"t": payload["t"]}
+        percepts = payload.get("percepts", {}).get(self.name)
+        if percepts is not None:
+            ready["potentials"] = self._bids(percepts)
+        self.bus.publish(ready_topic(self.role), ready)
+
+    def _on_percepts(self, message) -> None:
+        """The body's answer to the tree's question between cycles, passed on as bids."""
+        payload = message.payload
+        self.bus.publish(potentials_topic(self.role), {"seq": payload["seq"], "potentials": self._bids(payload["potentials"])})
 
 
 class TeamDialoguePart(DialoguePart):

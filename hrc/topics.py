@@ -31,12 +31,14 @@ from architecture.messages import DIALOGUE_TOPIC, HUMAN_ACTION_TOPIC, Issue, iss
 from architecture.remote import POTENTIALS_TOPIC, SENSE_TOPIC, command_topic, step_topic
 from dialogue.machine import Turn
 from dialogue.manager import FAILURE_TOPIC, TURN_TOPIC, WARNING_TOPIC
-from dialogue.team import ASK_TOPIC as TEAM_ASK_TOPIC, REPLY_TOPIC as TEAM_REPLY_TOPIC
-from transport.bus import JOINED_TOPIC, LOST_TOPIC, REFUSED_TOPIC
+from dialogue.team import ASK_TOPIC as TEAM_ASK_TOPIC, REPLY_TOPIC as TEAM_REPLY_TOPIC, robot_peer, robot_role
+from transport.bus import JOINED_TOPIC, LOST_TOPIC, REFUSED_TOPIC, RolePolicy
 from transport.lockstep import CLOCK_TOPIC, ready_topic
 
 TREE, ROBOT, DIALOGUE = "tree", "robot", "dialogue"
 ROLES = (TREE, ROBOT, DIALOGUE)
+#: a team's roles besides the tree and the dialogue: the one world, and each robot's controller (robot_<name>)
+WORLD, TEAM_ROBOT = "world", "robot_*"
 #: the bus itself (messages about peers and refusals, local to each node, never sent)
 BUS = "bus"
 #: a node that only listens and writes (the recorder, the report)
@@ -138,6 +140,12 @@ class ReadyPayload:
     t: float
     potentials: dict = field(default_factory=dict)
     held: int = 0
+    percepts: dict = field(default_factory=dict)  # a team's world: robot -> leaf -> [potential, within reach]
+
+
+@dataclass(frozen=True)
+class TickPayload:
+    t: float
 
 
 @dataclass(frozen=True)
@@ -348,6 +356,9 @@ TOPICS: tuple[Topic, ...] = (
     Topic(AUDIO_TOPIC, DIALOGUE, AudioPayload, (RECORDER,), "a prompt's or an answer's audio (WAV)"),
     Topic(TEAM_ASK_TOPIC, DIALOGUE, TeamAskPayload, (ROBOT,), "a team: a robot asks its teammate for help"),
     Topic(QUEUED_TOPIC, DIALOGUE, QueuedPayload, (RECORDER,), "a fault waits while another is being talked through"),
+    # a team: the world's process, and each robot's controller (its commands and reports pass it, world/<name>/...)
+    Topic(ready_topic(WORLD), WORLD, ReadyPayload, (TREE, TEAM_ROBOT), "a team's world caught up (what each robot perceives)"),
+    Topic(f"{WORLD}/*/tick", TEAM_ROBOT, TickPayload, (WORLD,), "a robot's controller passed on the cycle's commands"),
     # the bus itself, local to each node
     Topic(LOST_TOPIC, BUS, PeerPayload, (TREE,), "a peer's process went"),
     Topic(JOINED_TOPIC, BUS, PeerPayload, (TREE,), "a peer's process came"),
@@ -370,6 +381,16 @@ def role_policy() -> dict[str, tuple[str, ...]]:
 
 
 MAY_PUBLISH = role_policy()
+
+
+def team_policy(robots) -> RolePolicy:
+    """A team run's roles: the world publishes what the one robot would and its bodies' reports; each
+    robot's controller its own topics (robot/<name>/...) and its body's commands (world/<name>/...)."""
+    policy = dict(MAY_PUBLISH)
+    policy[WORLD] = MAY_PUBLISH[ROBOT] + (ready_topic(WORLD), f"{WORLD}/*/step", f"{WORLD}/*/potentials")
+    for name in robots:
+        policy[robot_peer(name)] = (f"{robot_role(name)}/*", f"{WORLD}/{name}/*")
+    return policy
 
 
 def declared(topic: str) -> Topic | None:

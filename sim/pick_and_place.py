@@ -51,6 +51,7 @@ RELEASE_HEIGHT = 0.004  # m above the resting height where the part is let go
 SPEED = 0.2  # m/s of the tool, normal
 SLOW_FACTOR = 0.3  # collaborative positioning speed, relative
 CLOSE_S, OPEN_S = 0.6, 0.4
+PLACE_FLIP_MARGIN = math.pi / 4  # rad a flipped place yaw must save before it is used (ties keep the scene's)
 OPEN_MARGIN = 0.03  # opened this much wider than the part before grasping
 PLACE_TOLERANCE = 0.03  # m, perceived part centre to place target (blob centroids are 1-2 cm off)
 NEUTRAL_SPEED = 1.0  # rad/s per joint when the arm backs off to neutral
@@ -226,6 +227,12 @@ class WaitForHuman:
         return self.still >= STILL_CYCLES
 
 
+def back_to_neutral(world: World) -> None:
+    """Send the right arm to its neutral pose, out of the head camera's view (joint targets: the physics moves it)."""
+    neutral = world.kinematics.neutral_configuration()
+    world.set_joint_targets(dict(zip(RIGHT_ARM_JOINTS, neutral)), max_velocity=NEUTRAL_SPEED)
+
+
 class PickAndPlace(Behavior):
     """Pick ``object_name`` where it is perceived and put it at its scene place target."""
 
@@ -255,6 +262,7 @@ class PickAndPlace(Behavior):
         self._pick_xyz: np.ndarray | None = None
         self._pick_yaw = 0.0
         self._grasp_yaw_offset = 0.0  # tool yaw minus part yaw while held
+        self._place_tool_yaw: float | None = None  # chosen at step 5, kept for steps 6 and 8
         self._retried = False  # the last attempt was abandoned: the human may still be putting the part back
 
     # -- what the tree and the monitor read ----------------------------
@@ -360,8 +368,7 @@ class PickAndPlace(Behavior):
             self._back_to_neutral()
 
     def _back_to_neutral(self) -> None:
-        neutral = self.world.kinematics.neutral_configuration()
-        self.world.set_joint_targets(dict(zip(RIGHT_ARM_JOINTS, neutral)), max_velocity=NEUTRAL_SPEED)
+        back_to_neutral(self.world)
 
     # -- the eight steps ------------------------------------------------
 
@@ -434,7 +441,9 @@ class PickAndPlace(Behavior):
         if step == 4:
             return CartesianMotion(self.world, self._above(self._pick_xyz), self._pick_yaw, SPEED, reason)
         place = np.array(self.world.scene.place_xyz(name))
-        place_tool_yaw = self.world.scene.parts[name].place.yaw + self._grasp_yaw_offset
+        if step == 5 or self._place_tool_yaw is None:
+            self._place_tool_yaw = self._choose_place_yaw(self.world.scene.parts[name].place.yaw + self._grasp_yaw_offset)
+        place_tool_yaw = self._place_tool_yaw
         if step == 5:
             return CartesianMotion(self.world, self._above(place), place_tool_yaw, SPEED, reason)
         if step == 6:
@@ -448,6 +457,14 @@ class PickAndPlace(Behavior):
         current = self.world.tool_yaw()
         options = (part_yaw, part_yaw + math.pi)
         return min(options, key=lambda y: abs(math.remainder(y - current, 2 * math.pi)))
+
+    def _choose_place_yaw(self, place_yaw: float) -> float:
+        """The parts are symmetric boxes, so yaw and yaw + pi place them the same: the one that spares the
+        wrist a half-turn (a robot facing the other way grasps at yaw + pi); the scene's unless clearly farther."""
+        current = self.world.tool_yaw()
+        turn = abs(math.remainder(place_yaw - current, 2 * math.pi))
+        flipped = abs(math.remainder(place_yaw + math.pi - current, 2 * math.pi))
+        return place_yaw + math.pi if flipped < turn - PLACE_FLIP_MARGIN else place_yaw
 
     def _above(self, xyz) -> np.ndarray:
         return np.asarray(xyz, dtype=float) + (0, 0, APPROACH_HEIGHT)

@@ -89,7 +89,7 @@ def test_a_teammate_whose_process_went_is_not_asked():
     bus, human = InProcessBus(), Human(YES)
     asked = teammate(bus, "B", can=True)
     m, voices = manager(bus, human)
-    bus.publish("peer/lost", {"role": "robot/B"})
+    bus.publish("peer/lost", {"role": "robot_B"})
     bus.publish(DIALOGUE_TOPIC, issue("purple_top", "unreachable", "A"))
     bus.spin()
     assert asked == [] and human.heard == 1 and voices["A"].said
