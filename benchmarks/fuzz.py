@@ -83,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks fuzz", description=__doc__.split("\n\n")[0])
     parser.add_argument("--examples", type=int, default=1000, help="generated inputs (default 1000)")
     parser.add_argument("--seed", type=int, default=1, help="Hypothesis seed (default 1)")
-    parser.add_argument("--targets", default="", help="comma-separated: calibration, dialogue, faults, scenario, scene, "
+    parser.add_argument("--targets", default="", help="comma-separated: calibration, dialogue, faults, intents, scenario, scene, "
                         "tree, flags (default all)")
     parser.add_argument("--subprocess", type=int, default=10, help="cases also run through the console script (default 10)")
     args = parser.parse_args(argv)

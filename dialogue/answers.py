@@ -17,8 +17,10 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Mapping, Protocol
 
-from kit.errors import InputError
-from kit.yaml_lines import read_yaml
+from pydantic import Field, model_validator
+
+from dialogue.intents import IntentPhrases, normal_phrase
+from kit.schema import Problem, Schema, load
 
 YES = "yes"
 NO = "no"
@@ -41,11 +43,6 @@ SHIPPED_INTENTS_FILE = Path(__file__).with_name("intents.yaml")
 
 def is_intent_name(name: object) -> bool:
     return isinstance(name, str) and bool(INTENT_NAME.match(name))
-
-
-def normal_phrase(text: str) -> str:
-    """A phrase as compared and spoken: lower case, single spaces."""
-    return " ".join(str(text).lower().split())
 
 
 @dataclass
@@ -106,18 +103,27 @@ class Context:
         return next((intent for intent, phrases in self.intents.items() if wanted in phrases), None)
 
 
-def read_intents(path: str | Path) -> dict[str, tuple[str, ...]]:
-    """An intents file (``intents: {name: [phrase, ...]}``) as intent -> phrases; shape checks only."""
-    data = read_yaml(path, "intents file", InputError, yes_no_words=True)
-    raw = data.get("intents") if isinstance(data, dict) else None
-    if not isinstance(raw, dict) or not raw:
-        raise InputError(f"{path}: needs 'intents:' mapping each intent name to a list of phrases")
-    intents = {}
-    for name, phrases in raw.items():
-        if not is_intent_name(name) or not isinstance(phrases, list) or not all(isinstance(p, str) for p in phrases):
-            raise InputError(f"{path}: intent {name!r} needs a lower-case name and a list of phrases")
-        intents[name] = tuple(normal_phrase(p) for p in phrases)
-    return intents
+class IntentPhrasesFile(Schema):
+    """The intents every dialogue may use (`dialogue/intents.yaml`), each with the phrases that say it."""
+
+    intents: IntentPhrases = Field(description="intent name -> the phrases a person says for it (lower-case words, "
+                                   "letters, spaces, ' and - only; a phrase says one intent only); `yes`, `no`, "
+                                   "`repeat` and `wait` are required")
+
+    @model_validator(mode="after")
+    def _every_question_understands_these(self) -> "IntentPhrasesFile":
+        missing = [name for name in (YES, NO) + COMMON_INTENTS if name not in self.intents]
+        if missing:
+            raise Problem(("intents",), f"lacks {', '.join(missing)}; every yes / no question understands yes and no, "
+                          f"and every question repeat and wait, so give each its phrases")
+        return self
+
+
+def read_intents(path: str | Path, sayable: bool = False) -> dict[str, tuple[str, ...]]:
+    """An intents file (``intents: {name: [phrase, ...]}``) as intent -> phrases, checked against its schema
+    (``sayable``: and by espeak-ng)."""
+    intents = load(IntentPhrasesFile, path, "intents file", context={"sayable": sayable}, yes_no_words=True).intents
+    return {name: tuple(phrases) for name, phrases in intents.items()}
 
 
 #: the shipped intents (yes, no, repeat, wait), read once

@@ -24,12 +24,26 @@ from __future__ import annotations
 import shutil
 import subprocess
 import unicodedata
-from typing import Iterable, Mapping
+from typing import Annotated, Any, Iterable, Mapping
+
+from pydantic import AfterValidator, BeforeValidator, Field, ValidationInfo
+
+from kit.schema import Problem, shown
 
 MAX_PHRASE_WORDS = 8
+MAX_PHRASE_CHARS = 100
+#: phrases per intent, and intents per file
+MAX_PHRASES = 50
+MAX_INTENTS = 50
 VOICE = "en-us"
 ESPEAK_TIMEOUT_S = 30.0
 _JOINERS = " '-"
+_LOWER = "abcdefghijklmnopqrstuvwxyz"
+
+
+def normal_phrase(text: str) -> str:
+    """A phrase as compared and spoken: lower case, single spaces."""
+    return " ".join(str(text).lower().split())
 
 
 def phrase_problem(phrase: str) -> str | None:
@@ -101,3 +115,49 @@ def phrase_owners(sources: Iterable[tuple[str, Mapping[str, tuple[str, ...]]]]) 
                     return owners, (phrase, owners[phrase], (intent, where))
                 owners[phrase] = (intent, where)
     return owners, None
+
+
+# -- as a schema: the intents of dialogue/intents.yaml and of a dialogue's intents: ---------------------
+
+def _lower_name(value: Any) -> str:
+    if not isinstance(value, str) or not value or value[0] not in _LOWER or \
+            any(c not in _LOWER + "0123456789_" for c in value) or len(value) > 64:
+        raise ValueError(f"{value!r} is not a lower-case name (letters, digits, _; at most 64)")
+    return value
+
+
+def _phrase(value: Any) -> str:
+    if not isinstance(value, str):
+        raise ValueError(f"phrase {shown(value)} is not text; write the words in quotes")
+    if len(value) > MAX_PHRASE_CHARS:
+        raise ValueError(f"a phrase of {len(value)} characters; a spoken answer is under {MAX_PHRASE_CHARS}")
+    problem = phrase_problem(normal_phrase(value))
+    if problem:
+        raise ValueError(f"phrase {value!r} {problem}")
+    return normal_phrase(value)
+
+
+def _one_intent_per_phrase(intents: dict[str, list[str]], info: ValidationInfo) -> dict[str, list[str]]:
+    """Each phrase says one intent, once; with ``sayable`` in the context, espeak-ng can say each."""
+    _, clash = phrase_owners([("", intents)])
+    if clash:
+        phrase, (first, _), (second, _) = clash
+        owner = "listed twice" if first == second else f"also a phrase of intent {first!r}"
+        raise Problem((second, len(intents[second]) - 1 - intents[second][::-1].index(phrase)),
+                      f"phrase {phrase!r} is {owner}; a phrase may say one intent only")
+    if (info.context or {}).get("sayable"):
+        problems = unsayable(p for phrases in intents.values() for p in phrases)
+        for name, phrases in intents.items():
+            for index, phrase in enumerate(phrases):
+                if phrase in problems:
+                    raise Problem((name, index), f"phrase {phrase!r}: {problems[phrase]}")
+    return intents
+
+
+LOWER_NAME_PATTERN = r"^[a-z][a-z0-9_]*$"
+LowerName = Annotated[str, BeforeValidator(_lower_name), Field(pattern=LOWER_NAME_PATTERN)]
+#: words a person says for an intent, normalised (lower case, single spaces)
+Phrase = Annotated[str, BeforeValidator(_phrase), Field(max_length=MAX_PHRASE_CHARS)]
+#: intent name -> its phrases; a phrase says one intent only
+IntentPhrases = Annotated[dict[LowerName, Annotated[list[Phrase], Field(min_length=1, max_length=MAX_PHRASES)]],
+                          Field(max_length=MAX_INTENTS), AfterValidator(_one_intent_per_phrase)]

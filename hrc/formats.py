@@ -17,6 +17,7 @@ from pydantic import BaseModel
 from pydantic.fields import FieldInfo
 from pydantic_core import PydanticUndefined
 
+from dialogue.intents import LOWER_NAME_PATTERN
 from kit.schema import NAME_PATTERN
 
 PAGE = Path(__file__).resolve().parents[1] / "docs" / "formats.md"
@@ -46,7 +47,7 @@ def _optional_formats() -> list[tuple[str, type[BaseModel], str]]:
     for title, module, name, what in (
         ("Dialogue", "dialogue.config", "DialogueFile", "`hrc dialogue check FILE`, a `--dialogues` folder; shipped: "
          "`dialogue/configs/*.yaml`"),
-        ("Intents", "dialogue.answers", "IntentsFile", "the shipped answers and their phrases: `dialogue/intents.yaml`"),
+        ("Intents", "dialogue.answers", "IntentPhrasesFile", "the answers every question may hear and their phrases, `hrc dialogue intents [FILE]`; shipped: `dialogue/intents.yaml`"),
         ("Recogniser calibration", "speech.asr_params", "CalibrationFile", "`--calibration FILE`; shipped: "
          "`speech/asr_calibration.yaml`, written by `hrc asr calibrate`"),
         ("Campaign options", "hrc.campaign_options", "CampaignOptions", "`hrc campaign` flags"),
@@ -116,6 +117,8 @@ def type_name(kind: Any, links: dict[type, str]) -> str:
         return f"[{kind.__name__}](#{links.get(kind, kind.__name__.lower())})"
     if limits.get("pattern") == NAME_PATTERN:
         return "name"
+    if limits.get("pattern") == LOWER_NAME_PATTERN:
+        return "lower-case name"
     number_range = _range(limits)
     base = {str: "text", int: "whole number", float: "number", bool: "true / false"}.get(kind, getattr(kind, "__name__", str(kind)))
     return f"{base}, {number_range}" if " x " in number_range else f"{base} in {number_range}" if number_range else base

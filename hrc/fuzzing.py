@@ -1,7 +1,7 @@
 """Bad files and flags for every command, drawn by Hypothesis from the schemas, and how each fared.
 
 Each file target starts from a shipped file (a tree, a scene, a scenario,
-a faults file, a dialogue), picks a place in it and breaks it the way the
+a faults file, a dialogue, the intents), picks a place in it and breaks it the way the
 schema says it must not be broken: a number field gets NaN, infinity or a
 value just outside its ``Field(ge=, le=)`` range, a name field a name that
 would break a Zenoh key, a prompt a format spec, a model an unknown field
@@ -232,6 +232,10 @@ def _file_targets() -> list[FileTarget]:
         from dialogue.schema import DialogueFile
         return DialogueFile
 
+    def intents_model():
+        from dialogue.answers import IntentPhrasesFile
+        return IntentPhrasesFile
+
     def calibration_model():
         from speech.calibration_schema import CalibrationFile
         return CalibrationFile
@@ -246,6 +250,7 @@ def _file_targets() -> list[FileTarget]:
                    lambda p: ["run", "paper", "--faults", p, "--dialogues", str(ROOT / "data/extensions/slipped/dialogues"),
                               "--check"]),
         FileTarget("dialogue", dialogue_model, ROOT / "dialogue/configs/dropped.yaml", lambda p: ["dialogue", "check", p]),
+        FileTarget("intents", intents_model, ROOT / "dialogue/intents.yaml", lambda p: ["dialogue", "intents", p]),
     ]
 
 

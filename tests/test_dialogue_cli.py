@@ -40,7 +40,7 @@ def test_check_passes_a_good_file_and_fails_a_bad_one_in_one_line(capsys, tmp_pa
     bad.write_text((ROOT / "dialogue/configs/missed.yaml").read_text().replace("dest: thank", "dest: thnak"))
     code, out, err = hrc(capsys, "dialogue", "check", bad)
     assert code == 2 and out == ""
-    assert err.count("\n") == 1 and f"{bad}:41: transition 3 dest: unknown state 'thnak'" in err
+    assert err.count("\n") == 1 and f"{bad}:41: transitions[2].dest: unknown state 'thnak'" in err
 
 
 def test_check_refuses_a_phrase_espeak_cannot_say_naming_its_line(capsys, tmp_path):
@@ -51,7 +51,7 @@ def test_check_refuses_a_phrase_espeak_cannot_say_naming_its_line(capsys, tmp_pa
     bad.write_text(example.read_text().replace('"you choose"', '"you choose", "shh"'))
     code, out, err = hrc(capsys, "dialogue", "check", bad)
     assert code == 2 and out == "" and err.count("\n") == 1
-    assert f"{bad}:17: intent 'either': phrase 'shh': espeak-ng (en-us) would spell 'shh' letter by letter" in err
+    assert f"{bad}:17: intents.either[3]: phrase 'shh': espeak-ng (en-us) would spell 'shh' letter by letter" in err
 
 
 def test_draw_png_is_a_readable_picture(capsys, tmp_path):
@@ -169,3 +169,13 @@ def test_a_prompt_that_cannot_be_rendered_is_one_line_and_exit_1(capsys, tmp_pat
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and err.startswith("hrc: the dialogue failed: espeak-ng could not render")
 
+
+
+def test_intents_shows_the_shipped_intents_and_refuses_a_bad_file_in_one_line(capsys, tmp_path):
+    code, out, _ = hrc(capsys, "dialogue", "intents")
+    assert code == 0 and "intents.yaml: ok: 4 intents" in out and "  yes: yes, yeah" in out
+    bad = tmp_path / "intents.yaml"
+    bad.write_text("intents:\n  yes: [yes]\n  no: [no, yes]\n  repeat: [what]\n  wait: [wait]\n")
+    code, out, err = hrc(capsys, "dialogue", "intents", bad)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and f"{bad}:3: intents.no[1]: phrase 'yes' is also a phrase of intent 'yes'" in err

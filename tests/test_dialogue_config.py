@@ -67,22 +67,22 @@ def test_yaml_syntax_error_names_the_line():
 
 
 @pytest.mark.parametrize("old, new, expected", [
-    ("dest: thanks", "dest: thankz", "transition 1 dest: unknown state 'thankz'"),
-    ("initial: ask", "initial: asking", "field 'initial': unknown state 'asking'"),
-    ("trigger: no,", "trigger: maybe,", ":18: transition 2: trigger 'maybe' has no phrases (no intent declares it)"),
-    ("trigger: no,", "trigger: 'Maybe',", ":18: transition 2: unknown trigger 'Maybe'"),
-    ("trigger: no,", "trigger: repeat,", ":18: transition 2: trigger 'repeat' is understood by every question"),
+    ("dest: thanks", "dest: thankz", ":17: transitions[0].dest: unknown state 'thankz'"),
+    ("initial: ask", "initial: asking", ":3: initial: unknown state 'asking'"),
+    ("trigger: no,", "trigger: maybe,", ":18: transitions[1].trigger: 'maybe' has no phrases (no intent declares it)"),
+    ("trigger: no,", "trigger: 'Maybe',", ":18: transitions[1].trigger: unknown trigger 'Maybe'"),
+    ("trigger: no,", "trigger: repeat,", ":18: transitions[1].trigger: 'repeat' is understood by every question"),
     ("{colour} one", "{shape} one", "states.ask.say: names unknown field {shape}"),
     ("resolution: robot_finish", "resolution: robot_done", "states.thanks.resolution: 'robot_done' is not one of"),
-    ("    resolution: robot_retry\n", "", "state 'later': is a final state (no transitions out) without a resolution"),
-    ("fallback: later", "fallback: ask", "retry fallback: state 'ask' is not a final state"),
-    ("fallback: later", "fallback: nowhere", "retry fallback: unknown state 'nowhere'"),
+    ("    resolution: robot_retry\n", "", ":13: states.later: is a final state (no transitions out) without a resolution"),
+    ("fallback: later", "fallback: ask", ":6: retry.fallback: state 'ask' is not a final state"),
+    ("fallback: later", "fallback: nowhere", ":6: retry.fallback: unknown state 'nowhere'"),
     ("max_tries: 2", "max_tries: 0", "retry.max_tries: 0 is outside 1..10; give a whole number in that range"),
     ("description:", "descripton:", "descripton: unknown field; allowed: description"),
-    ("  - {trigger: no, source: ask, dest: later}\n", "", "state 'ask': is a question with no transition for 'no'"),
+    ("  - {trigger: no, source: ask, dest: later}\n", "", ":8: states.ask: is a question with no transition for 'no'"),
     ("source: ask, dest: thanks}", "source: ask, dest: thanks, after: shout}", "transitions[0].after: 'shout' is not one of"),
     ("say: \"I will try", "say: \"I will {try", "states.later.say: is not a valid template"),
-    ("    resolution: robot_retry\n", "    resolution: robot_retry\n    question: Really?\n", "state 'later': has a 'question' but listens for no answer"),
+    ("    resolution: robot_retry\n", "    resolution: robot_retry\n    question: Really?\n", ":13: states.later: has a 'question' but listens for no answer"),
     ("one the right part?\"", "one the right part?\"\n    question: \"Right {size}?\"", "states.ask.question: names unknown field {size}"),
 ])
 def test_each_mistake_is_one_line_naming_where_and_what(old, new, expected):
@@ -92,7 +92,7 @@ def test_each_mistake_is_one_line_naming_where_and_what(old, new, expected):
 
 def test_a_state_nothing_reaches_is_an_error():
     orphan = GOOD.replace("transitions:\n", "  orphan:\n    say: \"Nobody comes here.\"\n    resolution: human_finish\ntransitions:\n")
-    assert "state 'orphan': is never reached from the initial state 'ask'" in error_for(orphan)
+    assert ":16: states.orphan: is never reached from the initial state 'ask'" in error_for(orphan)
 
 
 def test_a_loop_that_never_listens_is_an_error():
@@ -109,9 +109,9 @@ def test_unknown_callback_in_on_enter_is_named():
 
 
 @pytest.mark.parametrize("state, on_enter, expected", [
-    ("ask", "[say]", "state 'ask' on_enter: is a question, so it must name 'listen'"),
-    ("ask", "[say, resolve, listen]", "state 'ask' on_enter: is a question, so 'resolve' does not belong there"),
-    ("later", "[say, listen]", "state 'later' on_enter: is a final state, so it must name 'resolve'"),
+    ("ask", "[say]", ":10: states.ask.on_enter: is a question, so it must name 'listen'"),
+    ("ask", "[say, resolve, listen]", ":10: states.ask.on_enter: is a question, so 'resolve' does not belong there"),
+    ("later", "[say, listen]", ":15: states.later.on_enter: is a final state, so it must name 'resolve'"),
 ])
 def test_on_enter_must_move_the_state_on_the_way_its_kind_needs(state, on_enter, expected):
     anchor = {"ask": 'say: "Is the {colour} one the right part?"', "later": 'say: "I will try again later."'}[state]
@@ -202,20 +202,20 @@ def test_own_intents_load_and_give_each_question_its_context():
 
 
 @pytest.mark.parametrize("old, new, expected", [
-    ('"finished"]', '"finished", "sure"]', ":5: intent 'done': phrase 'sure' is also a phrase of the shipped intent 'yes'"),
-    ('"not yet"]', '"not yet", "Finished"]', ":6: intent 'later_on': phrase 'finished' is also a phrase of intent 'done'"),
-    ('"finished"]', '"finished", "done"]', ":5: intent 'done': phrase 'done' is listed twice"),
-    ('"finished"]', '"finished", "4 ever"]', ":5: intent 'done': phrase '4 ever' has the digit '4'; write numbers as words"),
-    ('"finished"]', '"finished", "done & dusted"]', ":5: intent 'done': phrase 'done & dusted' has '&', which is not a letter"),
-    ('"finished"]', '"finished", "готово"]', ":5: intent 'done': phrase 'готово' has 'г', which is not a Latin letter"),
-    ('"finished"]', '"finished", "..."]', ":5: intent 'done': phrase '...' has '.', which is not a letter"),
-    ('"finished"]', '"finished", 3]', ":5: intents.done[3]: expected text"),
-    ('  done: ["done",', '  yes: ["done",', ":5: intent 'yes': is a shipped intent"),
-    ('  done: ["done",', '  next: ["done",', ":5: intent 'next': is reserved for the machine"),
+    ('"finished"]', '"finished", "sure"]', ":5: intents.done[3]: phrase 'sure' is also a phrase of the shipped intent 'yes'"),
+    ('"not yet"]', '"not yet", "Finished"]', ":6: intents.later_on[2]: phrase 'finished' is also a phrase of intent 'done'"),
+    ('"finished"]', '"finished", "done"]', ":5: intents.done[3]: phrase 'done' is listed twice"),
+    ('"finished"]', '"finished", "4 ever"]', ":5: intents.done[3]: phrase '4 ever' has the digit '4'; write numbers as words"),
+    ('"finished"]', '"finished", "done & dusted"]', ":5: intents.done[3]: phrase 'done & dusted' has '&', which is not a letter"),
+    ('"finished"]', '"finished", "готово"]', ":5: intents.done[3]: phrase 'готово' has 'г', which is not a Latin letter"),
+    ('"finished"]', '"finished", "..."]', ":5: intents.done[3]: phrase '...' has '.', which is not a letter"),
+    ('"finished"]', '"finished", 3]', ":5: intents.done[3]: phrase 3 is not text"),
+    ('  done: ["done",', '  yes: ["done",', ":5: intents.yes: is a shipped intent"),
+    ('  done: ["done",', '  next: ["done",', ":5: intents.next: is reserved for the machine"),
     ('  done: ["done", "it is there", "finished"]', '  done: []', ":5: intents.done: [] has too few items"),
-    ("  - {trigger: later_on, source: placed, dest: later}\n", "", ":6: intent 'later_on': is declared but no transition triggers on it"),
-    ("trigger: done,", "trigger: ready,", ":24: transition 3: trigger 'ready' has no phrases"),
-    ("  - {trigger: no, source: ask, dest: later}\n", "", ":11: state 'ask': is a question with no transition for 'no'"),
+    ("  - {trigger: later_on, source: placed, dest: later}\n", "", ":6: intents.later_on: is declared but no transition triggers on it"),
+    ("trigger: done,", "trigger: ready,", ":24: transitions[2].trigger: 'ready' has no phrases"),
+    ("  - {trigger: no, source: ask, dest: later}\n", "", ":11: states.ask: is a question with no transition for 'no'"),
 ])
 def test_own_intent_mistakes_are_one_line_naming_the_line(old, new, expected):
     assert old in OWN
@@ -282,7 +282,7 @@ def test_espeak_refuses_words_it_would_spell_and_says_the_shipped_phrases():
 
 
 def test_check_asks_espeak_and_names_the_phrase_s_line():
-    with pytest.raises(DialogueConfigError, match=r"bad.yaml:5: intent 'done': phrase 'tv': espeak-ng \(en-us\) would spell 'tv'"):
+    with pytest.raises(DialogueConfigError, match=r"bad.yaml:5: intents.done\[3\]: phrase 'tv': espeak-ng \(en-us\) would spell 'tv'"):
         parse_config(OWN.replace('"finished"]', '"finished", "tv"]'), "bad.yaml", sayable=True)
     parse_config(OWN.replace('"finished"]', '"finished", "tv"]'), "bad.yaml")  # loading for a run does not ask espeak-ng
 
@@ -301,3 +301,16 @@ def test_any_phrase_is_accepted_as_words_or_refused_in_one_line_naming_its_line(
         return
     added = config.own_intents["done"][3:]
     assert all(p == " ".join(p.split()) and p == p.lower() and not any(c.isdigit() for c in p) for p in added)
+
+
+def test_the_whole_machine_is_checked_by_the_schema_itself():
+    """Red if the whole-machine checks move out of DialogueFile again (a file the schema passes would then hold
+    a state nothing reaches)."""
+    from dialogue.schema import DialogueFile
+    from kit.schema import parse
+
+    orphan = GOOD.replace("transitions:\n", "  orphan:\n    say: \"Nobody comes here.\"\n    resolution: human_finish\ntransitions:\n")
+    with pytest.raises(InputError, match="bad.yaml:16: states.orphan: is never reached from the initial state 'ask'"):
+        parse(DialogueFile, orphan, "bad.yaml", yes_no_words=True)
+    assert [(t.trigger, t.source, t.dest) for t in parse(DialogueFile, GOOD, "good.yaml", yes_no_words=True).edges] == [
+        ("yes", "ask", "thanks"), ("no", "ask", "later")]

@@ -34,7 +34,7 @@ def assert_clean(case) -> None:
 
 
 @_slice(45)
-@given(st.one_of(file_case(("tree", "scene", "scenario", "faults", "dialogue")), flag_case()))
+@given(st.one_of(file_case(("tree", "scene", "scenario", "faults", "dialogue", "intents")), flag_case()))
 def test_every_generated_input_is_refused_in_one_line_or_accepted_as_valid(case):
     assert_clean(case)
 

@@ -28,6 +28,12 @@ def register(subparsers) -> None:
     check.add_argument("file", help="a dialogue .yaml file")
     check.set_defaults(func=check_command)
 
+    intents = commands.add_parser("intents", help="show the intents every question may hear and their phrases, checked "
+                                                  "(with espeak-ng): exit 0, or one line FILE:LINE: ... and exit 2")
+    intents.add_argument("file", nargs="?", default=None,
+                         help="an intents .yaml file (default: the shipped dialogue/intents.yaml)")
+    intents.set_defaults(func=intents_command)
+
     draw = commands.add_parser("draw", help="draw a dialogue's state machine to a PNG or SVG")
     draw.add_argument("issue", metavar="ISSUE", help="an issue type (e.g. missed) or a dialogue .yaml file")
     draw.add_argument("--out", required=True, help="a new FILE.png or FILE.svg (never overwrites)")
@@ -88,6 +94,17 @@ def check_command(args) -> int:
     own = f", own intents {', '.join(config.own_intents)}" if config.own_intents else ""
     print(f"{args.file}: ok: dialogue '{config.issue}', {len(config.states)} states, "
           f"{len(config.transitions)} transitions{own}, fallback {config.retry.fallback} ({config.fallback_resolution})")
+    return 0
+
+
+def intents_command(args) -> int:
+    from dialogue.answers import SHIPPED_INTENTS_FILE, read_intents
+
+    path = args.file or str(SHIPPED_INTENTS_FILE)
+    intents = read_intents(path, sayable=True)
+    print(f"{path}: ok: {len(intents)} intents, {sum(map(len, intents.values()))} phrases")
+    for name, phrases in intents.items():
+        print(f"  {name}: {', '.join(phrases)}")
     return 0
 
 
