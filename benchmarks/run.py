@@ -11,7 +11,7 @@ weighs on all of them alike):
   floor under the run's wall time;
 - with ``--baseline``, before: the same run as before the speed-ups (head
   frames re-rendered at every age, the floor drawn first, every PR2 link
-  colliding), the peer the speed-up is measured against;
+  colliding, no fixed links merged), the peer the speed-up is measured against;
 - with ``--campaign``, one campaign run (``hrc campaign``'s draw ``i`` of
   ``--seed``), now and (with ``--baseline``) before.
 
@@ -44,16 +44,17 @@ REPEATS = Bounds(1, 20, whole=True)
 
 @contextmanager
 def before_the_speedups():
-    """The run as it was before: no reuse of still head frames, the floor drawn first, every link colliding."""
+    """The run as it was before: no reuse of still head frames, the floor drawn first, every link colliding,
+    no fixed links merged."""
     from sim import cameras, pr2
     from sim.sensing import Sensing
 
-    saved = Sensing.REUSE_STILL_FRAMES, cameras.DRAW_FLOOR_LAST, pr2.DROP_UNTOUCHED_COLLISIONS
-    Sensing.REUSE_STILL_FRAMES = cameras.DRAW_FLOOR_LAST = pr2.DROP_UNTOUCHED_COLLISIONS = False
+    saved = Sensing.REUSE_STILL_FRAMES, cameras.DRAW_FLOOR_LAST, pr2.DROP_UNTOUCHED_COLLISIONS, pr2.MERGE_FIXED_LINKS
+    Sensing.REUSE_STILL_FRAMES = cameras.DRAW_FLOOR_LAST = pr2.DROP_UNTOUCHED_COLLISIONS = pr2.MERGE_FIXED_LINKS = False
     try:
         yield
     finally:
-        Sensing.REUSE_STILL_FRAMES, cameras.DRAW_FLOOR_LAST, pr2.DROP_UNTOUCHED_COLLISIONS = saved
+        Sensing.REUSE_STILL_FRAMES, cameras.DRAW_FLOOR_LAST, pr2.DROP_UNTOUCHED_COLLISIONS, pr2.MERGE_FIXED_LINKS = saved
 
 
 def _timed(fn):

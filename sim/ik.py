@@ -9,6 +9,9 @@ shoulder pan aimed at the target and the upper-arm roll at -1.57, 0 or -3.
 The copy lives in its own PyBullet client so checking never disturbs the
 physics of the real world; it stands where its robot stands, so goals are
 world points.  Each :class:`~sim.robot.Robot` builds its own twin and owns it.
+The twin keeps every link (it is never stepped, so merging its fixed links
+would save nothing, and the tool frame stays a link IK can aim), so its
+joints are matched to its robot's by name.
 """
 
 from __future__ import annotations
@@ -55,10 +58,15 @@ class ArmKinematics:
                                  baseOrientation=pb.getQuaternionFromEuler((0, 0, base.yaw)), useFixedBase=True,
                                  flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=self.client)
         self.arm_names = RIGHT_ARM_JOINTS
-        self.arm = [robot.joint_index(n) for n in RIGHT_ARM_JOINTS]
-        self.tool = robot.link_index(TOOL_LINK)
-        self.movable = [j for j in range(robot.num_joints)
-                        if pb.getJointInfo(self.robot, j, physicsClientId=self.client)[2] != pb.JOINT_FIXED]
+        infos = [pb.getJointInfo(self.robot, j, physicsClientId=self.client)
+                 for j in range(pb.getNumJoints(self.robot, physicsClientId=self.client))]
+        joints = {info[1].decode(): j for j, info in enumerate(infos)}
+        self.arm = [joints[n] for n in RIGHT_ARM_JOINTS]
+        self.tool = next(j for j, info in enumerate(infos) if info[12].decode() == TOOL_LINK)
+        self.movable = [j for j, info in enumerate(infos) if info[2] != pb.JOINT_FIXED]
+        #: each movable joint of the twin, and the same joint of its robot
+        self._mirrored = [(j, robot.joint_index(infos[j][1].decode())) for j in self.movable]
+        self._torso = (joints["torso_lift_joint"], robot.joint_index("torso_lift_joint"))
         self.damping = [ARM_DAMPING if j in self.arm else OTHER_DAMPING for j in self.movable]
         self.limits = [robot.joint_limits(n) for n in RIGHT_ARM_JOINTS]
         self.neutral: tuple[float, ...] | None = None
@@ -70,15 +78,15 @@ class ArmKinematics:
 
     def mirror_posture(self) -> None:
         """Copy every joint position from the world's robot (torso, head, left arm)."""
-        for j in self.movable:
-            q = pb.getJointState(self.robot_of.robot, j, physicsClientId=self.robot_of.client)[0]
-            pb.resetJointState(self.robot, j, q, physicsClientId=self.client)
+        for mine, theirs in self._mirrored:
+            q = pb.getJointState(self.robot_of.robot, theirs, physicsClientId=self.robot_of.client)[0]
+            pb.resetJointState(self.robot, mine, q, physicsClientId=self.client)
 
     def _mirror_torso(self) -> None:
         """The torso moves the whole arm; keep the twin's where the world's is."""
-        j = self.robot_of.joint_index("torso_lift_joint")
-        q = pb.getJointState(self.robot_of.robot, j, physicsClientId=self.robot_of.client)[0]
-        pb.resetJointState(self.robot, j, q, physicsClientId=self.client)
+        mine, theirs = self._torso
+        q = pb.getJointState(self.robot_of.robot, theirs, physicsClientId=self.robot_of.client)[0]
+        pb.resetJointState(self.robot, mine, q, physicsClientId=self.client)
 
     def forward(self, joints) -> tuple[np.ndarray, np.ndarray]:
         for j, q in zip(self.arm, joints):
@@ -91,7 +99,7 @@ class ArmKinematics:
         self._mirror_torso()
         position = np.asarray(position, dtype=float)
         orientation = gripper_down(yaw)
-        seed = list(seed) if seed is not None else [pb.getJointState(self.robot_of.robot, j, physicsClientId=self.robot_of.client)[0] for j in self.arm]
+        seed = list(seed) if seed is not None else [self.robot_of.joint_position(n) for n in RIGHT_ARM_JOINTS]
         best = None
         for start in self._seeds(seed, position):
             candidate = self._solve_from(start, position, orientation, seed)

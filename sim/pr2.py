@@ -15,7 +15,12 @@ The copy also drops the collision shapes of the links that never touch
 anything here (:data:`TOUCHING_LINKS` keeps them for the right arm and
 gripper): the base, torso, head and the tucked left arm.  Their masses and
 inertias stay, so the dynamics are the same, and collision detection, a
-fifth of each physics step, has 21 shapes fewer to update and test.
+fifth of each physics step, has 21 shapes fewer to update and test.  It
+drops the ``high_def_frame`` box too, which can hang the tiny renderer
+(it used to be made transparent after loading, which gave the same pixels).
+
+A robot loads the copy with its fixed links merged
+(:data:`MERGE_FIXED_LINKS`; the frames they were are in :mod:`sim.frames`).
 """
 
 from __future__ import annotations
@@ -33,11 +38,16 @@ from pathlib import Path
 import numpy as np
 
 PACKAGE_PREFIX = "package://example-robot-data/"
-CACHE_FORMAT = "5"  # bump when the preparation below changes
+CACHE_FORMAT = "6"  # bump when the preparation below changes
 #: links that can touch the table or a part: the right arm from the upper arm down, and its gripper
 TOUCHING_LINKS = ("r_upper_arm", "r_elbow", "r_forearm", "r_wrist", "r_gripper")
 #: drop the other links' collision shapes (False: keep them all, as before; the run benchmark's peer)
 DROP_UNTOUCHED_COLLISIONS = True
+#: load the PR2 with every fixed link merged into its parent: half the cost of a physics step
+#: (False: 81 links, as before; the run benchmark's peer)
+MERGE_FIXED_LINKS = True
+#: links whose visuals the copy drops: the high-def camera's box can hang ER_TINY_RENDERER
+RENDERER_HAZARDS = ("high_def_frame",)
 TINY_MASS = 0.001
 TINY_INERTIA = 1e-7
 
@@ -138,6 +148,7 @@ def _build_copy(source: Path, out_dir: Path, drop_untouched_collisions: bool = T
     robot = tree.getroot()
     _drop_simulator_extras(robot)
     _add_tiny_inertials(robot)
+    _drop_renderer_hazards(robot)
     if drop_untouched_collisions:
         _drop_untouched_collisions(robot)
     for mesh in robot.iter("mesh"):
@@ -157,6 +168,13 @@ def _drop_simulator_extras(robot: ET.Element) -> None:
     for child in list(robot):
         if child.tag in ("gazebo", "transmission"):
             robot.remove(child)
+
+
+def _drop_renderer_hazards(robot: ET.Element) -> None:
+    for link in robot.iter("link"):
+        if link.get("name") in RENDERER_HAZARDS:
+            for visual in link.findall("visual"):
+                link.remove(visual)
 
 
 def _drop_untouched_collisions(robot: ET.Element) -> None:

@@ -18,9 +18,13 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-from sim.bullet import pb
+from contextlib import nullcontext
 
+import numpy as np
+from sim.bullet import c_output_silenced, pb
+
+from . import pr2
+from .frames import fixed_frames, in_world
 from .ik import NEUTRAL_TOOL_POSITION, ArmKinematics
 from .pr2 import (
     ARM_FORCE, DEFAULT_FORCE, FINGER_FORCE, GRASP_FORCE, GRASP_SQUEEZE, LEFT_ARM_TUCK, MAX_OPENING,
@@ -72,8 +76,8 @@ class Gripper:
     def in_contact(self, part: str) -> bool:
         """Does any gripper link (palm, fingers, tips) touch ``part``?  The robot's sense of touch."""
         w = self.world
-        return any(w.link_name(c[3]).startswith("r_gripper")
-                   for c in pb.getContactPoints(w.robot, w.parts[part], physicsClientId=w.client))
+        return any(frame.startswith("r_gripper")
+                   for c in pb.getContactPoints(w.robot, w.parts[part], physicsClientId=w.client) for frame in w.frames_on(c[3]))
 
     def attach(self, part: str) -> bool:
         """Make the grasp hold if both fingertips touch ``part``; returns whether it holds."""
@@ -82,10 +86,11 @@ class Gripper:
         if self.held is not None or not self.touching(part):
             return False
         w = self.world
-        tool = w.link_index(TOOL_LINK)
-        tool_pos, tool_orn = w.link_pose(TOOL_LINK)
+        tool = w.link_index(TOOL_LINK)  # or the link it was merged into
+        # a constraint's frame is in its link's centre-of-mass frame (the tool frame's own, unmerged)
+        tool_pos, tool_orn = pb.getLinkState(w.robot, tool, computeForwardKinematics=True, physicsClientId=w.client)[:2]
         part_pos, part_orn = w.part_pose(part)
-        inv_pos, inv_orn = pb.invertTransform(tool_pos.tolist(), tool_orn.tolist())
+        inv_pos, inv_orn = pb.invertTransform(tool_pos, tool_orn)
         rel_pos, rel_orn = pb.multiplyTransforms(inv_pos, inv_orn, part_pos.tolist(), part_orn.tolist())
         self._constraint = pb.createConstraint(w.robot, tool, w.parts[part], -1, pb.JOINT_FIXED, (0, 0, 0),
                                                parentFramePosition=rel_pos, childFramePosition=(0, 0, 0),
@@ -111,14 +116,22 @@ class Robot:
         self.name = name
         self.base = base
         client = world.client
-        self.robot = pb.loadURDF(str(prepared_urdf()), basePosition=(base.x, base.y, 0.0),
-                                 baseOrientation=pb.getQuaternionFromEuler((0, 0, base.yaw)), useFixedBase=True,
-                                 flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client)
+        urdf, merged = str(prepared_urdf()), pr2.MERGE_FIXED_LINKS
+        with c_output_silenced() if merged else nullcontext():        # the merge prints every link it merges
+            self.robot = pb.loadURDF(urdf, basePosition=(base.x, base.y, 0.0),
+                                     baseOrientation=pb.getQuaternionFromEuler((0, 0, base.yaw)), useFixedBase=True,
+                                     flags=pb.URDF_USE_INERTIA_FROM_FILE | (pb.URDF_MERGE_FIXED_LINKS if merged else 0),
+                                     physicsClientId=client)
         self.num_joints = pb.getNumJoints(self.robot, physicsClientId=client)
         infos = [pb.getJointInfo(self.robot, j, physicsClientId=client) for j in range(self.num_joints)]
         self._joint_index = {info[1].decode(): j for j, info in enumerate(infos)}
         self._link_index = {info[12].decode(): j for j, info in enumerate(infos)}
         self._link_names = {i: name for name, i in self._link_index.items()}
+        #: the fixed frames merged into a link of this body (none when nothing was merged)
+        self._merged = {name: frame for name, frame in fixed_frames(urdf).items() if name not in self._link_index} if merged else {}
+        self._frames_on = {j: {name} for name, j in self._link_index.items()}
+        for name, frame in self._merged.items():
+            self._frames_on.setdefault(self._link_index.get(frame.carrier, -1), set()).add(name)
         self._link_parents = [info[16] for info in infos]
         self._targets: dict[int, float] = {}
         self.gripper = Gripper(self)
@@ -175,7 +188,10 @@ class Robot:
     # -- lookup -------------------------------------------------------
 
     def link_index(self, name: str) -> int:
-        """Index of a robot link by name (the joint that carries it has the same index)."""
+        """Index of the body link that is frame ``name``, or that carries it when the fixed links were merged
+        (the joint that carries a link has the same index; -1 is the base)."""
+        if name in self._merged:
+            return self._link_index.get(self._merged[name].carrier, -1)
         try:
             return self._link_index[name]
         except KeyError:
@@ -183,6 +199,10 @@ class Robot:
 
     def link_name(self, index: int) -> str:
         return self._link_names[index] if index >= 0 else "base"
+
+    def frames_on(self, index: int) -> set[str]:
+        """The URDF links that body link ``index`` is: itself and the fixed links merged into it."""
+        return self._frames_on.get(index, {self.link_name(index)})
 
     def joint_index(self, name: str) -> int:
         try:
@@ -200,9 +220,16 @@ class Robot:
         return pb.getJointState(self.robot, self.joint_index(name), physicsClientId=self.client)[0]
 
     def link_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
-        """World position and quaternion (x, y, z, w) of a robot link frame."""
-        state = pb.getLinkState(self.robot, self.link_index(name), computeForwardKinematics=True, physicsClientId=self.client)
-        return np.array(state[4]), np.array(state[5])
+        """World position and quaternion (x, y, z, w) of a robot link frame (a merged one's from its carrier)."""
+        index = self.link_index(name)
+        if index < 0:
+            pose = pb.getBasePositionAndOrientation(self.robot, physicsClientId=self.client)
+        else:
+            state = pb.getLinkState(self.robot, index, computeForwardKinematics=True, physicsClientId=self.client)
+            pose = state[4], state[5]
+        if name in self._merged:
+            pose = in_world(pose, self._merged[name])
+        return np.array(pose[0]), np.array(pose[1])
 
     def link_frames(self) -> tuple[list[str], np.ndarray, np.ndarray, list[int]]:
         """Every robot link at once: names, world positions (N x 3), quaternions (N x 4, x y z w)
