@@ -353,8 +353,20 @@ class DialoguePart:
     def __init__(self, scenario: Scenario, bus, report, mic: bool = False, device=None, human_at_mic=None,
                  recogniser: str | None = None) -> None:
         from dialogue.manager import DialogueManager
-        from speech.asr import YesNoRecognizer
         from speech.tts import TtsSpeaker
+
+        def manager(talk, listener, library):
+            speaker = TtsSpeaker(voice=scenario.robot_voice, rate=scenario.robot_rate, out_dir=report.file("audio/prompts"),
+                                 live=mic, device=device, mute=self.microphone.muted if mic else None)
+            return DialogueManager(KeptAudio(talk, report, bus), library, speaker, listener, talk.talk_clock)
+
+        self._open(scenario, bus, report, recogniser, DialogueTimeline, manager, mic, device, human_at_mic)
+
+    def _open(self, scenario: Scenario, bus, report, recogniser: str | None, timeline, manager, mic: bool = False,
+              device=None, human_at_mic=None) -> None:
+        """What every dialogue part opens, in order, and closes again if a step fails: the recogniser, the
+        listener, the clock follower and its ``timeline`` of what is said, then ``manager(talk, listener, library)``."""
+        from speech.asr import YesNoRecognizer
 
         self.closers = []
         self.microphone = None
@@ -362,13 +374,10 @@ class DialoguePart:
             self.recognizer = YesNoRecognizer(recogniser=recogniser)
             self.closers.append(self.recognizer.close)
             listener = self._listener(scenario, report, mic, device, human_at_mic)
-            speaker = TtsSpeaker(voice=scenario.robot_voice, rate=scenario.robot_rate, out_dir=report.file("audio/prompts"),
-                                 live=mic, device=device, mute=self.microphone.muted if mic else None)
-            library = dialogue_library(scenario)
             self.clock = ClockFollower(bus, DIALOGUE)
-            self.talk = DialogueTimeline(bus, self.clock)
+            self.talk = timeline(bus, self.clock)
             self.clock.on_time.append(self.talk.release)
-            self.manager = DialogueManager(KeptAudio(self.talk, report, bus), library, speaker, listener, self.talk.talk_clock)
+            self.manager = manager(self.talk, listener, dialogue_library(scenario))
         except BaseException:
             self.close()
             raise

@@ -35,10 +35,10 @@ from architecture.team import SharedBehavior, TeamTaskTree, startable
 from dialogue.team import ASK_TOPIC, REPLY_TOPIC, robot_peer, robot_role
 from transport.bus import LOST_TOPIC
 from transport.clock import SimClock
-from transport.lockstep import CLOCK_TOPIC, TIME_EPSILON, ClockFollower, ready_topic
+from transport.lockstep import CLOCK_TOPIC, TIME_EPSILON, ready_topic
 
 from .prompt_queue import PromptQueue
-from .parts import DialoguePart, KeptAudio, RobotPart, TreePart, dialogue_library, tree_spec
+from .parts import DialoguePart, KeptAudio, RobotPart, TreePart, tree_spec
 from .scenario import Scenario
 from .topics import DIALOGUE, ROBOT_STATUS_TOPIC, WORLD
 
@@ -339,23 +339,12 @@ class TeamDialoguePart(DialoguePart):
 
     def __init__(self, scenario: Scenario, bus, report, robots: list[str], recogniser: str | None = None) -> None:
         from dialogue.team import TeamDialogueManager
-        from speech.asr import YesNoRecognizer
         from speech.tts import TtsSpeaker
 
-        self.closers = []
-        self.microphone = None
-        try:
-            self.recognizer = YesNoRecognizer(recogniser=recogniser)
-            self.closers.append(self.recognizer.close)
-            listener = self._listener(scenario, report, False, None, None)
+        def manager(talk, listener, library):
             voices = {name: TtsSpeaker(voice=scenario.robot_voices.get(name, scenario.robot_voice), rate=scenario.robot_rate,
                                        out_dir=report.file(f"audio/prompts/{name}")) for name in robots}
-            library = dialogue_library(scenario)
-            self.clock = ClockFollower(bus, DIALOGUE)
-            self.talk = PromptQueue(bus, self.clock)
-            self.clock.on_time.append(self.talk.release)
-            self.manager = TeamDialogueManager(KeptAudio(self.talk, report, bus), library, voices, listener,
-                                               self.talk.talk_clock, robot_bus=bus)
-        except BaseException:
-            self.close()
-            raise
+            return TeamDialogueManager(KeptAudio(talk, report, bus), library, voices, listener, talk.talk_clock,
+                                       robot_bus=bus)
+
+        self._open(scenario, bus, report, recogniser, PromptQueue, manager)
