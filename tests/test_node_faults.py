@@ -1,4 +1,4 @@
-"""Parts that die mid-run, and nodes given the wrong endpoint, port, run or version.
+"""Parts that die mid-run, nodes given the wrong endpoint, port, run or version, and a tree started by hand with --view.
 
 Each part is a real ``hrc node`` process (the real world, recogniser and
 dialogue) on loopback, on ports chosen now; every wait is bounded."""
@@ -171,3 +171,63 @@ def test_a_node_without_the_runs_key_is_one_line_and_exit_2(run_env):
     run_id, env, endpoint, nodes = run_env
     line = one_line_exit_2(start(nodes, "robot", "paper", "--run", run_id, env={k: v for k, v in env.items() if k != SECRET_ENV}))
     assert "no key for this run" in line
+
+
+# -- a run started by hand, watched live: hrc node tree --view (#18) ----------------------------------------------
+
+ONE_PART_TREE = "root: {type: leaf, name: green_leg, behavior: PickAndPlace, object: green_leg}\n"
+
+
+def streamed_entities(url: str, saved: Path, want: set[str], timeout_s: float = 180.0) -> set[str]:
+    """The entity paths the viewer's gRPC proxy holds, pulled with ``rerun URL --save`` until ``want`` are there."""
+    from rrd_tools import RERUN, recorded_paths, rows_per_entity
+
+    puller = subprocess.Popen([RERUN, url, "--save", str(saved), "--port", "0"], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)
+    deadline, found = time.monotonic() + timeout_s, set()
+    try:
+        while time.monotonic() < deadline and not want <= found:
+            time.sleep(2)  # a polling pace: the condition is the entities, checked again until the bound
+            if saved.exists():
+                printed = subprocess.run([RERUN, "rrd", "print", str(saved)], capture_output=True, text=True, timeout=120)
+                found = set(recorded_paths(rows_per_entity(printed.stdout)))
+    finally:
+        puller.kill()
+        puller.wait(timeout=10)
+    return found
+
+
+def test_a_tree_started_by_hand_serves_its_run_to_the_viewer_and_stops_on_ctrl_c(run_env, tmp_path):
+    """Red if ``hrc node tree --view`` starts no viewer, does not stream the run to it (the proxy would hold
+    nothing), or does not wait for Ctrl-C after the run and then stop it with its ports freed."""
+    from rrd_tools import recorded_paths, rows_per_entity, rrd_print
+
+    run_id, env, endpoint, nodes = run_env
+    (tmp_path / "tree.yaml").write_text(ONE_PART_TREE)
+    scenario = tmp_path / "one_part.yaml"
+    scenario.write_text(f"name: one_part\ntree: tree.yaml\nscene: {ROOT / 'sim/scenes/eket.yaml'}\n")
+    web_port, grpc_port, out = free_port(), free_port(), tmp_path / "report"
+    common = [str(scenario), "--run", run_id]
+    tree = start(nodes, "tree", *common, "--listen", endpoint, "--out", str(out), "--view", "--web-port", str(web_port),
+                 "--grpc-port", str(grpc_port), env=env)
+    viewer = tree.wait_for("viewer: ", 120).split()[1]
+    assert viewer == f"http://127.0.0.1:{web_port}/?url=rerun%2Bhttp://127.0.0.1:{grpc_port}/proxy"
+    start(nodes, "robot", *common, "--connect", endpoint, "--quiet", env=env)
+    start(nodes, "dialogue", *common, "--connect", endpoint, "--out", str(tmp_path / "d"), "--quiet", env=env)
+    tree.wait_for("the run is over; the viewer keeps it", 600)
+    saved = set(recorded_paths(rows_per_entity(rrd_print(out / "run.rrd"))))
+    assert {"/world/parts", "/tree/state", "/world/head_camera"} <= saved
+    assert streamed_entities(f"rerun+http://127.0.0.1:{grpc_port}/proxy", tmp_path / "streamed.rrd", saved) == saved
+    tree.process.send_signal(signal.SIGINT)  # the user's Ctrl-C stops the viewer; the node exits as its run did
+    assert tree.process.wait(timeout=60) == 0
+    for port in (web_port, grpc_port):
+        with socket.socket() as probe:
+            assert probe.connect_ex(("127.0.0.1", port)) != 0, f"port {port}: a viewer is still serving"
+
+
+def test_view_is_refused_in_one_line_where_it_cannot_work(run_env):
+    run_id, env, endpoint, nodes = run_env
+    robot = start(nodes, "robot", "paper", "--run", run_id, "--view", env=env)
+    assert "--view: the tree records the run, not the robot" in one_line_exit_2(robot)
+    tree = start(nodes, "tree", "paper", "--run", run_id, "--view", "--no-record", env=env)
+    assert "--view and --no-record" in one_line_exit_2(tree)

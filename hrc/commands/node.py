@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
+from kit.errors import InputError
 from transport.zenoh_bus import ZenohEndpoints
 from hrc.commands import options
 from hrc.commands.asr import add_recogniser_option
-from hrc.commands.run import add_extension_options
+from hrc.commands.run import add_extension_options, keep_viewing, live_viewer
+from hrc.commands.view import add_viewer_ports
 from hrc.recording.run_recording import RecordingOptions
 
 
@@ -51,6 +54,10 @@ def register(commands) -> None:
     node.add_argument("--camera-hz", type=float, default=RecordingOptions.camera_hz, metavar="HZ",
                       help=f"tree: camera frames recorded per simulated second, each camera (default {RecordingOptions.camera_hz:g})")
     node.add_argument("--live-url", help=argparse.SUPPRESS)  # the launcher's viewer ('hrc run --transport zenoh --view')
+    node.add_argument("--view", action="store_true",
+                      help="tree: watch the run live: serve it to the Rerun web viewer on 127.0.0.1 and print the URL "
+                      "(after the run the viewer stays up until Ctrl-C)")
+    add_viewer_ports(node)
     node.set_defaults(func=node_command)
 
 
@@ -71,10 +78,21 @@ def node_command(args) -> int:
                           quiet=args.quiet, mic=args.mic, device=args.device, recogniser=args.recogniser, realtime=args.realtime or args.mic,
                           dialogue_timeout_s=args.dialogue_timeout, wait_s=args.wait,
                           recording=recording_options(args))
-    return run_node(scenario, options)
+    with live_viewer(args, sys.stdout) as viewer:
+        if viewer:
+            options.recording.live_url = viewer.grpc_url
+        code = run_node(scenario, options)
+        keep_viewing(viewer, sys.stdout)
+    return code
 
 
 def recording_options(args) -> RecordingOptions:
+    if args.view and args.role != "tree":
+        raise InputError(f"--view: the tree records the run, not the {args.role}; give --view to 'hrc node tree'")
+    if args.view and args.no_record:
+        raise InputError("--view and --no-record: the viewer shows the recording; leave out one of them")
+    if args.view and args.live_url:
+        raise InputError("--view: this node already streams to the launcher's viewer (--live-url); leave out one of them")
     recording = RecordingOptions(enabled=args.role == "tree" and not args.no_record, camera_hz=args.camera_hz,
                                  live_url=args.live_url).check()
     if recording.enabled:

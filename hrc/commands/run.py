@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import sys
+from contextlib import contextmanager
 
 from kit.errors import InputError
 from hrc.commands import options
@@ -110,8 +111,7 @@ def run_command(args) -> int:
         from hrc.recording import rerun_module
 
         rerun_module()  # before anything is built: a missing Rerun is one line, not a half-made report
-    viewer = _start_viewer(args) if args.view else None
-    try:
+    with live_viewer(args, _notes(args)) as viewer:
         recording.live_url = viewer.grpc_url if viewer else None
         options = RunOptions(mic=args.mic, gui=args.gui, out=args.out, device=args.device, recogniser=args.recogniser,
                              quiet=args.json,
@@ -121,12 +121,7 @@ def run_command(args) -> int:
             print(json.dumps(summary), flush=True)
         else:
             print_summary(summary)
-        if viewer:
-            print(f"the run is over; the viewer keeps it at {viewer.url} until Ctrl-C", file=_notes(args), flush=True)
-            viewer.wait()
-    finally:
-        if viewer:
-            viewer.stop()
+        keep_viewing(viewer, _notes(args))
     return exit_code(summary)
 
 
@@ -144,9 +139,24 @@ def _notes(args):
     return sys.stderr if args.json else sys.stdout
 
 
-def _start_viewer(args):
+@contextmanager
+def live_viewer(args, notes):
+    """``--view``: the Rerun web viewer the run streams to (None without it), its URL printed; stopped at the end."""
+    if not args.view:
+        yield None
+        return
     from hrc.recording.viewer import WebViewer
 
     viewer = WebViewer(args.web_port, args.grpc_port).start()
-    print(f"viewer: {viewer.url}  (open it in a browser to watch the run)", file=_notes(args), flush=True)
-    return viewer
+    try:
+        print(f"viewer: {viewer.url}  (open it in a browser to watch the run)", file=notes, flush=True)
+        yield viewer
+    finally:
+        viewer.stop()
+
+
+def keep_viewing(viewer, notes) -> None:
+    """After the run the viewer keeps it until Ctrl-C."""
+    if viewer:
+        print(f"the run is over; the viewer keeps it at {viewer.url} until Ctrl-C", file=notes, flush=True)
+        viewer.wait()
