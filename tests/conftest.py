@@ -10,10 +10,45 @@ if str(ROOT) not in sys.path:
 
 
 def pytest_collection_modifyitems(items):
-    """Tests that play into the one null sink run on one xdist worker (--dist loadgroup), never two at once."""
+    """Put tests on xdist workers (--dist loadgroup) so that what they share is made once and used by one at a time.
+
+    Tests that play into the one null sink run on one worker, never two at once.  Tests that share one of our
+    module- or session-scoped fixtures (a whole run of a scenario, say) run on one worker, so the fixture is
+    built once rather than once per worker: such groups are joined when a test links them.
+    """
+    group = {}  # union-find over fixture keys
+
+    def root(key):
+        while group.setdefault(key, key) != key:
+            key = group[key]
+        return key
+
+    shared_by_item = {}
+    for item in items:
+        keys = shared_fixtures(item)
+        shared_by_item[item] = keys
+        for key in keys[1:]:
+            group[root(key)] = root(keys[0])
     for item in items:
         if item.get_closest_marker("live_audio"):
             item.add_marker(pytest.mark.xdist_group("null_sink"))
+        elif shared_by_item[item]:
+            item.add_marker(pytest.mark.xdist_group(root(shared_by_item[item][0])))
+
+
+def shared_fixtures(item) -> list[str]:
+    """The module- and session-scoped fixtures of tests/ that ``item`` uses, as keys: a module's by module."""
+    keys = []
+    for name in getattr(item, "fixturenames", ()):
+        for fixture in item._fixtureinfo.name2fixturedefs.get(name, ()):
+            home = Path(getattr(fixture.func, "__code__", None).co_filename) if hasattr(fixture.func, "__code__") else None
+            if home is None or ROOT / "tests" not in home.parents or name == "null_sink":
+                continue
+            if fixture.scope == "session":
+                keys.append(name)
+            elif fixture.scope == "module":
+                keys.append(f"{item.module.__name__}::{name}")
+    return keys
 
 
 def pulse_running() -> bool:
