@@ -64,9 +64,9 @@ class ArmKinematics:
         self.arm = [joints[n] for n in RIGHT_ARM_JOINTS]
         self.tool = next(j for j, info in enumerate(infos) if info[12].decode() == TOOL_LINK)
         self.movable = [j for j, info in enumerate(infos) if info[2] != pb.JOINT_FIXED]
-        #: each movable joint of the twin, and the same joint of its robot
-        self._mirrored = [(j, robot.joint_index(infos[j][1].decode())) for j in self.movable]
-        self._torso = (joints["torso_lift_joint"], robot.joint_index("torso_lift_joint"))
+        #: each movable joint of the twin, and its name on the robot (which may hold it rigid: sim.posture)
+        self._mirrored = [(j, infos[j][1].decode()) for j in self.movable]
+        self._torso = (joints["torso_lift_joint"], "torso_lift_joint")
         self.damping = [ARM_DAMPING if j in self.arm else OTHER_DAMPING for j in self.movable]
         self.limits = [robot.joint_limits(n) for n in RIGHT_ARM_JOINTS]
         self.neutral: tuple[float, ...] | None = None
@@ -78,15 +78,13 @@ class ArmKinematics:
 
     def mirror_posture(self) -> None:
         """Copy every joint position from the world's robot (torso, head, left arm)."""
-        for mine, theirs in self._mirrored:
-            q = pb.getJointState(self.robot_of.robot, theirs, physicsClientId=self.robot_of.client)[0]
-            pb.resetJointState(self.robot, mine, q, physicsClientId=self.client)
+        for mine, name in self._mirrored:
+            pb.resetJointState(self.robot, mine, self.robot_of.joint_position(name), physicsClientId=self.client)
 
     def _mirror_torso(self) -> None:
         """The torso moves the whole arm; keep the twin's where the world's is."""
-        mine, theirs = self._torso
-        q = pb.getJointState(self.robot_of.robot, theirs, physicsClientId=self.robot_of.client)[0]
-        pb.resetJointState(self.robot, mine, q, physicsClientId=self.client)
+        mine, name = self._torso
+        pb.resetJointState(self.robot, mine, self.robot_of.joint_position(name), physicsClientId=self.client)
 
     def forward(self, joints) -> tuple[np.ndarray, np.ndarray]:
         for j, q in zip(self.arm, joints):

@@ -23,7 +23,7 @@ from contextlib import nullcontext
 import numpy as np
 from sim.bullet import c_output_silenced, pb
 
-from . import pr2
+from . import posture, pr2
 from .frames import fixed_frames, in_world
 from .ik import NEUTRAL_TOOL_POSITION, ArmKinematics
 from .pr2 import (
@@ -108,6 +108,12 @@ class Gripper:
         return part
 
 
+def posture_of(scene) -> dict[str, float]:
+    """The joints a robot holds still all run: torso up, head looking at the table, left arm tucked."""
+    return {"torso_lift_joint": scene.torso_lift, "head_pan_joint": scene.head_pan,
+            "head_tilt_joint": scene.head_tilt, **LEFT_ARM_TUCK}
+
+
 class Robot:
     """A PR2 at ``base`` (x, y, yaw on the floor) in ``world``; ``robot`` is its PyBullet body."""
 
@@ -116,7 +122,12 @@ class Robot:
         self.name = name
         self.base = base
         client = world.client
+        #: the joints made rigid at their posture (sim.posture), each answering the value it was fixed at
+        self._rigid: dict[str, float] = {}
         urdf, merged = str(prepared_urdf()), pr2.MERGE_FIXED_LINKS
+        if posture.RIGID_POSTURE:
+            path, self._rigid = posture.posed_urdf(posture_of(world.scene))
+            urdf = str(path)
         with c_output_silenced() if merged else nullcontext():        # the merge prints every link it merges
             self.robot = pb.loadURDF(urdf, basePosition=(base.x, base.y, 0.0),
                                      baseOrientation=pb.getQuaternionFromEuler((0, 0, base.yaw)), useFixedBase=True,
@@ -146,9 +157,7 @@ class Robot:
 
     def take_posture(self, scene) -> None:
         """Torso up, head looking at the table, left arm tucked, right arm at neutral."""
-        posture = {"torso_lift_joint": scene.torso_lift, "head_pan_joint": scene.head_pan,
-                   "head_tilt_joint": scene.head_tilt, **LEFT_ARM_TUCK}
-        for name, q in posture.items():
+        for name, q in posture_of(scene).items():
             self.reset_joint(name, q)
         self.kinematics = ArmKinematics(self)  # mirrors the posed torso
         for name, q in zip(RIGHT_ARM_JOINTS, self.kinematics.neutral_configuration()):
@@ -217,6 +226,8 @@ class Robot:
         return (-math.inf, math.inf) if low > high else (low, high)
 
     def joint_position(self, name: str) -> float:
+        if name in self._rigid:
+            return self._rigid[name]
         return pb.getJointState(self.robot, self.joint_index(name), physicsClientId=self.client)[0]
 
     def link_pose(self, name: str) -> tuple[np.ndarray, np.ndarray]:
@@ -256,6 +267,11 @@ class Robot:
     # -- control ------------------------------------------------------
 
     def reset_joint(self, name: str, q: float) -> None:
+        if name in self._rigid:
+            if abs(q - self._rigid[name]) > 1e-9:
+                raise ValueError(f"{name} is fixed at {self._rigid[name]} in this world (sim.posture.RIGID_POSTURE); "
+                                 "load the world with it False to move it")
+            return
         j = self.joint_index(name)
         pb.resetJointState(self.robot, j, q, 0.0, physicsClientId=self.client)
         if j in self._targets:

@@ -6,6 +6,7 @@ Cheap: one world for the module, a dozen physics steps and a few renders per tes
 import numpy as np
 import pytest
 
+from sim import posture
 from sim.bullet import pb
 from sim.cameras import HEAD_CAMERA, STILL_M
 from sim.sensing import Sensing
@@ -113,16 +114,16 @@ def test_a_part_the_frame_did_not_see_clear_is_looked_for_afresh(world, sensing)
             _later(world)
 
 
-def test_moving_the_head_renders_again(world, sensing):
-    """Red if SceneStamp leaves out the camera's pose."""
-    pan = world.joint_position("head_pan_joint")
-    world.reset_joint("head_pan_joint", pan + 0.05)
-    try:
+def test_moving_the_head_renders_again(monkeypatch):
+    """Red if SceneStamp leaves out the camera's pose (in a world whose head can turn: a run's is rigid)."""
+    monkeypatch.setattr(posture, "RIGID_POSTURE", False)
+    with World.load() as world:
+        sensing = Sensing(world)
+        sensing.locate("green_leg", max_age_s=AGE_S)
+        world.reset_joint("head_pan_joint", world.joint_position("head_pan_joint") + 0.05)
         _later(world)
         sensing.locate("green_leg", max_age_s=AGE_S)
         assert sensing.frames_rendered["head"] == 2
-    finally:
-        world.reset_joint("head_pan_joint", pan)
 
 
 def test_a_frame_no_older_than_zero_is_always_rendered_afresh(world, sensing):

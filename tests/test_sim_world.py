@@ -36,7 +36,7 @@ def test_prepared_urdf_is_a_fixed_copy_of_the_packaged_pr2():
 
 
 def test_world_has_the_pr2_table_and_parts(world):
-    assert pb.getNumJoints(world.robot, physicsClientId=world.client) == 30  # 81 links, the fixed ones merged
+    assert pb.getNumJoints(world.robot, physicsClientId=world.client) == 13  # 81 links: the fixed ones merged, the posture rigid (sim.posture)
     assert set(world.parts) == {"green_leg", "blue_leg", "pink_bar", "yellow_bar", "purple_top", "orange_top"}
     assert world.link_index("r_gripper_tool_frame") != world.link_index("r_forearm_cam_optical_frame")
     with pytest.raises(KeyError):
