@@ -69,7 +69,7 @@ def dialogues():
 
 
 class Features:
-    """Pooled embeddings of sample audio, cached on disk by the audio's digest when a folder is given."""
+    """Pooled embeddings of sample audio, as calibration embeds them, cached on disk when a folder is given."""
 
     def __init__(self, cache: Path | None) -> None:
         from speech.asr_params import Calibration
@@ -77,26 +77,12 @@ class Features:
 
         self.embedding = SpeechEmbedding(Calibration.load().preparation())
         self.cache = cache
-        if cache:
-            cache.mkdir(parents=True, exist_ok=True)
 
     def of(self, samples, label: str) -> np.ndarray:
         from speech.asr_eval import stderr_progress
         from speech.intent_calibration import embed
 
-        progress = stderr_progress(f"asr bench ({label})")
-        out = []
-        for i, sample in enumerate(samples):
-            key = hashlib.sha256(sample.pcm.tobytes() + sample.source.encode()).hexdigest()[:24]
-            path = self.cache / f"{key}.npy" if self.cache else None
-            if path and path.exists():
-                out.append(np.load(path))
-            else:
-                out.append(embed([sample], self.embedding)[0])
-                if path:
-                    np.save(path, out[-1])
-            progress(i + 1, len(samples))
-        return np.array(out)
+        return embed(samples, self.embedding, progress=stderr_progress(f"asr bench ({label})"), cache=self.cache)
 
 
 def corpus(quick: bool, features: Features):
@@ -197,8 +183,9 @@ def noisy_sets(samples, babble, features: Features, kind_of_source: str, label: 
     return out
 
 
-def voice_sweep(samples, x, threshold: float, features: Features, babble, quick: bool, noise_on: bool) -> dict:
-    """Held-out espeak-ng voices: fresh takes of every phrase, judged by models that never heard the voice."""
+def voice_sweep(samples, x, shipped, features: Features, babble, quick: bool, noise_on: bool) -> dict:
+    """Held-out espeak-ng voices: fresh takes of every phrase, judged by models that never heard the voice, each
+    context at the shipped model's threshold for it."""
     from speech import synthetic
     from speech.embedding import EMBEDDING_SIZE
     from speech.intent_calibration import YES_NO_INTENTS, verdicts
@@ -228,13 +215,13 @@ def voice_sweep(samples, x, threshold: float, features: Features, babble, quick:
             model, present = _learn(samples, x, train, columns)
             p = model.probabilities(tx[test][:, columns])
             for name, ctx in contexts.items():
-                decided = verdicts(present, p, ctx, threshold)
+                decided = verdicts(present, p, ctx, shipped.threshold_for(ctx))
                 results[name][pools].append((test, decided))
                 if pools == "order-aware":
                     misses[name].update(f"{tests[i].text!r}->{d}" for i, d in zip(test, decided)
                                         if d != (tests[i].intent if tests[i].intent in ctx else OTHER))
             if pools == "order-aware" and noisy is not None:
-                _noisy_rates(model, present, threshold, noisy, by_noise, lambda s, h=held: s.group in h)
+                _noisy_rates(model, present, shipped.threshold, noisy, by_noise, lambda s, h=held: s.group in h)
     out = {}
     for name, ctx in contexts.items():
         out[name] = {}
@@ -349,13 +336,14 @@ def _r(v, digits: int = 4) -> float:
 def measure(splits: int = 30, quick: bool = False, cache: Path | None = None, report_half: bool = False) -> dict:
     from speech.asr_params import Calibration
 
-    threshold = Calibration.load().intent_model().threshold
+    shipped = Calibration.load().intent_model()
+    threshold = shipped.threshold
     features = Features(cache)
     samples, x, babble = corpus(quick, features)
     noisy_real = None if quick else noisy_sets(samples, babble, features, "real", "real clips", NOISY_EVERY_CLIP)
-    figures = {"threshold": threshold, "corpus": dict(Counter(s.source for s in samples)),
+    figures = {"threshold": threshold, "thresholds": shipped.thresholds, "corpus": dict(Counter(s.source for s in samples)),
                "real_cross_validation": real_cross_validation(samples, x, 5 if quick else splits, threshold, noisy_real)}
-    figures["held_out_voices"] = voice_sweep(samples, x, threshold, features, babble, quick, noise_on=not quick)
+    figures["held_out_voices"] = voice_sweep(samples, x, shipped, features, babble, quick, noise_on=not quick)
     figures["elsewhere"] = elsewhere_sweep(quick)
     if report_half:
         figures["report_half"] = held_out_half()
@@ -369,7 +357,7 @@ def _pct(v: float) -> str:
 
 def report(f: dict) -> str:
     cv = f["real_cross_validation"]
-    lines = [f"real recordings: {DEV}; targets {TARGETS}; intent threshold {f['threshold']}; corpus {f['corpus']}",
+    lines = [f"real recordings: {DEV}; targets {TARGETS}; intent threshold {f['threshold']} (per context: {f['thresholds']}); corpus {f['corpus']}",
              f"real speakers, {cv['splits']} speaker-fold splits ({cv['held_out_speakers_per_split']} speakers held out "
              f"each), yes / no question: accuracy {cv['accuracy_mean']:.3f} +- {cv['accuracy_sd']:.3f}, "
              f"false accepts {cv['false_accept_mean']:.3f} +- {cv['false_accept_sd']:.3f}"]

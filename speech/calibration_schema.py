@@ -106,7 +106,12 @@ class IntentsFile(Schema):
 
     pools: list[Literal["mean", "thirds", "max", "duration"]] = Field(min_length=1, max_length=4,
                                                                       description="how the frames are pooled")
-    threshold: OPEN_PROBABILITY.typed(description="below this probability: not understood")
+    threshold: OPEN_PROBABILITY.typed(
+        description="below this probability: not understood (the yes / no question, and any context not in thresholds)")
+    thresholds: dict[Annotated[str, Field(pattern=r"^[a-z][a-z0-9_]*(,[a-z][a-z0-9_]*)*$", max_length=2000)],
+                     number(OPEN_PROBABILITY)] = Field(
+        {}, max_length=1000, description="each question's context (its intents, sorted, comma-separated): "
+                                         "the threshold chosen out of fold for it")
     model: PackedSoftmaxFile = Field(description="the phrase classes' softmax")
 
 

@@ -2,16 +2,19 @@
 
 Folds group by speaker for real clips and by base voice for synthesised
 ones (hash of the name, five folds), so the threshold is chosen on
-predictions for people and voices the fold's model never heard.  It is
-the one with the most right answers less false accepts in the yes / no
-question, among those whose false accepts stay under the cap on real
-speakers and on synthesised near-misses alike.
+predictions for people and voices the fold's model never heard.  Each
+question's context gets its own: the one with the most right answers
+less false accepts in that context, among those whose false accepts stay
+under the cap (the 0.01 goal) on real speakers and on synthesised
+near-misses alike.  The yes / no question's is also the default, for a
+context calibration never saw.
 """
 
 from __future__ import annotations
 
 import hashlib
 from dataclasses import replace
+from pathlib import Path
 from typing import Callable, Iterable, Mapping
 
 import numpy as np
@@ -22,14 +25,15 @@ from .asr import condition
 from .asr_params import Calibration
 from .embedding import INTENT_WINDOW_S, SpeechEmbedding
 from .intent_corpus import REAL, Sample, babble_sources, learning_phrases, real_rows, real_samples, synthetic_samples
-from .intent_model import IntentModel, decide, intent_of
+from .intent_model import IntentModel, context_key, decide, intent_of
 from .softmax import OTHER, SoftmaxModel
 
 FOLDS = 5
 #: covariance shrinkage of the discriminant analysis (0: none, 1: a diagonal); chosen on held-out voices and speakers
 SHRINKAGE = 0.1
-#: out-of-fold false accepts allowed, on real non-answers and on synthesised ones; a quarter under the 0.01 goal
-MAX_FALSE_ACCEPT = 0.0075
+#: out-of-fold false accepts allowed, on real non-answers and on synthesised ones: the 0.01 goal (a 0.0075 cap was
+#: met only at the grid's top, 0.99, which rejected many single-word answers)
+MAX_FALSE_ACCEPT = 0.01
 THRESHOLDS = np.round(np.arange(0.30, 0.991, 0.01), 2)
 YES_NO_INTENTS = (YES, NO, REPEAT, WAIT)
 
@@ -39,15 +43,39 @@ def fold_of(group: str) -> int:
 
 
 def embed(samples: list[Sample], embedding: SpeechEmbedding, pools: tuple[str, ...] = pooling.POOLS,
-          progress: Callable[[int, int], None] | None = None) -> np.ndarray:
-    """Each sample's pooled embedding, of its audio conditioned as the recogniser conditions what it hears."""
+          progress: Callable[[int, int], None] | None = None, cache: Path | None = None) -> np.ndarray:
+    """Each sample's pooled embedding, of its audio conditioned as the recogniser conditions what it hears.
+
+    With ``cache`` (a folder), each vector is kept there, in a subfolder
+    named by the preparation and the pools, under a digest of the audio and
+    its source (real clips are not conditioned again), and read back the
+    next time: a second calibration of the same corpus skips the model.
+    """
+    folder = cache / recipe_key(embedding, pools) if cache else None
+    if folder:
+        folder.mkdir(parents=True, exist_ok=True)
     rows = []
     for i, sample in enumerate(samples):
-        pcm = sample.pcm if sample.source == REAL else condition(sample.pcm)
-        rows.append(pooling.pooled(embedding.frames(embedding.preparation.prepare(pcm)), pools))
+        path = folder / f"{sample_key(sample)}.npy" if folder else None
+        if path is not None and path.exists():
+            rows.append(np.load(path))
+        else:
+            pcm = sample.pcm if sample.source == REAL else condition(sample.pcm)
+            rows.append(pooling.pooled(embedding.frames(embedding.preparation.prepare(pcm)), pools))
+            if path is not None:
+                np.save(path, rows[-1])
         if progress:
             progress(i + 1, len(samples))
     return np.array(rows)
+
+
+def recipe_key(embedding: SpeechEmbedding, pools: tuple[str, ...]) -> str:
+    """What a pooled vector depends on besides its audio: the preparation and the pools."""
+    return hashlib.sha256(f"{sorted(embedding.preparation.__dict__.items())}|{list(pools)}".encode()).hexdigest()[:16]
+
+
+def sample_key(sample: Sample) -> str:
+    return hashlib.sha256(sample.pcm.tobytes() + sample.source.encode()).hexdigest()[:24]
 
 
 def classes_of(samples: list[Sample]) -> list[str]:
@@ -93,9 +121,12 @@ def rates(samples: list[Sample], decided: list[str], context: Iterable[str]) -> 
 
 
 def choose_threshold(samples: list[Sample], classes: list[str], p: np.ndarray,
-                     max_false_accept: float = MAX_FALSE_ACCEPT) -> tuple[float, dict]:
-    """The threshold with the most accuracy less false accepts (summed over sources) under the cap on each source."""
-    context = [i for i in YES_NO_INTENTS if i in {intent_of(k) for k in classes}]
+                     max_false_accept: float = MAX_FALSE_ACCEPT,
+                     context: Iterable[str] = YES_NO_INTENTS) -> tuple[float, dict]:
+    """The threshold with the most accuracy less false accepts in ``context`` (summed over sources), under the cap on
+    each source; the grid's top if none is under it."""
+    known = {intent_of(k) for k in classes}
+    context = [i for i in context if i in known]
     clean = [i for i, s in enumerate(samples) if s.noise is None]
     kept = [samples[i] for i in clean]
     best, best_gain, best_rates = float(THRESHOLDS[-1]), -np.inf, {}
@@ -112,28 +143,42 @@ def choose_threshold(samples: list[Sample], classes: list[str], p: np.ndarray,
 
 
 def learn(samples: list[Sample], x: np.ndarray, pools: tuple[str, ...] = pooling.POOLS,
-          max_false_accept: float = MAX_FALSE_ACCEPT, shrinkage: float = SHRINKAGE) -> tuple[IntentModel, dict]:
-    """The intent model on all samples, with the threshold its out-of-fold verdicts support."""
+          max_false_accept: float = MAX_FALSE_ACCEPT, shrinkage: float = SHRINKAGE,
+          contexts: Iterable[Iterable[str]] = ()) -> tuple[IntentModel, dict]:
+    """The intent model on all samples, with the threshold its out-of-fold verdicts support in the yes / no question
+    and one for each of ``contexts`` (each question's intents) that differs from it."""
     classes = classes_of(samples)
     p = out_of_fold(samples, x, classes, shrinkage)
     threshold, figures = choose_threshold(samples, classes, p, max_false_accept)
-    model = IntentModel(fit(samples, x, classes, shrinkage), threshold, tuple(pools))
+    thresholds, by_context = {}, {}
+    for intents in dict.fromkeys(context_key(c) for c in contexts):
+        if intents == context_key(YES_NO_INTENTS) or not set(intents.split(",")) <= {intent_of(k) for k in classes}:
+            continue
+        chosen, found = choose_threshold(samples, classes, p, max_false_accept, intents.split(","))
+        thresholds[intents], by_context[intents] = chosen, {"threshold": chosen, "out_of_fold": _rounded(found)}
+    model = IntentModel(fit(samples, x, classes, shrinkage), threshold, tuple(pools), thresholds)
     summary = {"intents": model.intents, "classes": len(classes), "samples": len(samples), "threshold": threshold,
-               "out_of_fold": {src: {k: round(v, 4) if isinstance(v, float) else v for k, v in f.items()}
-                               for src, f in figures.items()}}
+               "out_of_fold": _rounded(figures), "contexts": by_context}
     return model, summary
+
+
+def _rounded(figures: dict) -> dict:
+    return {src: {k: round(v, 4) if isinstance(v, float) else v for k, v in f.items()} for src, f in figures.items()}
 
 
 WINDOW_S = INTENT_WINDOW_S
 
 
 def calibrate_intents(root, intents: Mapping[str, Iterable[str]], prompts: Iterable[str], calibration: Calibration,
-                      quick: bool = False, max_false_accept: float = MAX_FALSE_ACCEPT,
-                      progress: Callable[[str], Callable[[int, int], None]] | None = None) -> tuple[Calibration, dict]:
+                      contexts: Iterable[Iterable[str]] = (), quick: bool = False, max_false_accept: float = MAX_FALSE_ACCEPT,
+                      progress: Callable[[str], Callable[[int, int], None]] | None = None,
+                      cache: Path | None = None) -> tuple[Calibration, dict]:
     """The calibration with an intent model over ``intents`` learned from real clips of ``root`` and synthesised speech.
 
     ``progress(label)`` gives a callback for each long step.  ``quick``
     (for tests) learns from one voice, one take each, and a few clips.
+    ``contexts``: each question's intents, to choose a threshold for.
+    ``cache``: a folder to keep the pooled embeddings in (``embed``).
     """
     step = progress or (lambda label: None)
     rows = real_rows(root, quick)
@@ -141,7 +186,7 @@ def calibrate_intents(root, intents: Mapping[str, Iterable[str]], prompts: Itera
     samples = real_samples(rows) + synthetic_samples(positives, negatives, babble_sources(rows), quick,
                                                      progress=step("asr calibrate (synthesising)"))
     preparation = replace(calibration.preparation(), window_s=WINDOW_S)
-    x = embed(samples, SpeechEmbedding(preparation), pooling.POOLS, step("asr calibrate (intent embeddings)"))
-    model, summary = learn(samples, x, pooling.POOLS, max_false_accept)
+    x = embed(samples, SpeechEmbedding(preparation), pooling.POOLS, step("asr calibrate (intent embeddings)"), cache)
+    model, summary = learn(samples, x, pooling.POOLS, max_false_accept, contexts=contexts)
     summary["near_misses"] = len(negatives)
     return replace(calibration, intents=model.to_dict(), embedding={"preparation": dict(preparation.__dict__)}), summary

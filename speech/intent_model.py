@@ -15,12 +15,13 @@ probability of every intent outside the context is added to ``other``, so
 speech outside the context is ``not_understood``, as Picovoice Rhino
 returns nothing for an expression outside its context file.  The answer
 is the likeliest intent in the context if it beats ``other`` and reaches
-the calibrated threshold.
+the threshold calibration chose out of fold for that context (a question
+whose context calibration never saw gets the yes / no question's).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Iterable
 
 import numpy as np
@@ -40,11 +41,20 @@ def intent_of(name: str) -> str:
     return name.split(":", 1)[0]
 
 
+def context_key(intents: Iterable[str]) -> str:
+    """A context as the thresholds are stored: its intents, sorted, comma-separated."""
+    return ",".join(sorted(set(intents)))
+
+
 @dataclass
 class IntentModel:
     softmax: SoftmaxModel            # classes: "intent:phrase", "other:phrase"
-    threshold: float
+    threshold: float                 # the yes / no question's, and any context calibration never saw
     pools: tuple[str, ...] = pooling.POOLS
+    thresholds: dict[str, float] = field(default_factory=dict)     # context_key -> its own threshold
+
+    def threshold_for(self, context: Iterable[str]) -> float:
+        return self.thresholds.get(context_key(context), self.threshold)
 
     @property
     def intents(self) -> list[str]:
@@ -74,12 +84,14 @@ class IntentModel:
     def decide(self, p: np.ndarray, context: Iterable[str]) -> tuple[str, float, str]:
         """(intent, probability, likeliest phrase), or OTHER with its probability once the intents outside the
         context are other."""
-        intent, probability = decide(self.softmax.classes, p, context, self.threshold)
+        context = list(context)
+        intent, probability = decide(self.softmax.classes, p, context, self.threshold_for(context))
         phrase = max((k for k in range(len(p)) if intent_of(self.softmax.classes[k]) == intent), key=lambda k: p[k])
         return intent, probability, self.softmax.classes[phrase].split(":", 1)[1]
 
     def to_dict(self) -> dict:
-        return {"pools": list(self.pools), "threshold": self.threshold, "model": self.softmax.to_dict(packed=True)}
+        return {"pools": list(self.pools), "threshold": self.threshold, "thresholds": dict(self.thresholds),
+                "model": self.softmax.to_dict(packed=True)}
 
     @classmethod
     def from_dict(cls, data: dict) -> "IntentModel":
@@ -96,9 +108,19 @@ class IntentModel:
         if len(set(names)) != len(names) or not all(":" in n for n in names) or OTHER not in map(intent_of, names):
             raise ValueError(f"model classes must be distinct 'intent:phrase' names, some of them {OTHER!r}")
         threshold = data.get("threshold")
-        if not isinstance(threshold, (int, float)) or not 0 < threshold < 1:
+        if not _probability(threshold):
             raise ValueError(f"threshold {threshold!r}: give a probability between 0 and 1")
-        return cls(softmax, float(threshold), pools)
+        thresholds = data.get("thresholds") or {}
+        if not isinstance(thresholds, dict):
+            raise ValueError("thresholds: give a mapping of context (its intents, comma-separated) to a threshold")
+        for key, value in thresholds.items():
+            if not _probability(value):
+                raise ValueError(f"thresholds.{key}: {value!r}: give a probability between 0 and 1")
+        return cls(softmax, float(threshold), pools, {str(k): float(v) for k, v in thresholds.items()})
+
+
+def _probability(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and 0 < value < 1
 
 
 def narrow(classes: list[str], p: np.ndarray, context: Iterable[str]) -> dict[str, float]:

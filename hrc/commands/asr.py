@@ -61,12 +61,15 @@ def register(subparsers) -> None:
     calibrate.add_argument("--quick", action="store_true",
                            help="learn the intent model from one voice, one take of each phrase and a few clips "
                                 "(a smoke test, not a model to ship)")
+    calibrate.add_argument("--cache", default=None, metavar="DIR",
+                           help="a folder to keep the intent model's pooled embeddings in between calibrations "
+                                "(the second calibration of the same corpus skips the embedding model)")
     calibrate.add_argument("--out", default=None, help="a new .yaml file for the calibration, checked before any work and never overwritten "
                                 "(default: replace the shipped file)")
-    calibrate.add_argument("--max-false-accept", type=float, default=0.0075,
-                           help="cap on out-of-fold false accepts of the embedding and fused recognisers; under it "
-                                "the threshold with the most accuracy less false accepts wins (default 0.0075, "
-                                "a quarter under the 0.01 goal)")
+    calibrate.add_argument("--max-false-accept", type=float, default=0.01,
+                           help="cap on out-of-fold false accepts of the embedding and fused recognisers, on real "
+                                "speakers and on synthesised near-misses alike; under it the threshold with the most "
+                                "accuracy less false accepts wins, for each question's context (default 0.01, the goal)")
     calibrate.add_argument("--pocketsphinx-max-false-accept", type=float, default=0.03,
                            help="the same cap for the PocketSphinx recogniser (default 0.03, under its 0.05 goal "
                                 "because unseen speakers ran 2-3 points higher)")
@@ -244,9 +247,11 @@ def run_calibrate(args) -> int:
         raise InputError(f"--garbage-prob {args.garbage_prob}: give a prior between 0 and 0.005, e.g. 0.001")
     if not 0 <= args.trim_margin <= 1:
         raise InputError(f"--trim-margin {args.trim_margin}: give seconds between 0 and 1, e.g. 0.2")
+    if args.cache and Path(args.cache).exists() and not Path(args.cache).is_dir():
+        raise InputError(f"--cache {args.cache}: not a folder; give a folder to keep embeddings in (made if missing)")
     out = new_file(args.out, (".yaml", ".yml")) if args.out else None  # before the minutes of work, never overwritten
     folder = clips_folder(args.dir)
-    intents, prompts, _ = dialogue_material(args.dialogues)          # a bad dialogue is refused before any work
+    intents, prompts, library = dialogue_material(args.dialogues)    # a bad dialogue is refused before any work
     summary: dict = {}
     calibration = Calibration.load()
     if not args.intents_only:
@@ -258,8 +263,10 @@ def run_calibrate(args) -> int:
         calibration, answer_summary = calibrate_answer_models(rows, calibration, args.max_false_accept,
                                                               stderr_progress("asr calibrate (fused)"))
         summary = {"pocketsphinx": {**ps_summary, **adaptation}, **answer_summary}
-    calibration, intent_summary = calibrate_intents(folder, intents, prompts, calibration, args.quick,
-                                                    args.max_false_accept, stderr_progress)
+    contexts = [c.intents for c in library.contexts()]
+    calibration, intent_summary = calibrate_intents(folder, intents, prompts, calibration, contexts, args.quick,
+                                                    args.max_false_accept, stderr_progress,
+                                                    Path(args.cache) if args.cache else None)
     summary = {"intents": intent_summary, **summary}
     if out:
         write_new_file(out, calibration.save)
