@@ -11,7 +11,8 @@ weighs on all of them alike):
   floor under the run's wall time;
 - with ``--baseline``, before: the same run as before the speed-ups (head
   frames re-rendered at every age, the floor drawn first, every PR2 link
-  colliding, no fixed links merged), the peer the speed-up is measured against;
+  colliding, no fixed links merged, the posture held by motors, no shape
+  culled), the peer the speed-up is measured against;
 - with ``--campaign``, one campaign run (``hrc campaign``'s draw ``i`` of
   ``--seed``), now and (with ``--baseline``) before.
 
@@ -45,16 +46,20 @@ REPEATS = Bounds(1, 20, whole=True)
 @contextmanager
 def before_the_speedups():
     """The run as it was before: no reuse of still head frames, the floor drawn first, every link colliding,
-    no fixed links merged."""
-    from sim import cameras, pr2
+    no fixed links merged, the posture held by motors, every shape rendered for every frame."""
+    from sim import cameras, culling, posture, pr2
     from sim.sensing import Sensing
 
-    saved = Sensing.REUSE_STILL_FRAMES, cameras.DRAW_FLOOR_LAST, pr2.DROP_UNTOUCHED_COLLISIONS, pr2.MERGE_FIXED_LINKS
-    Sensing.REUSE_STILL_FRAMES = cameras.DRAW_FLOOR_LAST = pr2.DROP_UNTOUCHED_COLLISIONS = pr2.MERGE_FIXED_LINKS = False
+    switches = ((Sensing, "REUSE_STILL_FRAMES"), (cameras, "DRAW_FLOOR_LAST"), (pr2, "DROP_UNTOUCHED_COLLISIONS"),
+                (pr2, "MERGE_FIXED_LINKS"), (posture, "RIGID_POSTURE"), (culling, "CULL_OUT_OF_VIEW"))
+    saved = [getattr(owner, name) for owner, name in switches]
+    for owner, name in switches:
+        setattr(owner, name, False)
     try:
         yield
     finally:
-        Sensing.REUSE_STILL_FRAMES, cameras.DRAW_FLOOR_LAST, pr2.DROP_UNTOUCHED_COLLISIONS, pr2.MERGE_FIXED_LINKS = saved
+        for (owner, name), value in zip(switches, saved):
+            setattr(owner, name, value)
 
 
 def _timed(fn):

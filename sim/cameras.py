@@ -36,6 +36,8 @@ from perception.colours import PART_COLOURS
 from perception.geometry import Intrinsics, metric_depth, pose_matrix
 from perception.histogram import BACKGROUND, IGNORE
 
+from .culling import culled
+
 
 @dataclass(frozen=True)
 class Light:
@@ -131,9 +133,11 @@ class Camera:
         view = pb.computeViewMatrix(eye.tolist(), (eye + rotation[:, 2]).tolist(), (-rotation[:, 1]).tolist())
         intrinsics = self.intrinsics
         projection = pb.computeProjectionMatrixFOV(intrinsics.vertical_fov_deg, self.width / self.height, self.near, self.far)
-        _, _, rgba, depth, seg = pb.getCameraImage(
-            self.width, self.height, view, projection, renderer=pb.ER_TINY_RENDERER,
-            physicsClientId=world.client, **(light or Light()).kwargs())
+        light = light or Light()
+        with culled(world, eye, rotation, intrinsics, enabled=not light.shadow):
+            _, _, rgba, depth, seg = pb.getCameraImage(
+                self.width, self.height, view, projection, renderer=pb.ER_TINY_RENDERER,
+                physicsClientId=world.client, **light.kwargs())
         rgba = np.asarray(rgba, np.uint8).reshape(self.height, self.width, 4)
         depth_m = metric_depth(np.asarray(depth, np.float32).reshape(self.height, self.width), intrinsics) if self.with_depth else None
         segmentation = np.asarray(seg, np.int32).reshape(self.height, self.width)
