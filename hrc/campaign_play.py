@@ -13,6 +13,11 @@ parent-death signal), so a Ray worker lost mid-run takes its run along and
 the retry starts from nothing.  Each attempt of a run gets its own report
 folder (``reports/run_007``, then ``reports/run_007.2``) and leaves a
 ``workers/run_007.<pid>`` file naming the process that played it.
+
+A run draws no ``timeline.png`` (``hrc run --no-timeline``: importing
+matplotlib and drawing was about a tenth of a run's CPU); a run that fails
+gets its picture afterwards, drawn here from its ``events.jsonl``, so the
+failing runs a person looks at have it.
 """
 
 from __future__ import annotations
@@ -87,7 +92,25 @@ def play_run(plan: RunPlan, index: int, started: Callable[[subprocess.Popen], No
         record.outcome, record.reason = CRASH, f"exit {code}: {last[:300]}"
         return record
     judge(record, summary, draw)
+    if record.failing:
+        _draw_timeline(path, report, summary)
     return record
+
+
+def _draw_timeline(scenario: Path, report: Path, summary: dict) -> None:
+    """The failing run's timeline.png, as ``hrc run`` would have drawn it, from its events."""
+    from architecture.loader import load_tree_spec
+
+    from .analysis import read_events
+    from .finish import draw_run_timeline
+    from .scenario import load_scenario
+
+    events = report / "events.jsonl"
+    if not events.is_file():
+        return
+    leaves = [leaf.name for leaf in load_tree_spec(load_scenario(scenario).tree).root.leaves()]
+    draw_run_timeline(read_events(events), leaves, summary.get("scenario", scenario.stem), bool(summary.get("completed")),
+                      report / "timeline.png", end_t=summary.get("sim_s"))
 
 
 def _fresh(report: Path) -> Path:
@@ -109,7 +132,7 @@ def _note_worker(out: Path, name: str) -> int:
 
 def _play(scenario: Path, report: Path, bound_s: float, started, finished) -> tuple[int | None, str, str]:
     """``hrc run SCENARIO --json`` in its own process group; exit code None if it outlived the wall bound."""
-    command = [sys.executable, "-m", "hrc.cli", "run", str(scenario), "--json", "--no-record", "--out", str(report)]
+    command = [sys.executable, "-m", "hrc.cli", "run", str(scenario), "--json", "--no-record", "--no-timeline", "--out", str(report)]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                start_new_session=True, preexec_fn=_die_with_parent)
     started(process)

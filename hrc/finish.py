@@ -44,21 +44,29 @@ def start_recording(report: Report, options: RecordingOptions, bus, scenario: Sc
     return RunRecording(report.file(RECORDING_FILE), options, bus, name=f"{scenario.name}: {scenario.tree.name}")
 
 
-def write_report(report: Report, scenario: Scenario, tree: TreePart, messages, wall_s: float, extra: dict | None = None) -> dict:
-    """events.jsonl, the transcript, timeline.png and summary.json, all from the messages (and ``extra``)."""
-    from .timeline import draw_timeline
-
+def write_report(report: Report, scenario: Scenario, tree: TreePart, messages, wall_s: float, extra: dict | None = None,
+                 timeline: bool = True) -> dict:
+    """events.jsonl, the transcript, timeline.png (unless not ``timeline``) and summary.json, all from the messages
+    (and ``extra``)."""
     summary = {**summarise(messages, scenario.name, tree.spec.root, wall_s), **(extra or {})}
     report.write_events(messages)
     sessions = sessions_from(messages)
     report.write_transcript(sessions)
     summary["misheard"] = misheard(sessions, scenario.answers)
-    draw_timeline(messages, [leaf.name for leaf in tree.spec.root.leaves()], report.file("timeline.png"),
-                  title=f"{scenario.name}: {'completed' if summary['completed'] else 'not completed'}", end_t=tree.clock.now)
+    if timeline:
+        draw_run_timeline(messages, [leaf.name for leaf in tree.spec.root.leaves()], scenario.name, summary["completed"],
+                          report.file("timeline.png"), end_t=tree.clock.now)
     summary["report"] = str(report.final)
     summary["expected"] = compare_with_expectations(summary, scenario.expect)
     report.write_json("summary.json", summary)
     return summary
+
+
+def draw_run_timeline(messages, leaves: list[str], name: str, completed: bool, out: Path, end_t: float | None = None) -> Path:
+    """A run's timeline.png (matplotlib is imported here, the first time a picture is drawn)."""
+    from .timeline import draw_timeline
+
+    return draw_timeline(messages, leaves, out, title=f"{name}: {'completed' if completed else 'not completed'}", end_t=end_t)
 
 
 def print_summary(summary: dict) -> None:
@@ -74,5 +82,6 @@ def print_summary(summary: dict) -> None:
     expected = summary.get("expected", {})
     if expected.get("checked"):
         print(f"expected:   {'met' if expected['met'] else 'NOT met: ' + '; '.join(expected['differences'])}")
-    print(f"report:     {summary['report']}  (timeline.png, transcript.txt, summary.json"
+    drawn = "timeline.png, " if (Path(summary["report"]) / "timeline.png").exists() else ""
+    print(f"report:     {summary['report']}  ({drawn}transcript.txt, summary.json"
           f"{', run.rrd: hrc view ' + summary['report'] if summary.get('recording') else ''})")

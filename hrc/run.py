@@ -51,6 +51,8 @@ class RunOptions:
     realtime: bool | None = None
     #: run.rrd for the Rerun viewer, and a live viewer to stream to (in-process runs; not yet over Zenoh)
     recording: RecordingOptions = field(default_factory=RecordingOptions)
+    #: draw timeline.png (False: a campaign's run, whose timeline is drawn only if it fails)
+    timeline: bool = True
 
     @property
     def paced(self) -> bool:
@@ -84,7 +86,8 @@ class ScenarioRun:
                           f"{'microphone' if self.options.mic else 'replayed audio'} answers")
             drive(parts.tree)
             recorded = {"recording": parts.recording.close()} if parts.recording else {}
-            summary = write_report(report, self.scenario, parts.tree, parts.bus.messages, time.perf_counter() - wall0, recorded)
+            summary = write_report(report, self.scenario, parts.tree, parts.bus.messages, time.perf_counter() - wall0, recorded,
+                                   timeline=self.options.timeline)
         except KeyboardInterrupt as stop:  # Ctrl-C or SIGTERM (hrc.stopping): no report that looks like one
             parts.close()  # first: nothing may still be writing into the folder
             report.discard()

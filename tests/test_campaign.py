@@ -292,3 +292,28 @@ def test_ray_is_imported_only_by_a_campaign_on_ray():
             "print('ray' in sys.modules)")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert done.stdout.strip() == "False", done.stderr
+
+
+def test_a_failing_runs_timeline_is_drawn_from_its_events(tmp_path):
+    """Campaign runs draw no timeline.png (hrc run --no-timeline); a failing one gets it from events.jsonl.
+    Red if _draw_timeline reads the wrong file, or finds the tree's leaves somewhere the scenario does not say."""
+    from hrc.campaign_play import _draw_timeline
+    from transport.bus import Message
+
+    scenario, _ = draw_scenario(5, 0, tmp_path / "scenarios")
+    report = tmp_path / "reports" / "run_000"
+    report.mkdir(parents=True)
+    events = [Message(1.0, 0.0, "green_leg/state", {"node": "green_leg", "event": "started"}),
+              Message(9.5, 0.0, "green_leg/state", {"node": "green_leg", "event": "done"})]
+    (report / "events.jsonl").write_text("".join(json.dumps(m.to_json()) + "\n" for m in events))
+    _draw_timeline(scenario, report, {"scenario": "run_000", "completed": False, "sim_s": 12.0})
+    assert (report / "timeline.png").read_bytes()[:4] == b"\x89PNG"
+    _draw_timeline(scenario, tmp_path / "reports" / "run_001", {})      # a run that left no events: nothing to draw
+    assert not (tmp_path / "reports" / "run_001").exists()
+
+
+def test_no_timeline_is_only_for_a_run_in_one_process(capsys):
+    assert main(["run", "paper", "--no-timeline", "--transport", "zenoh"]) == 2
+    assert capsys.readouterr().err.splitlines() == [
+        "hrc: --no-timeline: only for a run in one process (over Zenoh the tree's node draws the timeline); "
+        "leave out --no-timeline or --transport zenoh"]

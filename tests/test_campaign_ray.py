@@ -47,6 +47,7 @@ def test_a_three_run_campaign_through_ray_from_another_folder(ray_instance, tmp_
     assert totals["completed"] + totals["gave_up"] == 3, reasons
     assert totals["drawn"] > 0 and totals["not_fired"] == 0
     assert code == 0 and result["failing"] == [] and result["finished"] is True
+    assert not list((elsewhere / "c" / "reports").glob("*/timeline.png"))   # drawn only for a failing run
     assert json.loads((elsewhere / "c" / "campaign.json").read_text())["totals"] == totals
     first = result["runs"][0]                             # absolute: failing.txt's command works from anywhere
     assert first["scenario"] == str(elsewhere / "c" / "scenarios" / "run_000.yaml")

@@ -38,6 +38,8 @@ def register(commands) -> None:
     run.add_argument("--gui", action="store_true", help="open PyBullet's window (needs a display)")
     run.add_argument("--out", metavar="DIR", help="report folder (default runs/<time>/)")
     run.add_argument("--json", action="store_true", help="print only the summary as JSON")
+    run.add_argument("--no-timeline", action="store_true",
+                     help="no timeline.png in the report (a campaign's runs: it draws the picture for those that fail)")
     add_recogniser_option(run)
     add_extension_options(run)
     run.add_argument("--check", action="store_true", help="check the scenario and everything it names (tree, scene, "
@@ -97,6 +99,9 @@ def run_command(args) -> int:
         raise InputError("--gui: no display here (DISPLAY is not set); run headless without --gui, or under a desktop / xvfb-run")
     if args.gui and args.transport == "zenoh":
         raise InputError("--gui: not with --transport zenoh (the robot runs in its own process); run 'hrc node robot' by hand")
+    if args.no_timeline and args.transport == "zenoh":
+        raise InputError("--no-timeline: only for a run in one process (over Zenoh the tree's node draws the timeline); "
+                         "leave out --no-timeline or --transport zenoh")
     if args.listen and args.transport != "zenoh":
         raise InputError("--listen: only with --transport zenoh (an in-process run listens nowhere); add --transport zenoh "
                          "or leave out --listen")
@@ -115,7 +120,7 @@ def run_command(args) -> int:
         recording.live_url = viewer.grpc_url if viewer else None
         options = RunOptions(mic=args.mic, gui=args.gui, out=args.out, device=args.device, recogniser=args.recogniser,
                              quiet=args.json,
-                             transport=args.transport, listen=args.listen, recording=recording)
+                             transport=args.transport, listen=args.listen, recording=recording, timeline=not args.no_timeline)
         summary = run_scenario(scenario, options).summary
         if args.json:
             print(json.dumps(summary), flush=True)
