@@ -67,6 +67,7 @@ class RobotLink:
         self.nodes = list(nodes)
         self.timeout_s = timeout_s
         self.sent = 0
+        self.last_command = 0  # the seq of the last command sent (a relay in between can say it passed it on)
         self.reports: dict[str, dict] = {}
         self.potentials: dict[str, float] = {}
         self.potentials_t: float | None = None
@@ -78,6 +79,7 @@ class RobotLink:
 
     def command(self, node: str, command: str, **extra) -> int:
         self.sent += 1
+        self.last_command = self.sent
         self.bus.publish(command_topic(node, self.robot), {"node": node, "command": command, "seq": self.sent, **extra})
         return self.sent
 

@@ -31,6 +31,10 @@ from .nodes import ACTIVATION_THRESHOLD, And, Leaf, Node, Or, Then
 from .tree import TaskTree
 
 
+#: simulated s that leaves no robot bids for may wait, with no robot working, before one robot tries them anyway
+UNSEEN_WAIT_S = 10.0
+
+
 class SharedBehavior(Behavior):
     """A leaf any robot of a team could run: one behaviour per robot; the claimed one drives."""
 
@@ -103,6 +107,7 @@ class TeamTaskTree(TaskTree):
         self.claims = ClaimBoard(bus)
         self.lost: set[str] = set()
         self.reserved: dict[str, str] = {}  # node -> the teammate that said it will take it
+        self._unseen_since: float | None = None  # since when leaves wait that no robot bids for
         for leaf in self.leaves.values():
             if not isinstance(leaf.behavior, SharedBehavior):
                 raise TypeError(f"leaf {leaf.name}: a team tree needs a SharedBehavior, not {type(leaf.behavior).__name__}")
@@ -131,7 +136,25 @@ class TeamTaskTree(TaskTree):
             for robot, value in self.leaves[name].behavior.bids().items():
                 if robot in bids:
                     bids[robot][name] = value
-        arbitrate(eligible, bids, self.busy_robots(), self.reserved, grant=self._grant)
+        granted = arbitrate(eligible, bids, self.busy_robots(), self.reserved, grant=self._grant)
+        self._try_what_nobody_sees(eligible() if not granted and not self.running else [])
+
+    def _try_what_nobody_sees(self, waiting: list[str]) -> None:
+        """Leaves may start, yet no robot bids (none sees their part) and none works: after UNSEEN_WAIT_S the
+        robot that last had the first of them (or the first robot) tries it anyway, fails to find the part and
+        says so, and the leaf is retried and given up as one robot's would be; a team never waits for ever."""
+        if not waiting:
+            self._unseen_since = None
+            return
+        if self._unseen_since is None:
+            self._unseen_since = self.clock.now
+        robots = [robot for robot in self.robots if robot not in self.lost]
+        if self.clock.now - self._unseen_since < UNSEEN_WAIT_S or not robots:
+            return
+        self._unseen_since = None
+        leaf = self.leaves[waiting[0]]
+        last = leaf.behavior.assigned
+        self._grant(leaf.name, last if last in robots else robots[0], 0.0)
 
     def _step(self, leaf: Leaf) -> None:
         """As one robot's tree, except that a robot lost while the tree waits for its step has its leaf back in the pool."""
@@ -187,20 +210,30 @@ class TeamTaskTree(TaskTree):
     def _publish_state(self, leaf: Leaf, event: str, **extra) -> None:
         super()._publish_state(leaf, event, robot=leaf.behavior.assigned, **extra)
 
-    # -- a robot that goes -------------------------------------------------
+    # -- a robot that goes, and comes back ----------------------------------
 
     def lose_robot(self, robot: str) -> list[str]:
         """``robot`` is gone: every leaf it ran goes back to the pool (its behaviour is not asked)."""
         if robot in self.lost:
             return []
         self.lost.add(robot)
+        self.claims.release_robot(robot, "robot lost")  # first, so that each release says why
         returned = []
         for leaf in [leaf for leaf in self.running if leaf.behavior.assigned == robot]:
             leaf.paused = False
             self._deactivate(leaf)
             returned.append(leaf.name)
-        self.claims.release_robot(robot, "robot lost")
         self.reserved = {node: r for node, r in self.reserved.items() if r != robot}
         for leaf in self.leaves.values():
             leaf.behavior.available.discard(robot)
         return returned
+
+    def readmit_robot(self, robot: str) -> bool:
+        """``robot`` is back (its process again on the bus): it may bid and be granted leaves again."""
+        if robot not in self.lost:
+            return False
+        self.lost.discard(robot)
+        for leaf in self.leaves.values():
+            if robot in leaf.behavior.behaviors:
+                leaf.behavior.available.add(robot)
+        return True

@@ -27,7 +27,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from architecture.messages import TEAMMATE_FINISH, Issue, resolution_payload, resolution_topic
-from transport.bus import LOST_TOPIC
+from transport.bus import JOINED_TOPIC, LOST_TOPIC
 
 from .answers import NO, YES, Answer, Utterance
 from .config import DialogueConfig, DialogueLibrary
@@ -116,10 +116,14 @@ class TeamDialogueManager(DialogueManager):
         self.lost: set[str] = set()  # robots whose process went: never asked again
         self.robot_bus.subscribe(REPLY_TOPIC, lambda message: self.replies.__setitem__(message.payload["seq"], message.payload))
         self.robot_bus.subscribe(LOST_TOPIC, self._on_lost)
+        self.robot_bus.subscribe(JOINED_TOPIC, self._on_joined)
 
     def _on_lost(self, message) -> None:
         payload = message.payload
         self.lost.update(name for name in self.robots if robot_peer(name) == payload.get("role"))
+
+    def _on_joined(self, message) -> None:
+        self.lost.difference_update(name for name in self.robots if robot_peer(name) == message.payload.get("role"))
 
     def _on_issue(self, message) -> None:
         payload = message.payload

@@ -85,20 +85,22 @@ class Campaign:
 
     def __init__(self, runs: int | None, seed: int, out: Path, jobs: int = 1, wall_bound_s: float = DEFAULT_WALL_BOUND_S,
                  parts: tuple[str, ...] = PARTS, ray: str | None = None, progress: CampaignProgress | None = None,
-                 resume: bool = False) -> None:
+                 resume: bool = False, team: bool = False) -> None:
         self.out = Path(out).resolve()
         self.records: list[RunRecord] = []
         if resume:
             saved = load_campaign(self.out)
             runs = saved["options"]["runs"] if runs is None else max(runs, saved["options"]["runs"])
             seed, parts = saved["options"]["seed"], tuple(saved["options"]["parts"])
+            team = bool(saved["options"].get("team", False))
             self.records = [RunRecord.from_json(r) for r in saved["runs"] if r["outcome"] != WORKER_LOST]
         self.runs = runs
         self.seed = seed
         self.parts = parts
         self.jobs = jobs
         self.ray = ray
-        self.plan = RunPlan(seed, str(self.out), wall_bound_s, parts)
+        self.team = team
+        self.plan = RunPlan(seed, str(self.out), wall_bound_s, parts, team)
         self.progress = progress or CampaignProgress(runs, stream=io.StringIO(), live=False)
         self.stopped_by: KeyboardInterrupt | None = None       # Ctrl-C, or the signal (hrc.stopping)
         self.started = time.perf_counter()
@@ -106,7 +108,8 @@ class Campaign:
 
     @property
     def options(self) -> dict:
-        return {"runs": self.runs, "seed": self.seed, "parts": list(self.parts), "wall_bound_s": self.plan.wall_bound_s}
+        return {"runs": self.runs, "seed": self.seed, "parts": list(self.parts), "wall_bound_s": self.plan.wall_bound_s,
+                "team": self.team}
 
     def run(self) -> dict:
         """Every run, or those finished when interrupted (Ctrl-C / SIGTERM): the runs still going are stopped
@@ -118,7 +121,7 @@ class Campaign:
         where = f"on Ray ({self.ray})" if self.ray else f"{self.jobs} at a time"
         self.progress.total, self.progress.done = self.runs, len(self.records)
         self.progress.already(self.records)
-        self.progress.note(f"campaign: {self.runs} runs, seed {self.seed}, {where}, wall bound "
+        self.progress.note(f"campaign: {self.runs} {'team ' if self.team else ''}runs, seed {self.seed}, {where}, wall bound "
                            f"{self.plan.wall_bound_s:.0f} s per run, in {self.out}"
                            + (f"; {len(finished)} finished before, {len(todo)} to go" if finished else ""))
         interrupted = not self._play_all(todo)

@@ -123,6 +123,10 @@ class Draw:
 class ScenarioDraw:
     """Draws run ``index`` of the campaign seeded ``seed`` and writes it under ``folder``."""
 
+    #: the scene every run plays in, and its part beyond the robot's reach (a team's scene has none)
+    scene = SCENE
+    always_unreachable: str | None = ALWAYS_UNREACHABLE
+
     def __init__(self, seed: int, index: int, folder: Path, parts: tuple[str, ...] = PARTS) -> None:
         self.rng = np.random.default_rng([seed, index])
         self.seed = seed
@@ -141,6 +145,7 @@ class ScenarioDraw:
         self.audio.mkdir(parents=True, exist_ok=True)
         self.draw.robot_voice = str(self.rng.choice(ROBOT_VOICES))
         self.robot_rate = int(self.rng.choice(ROBOT_RATES))
+        voices = self._robot_voices()
         for part in self.parts:
             self._part(part)
         path = self.folder / f"{self.name}.yaml"
@@ -148,8 +153,9 @@ class ScenarioDraw:
             "name": self.name,
             "description": f"fault campaign seed {self.seed}, run {self.index}: {self._summary()}",
             "tree": self._tree(),               # the project's files by absolute path, the run's own beside it
-            "scene": str(SCENE),
+            "scene": str(self.scene),
             "robot_voice": self.draw.robot_voice,
+            **voices,
             "robot_rate": self.robot_rate,
             "needs_human": self.needs_human,
             "human": self.rules,
@@ -158,6 +164,10 @@ class ScenarioDraw:
         path.write_text(f"# hrc campaign --seed {self.seed}: run {self.index}; replay it with: hrc run {path.resolve()}\n"
                         + yaml.safe_dump(scenario, sort_keys=False, width=140, default_flow_style=None))
         return path, self.draw
+
+    def _robot_voices(self) -> dict:
+        """More than one robot's voices, for a team's scenario (none for one robot)."""
+        return {}
 
     def _tree(self) -> str:
         """The eket tree, or (with fewer parts) the same tree without the others, written beside the scenarios."""
@@ -176,23 +186,23 @@ class ScenarioDraw:
 
     def _part(self, part: str) -> None:
         kinds = []
-        if part == ALWAYS_UNREACHABLE:
+        if part == self.always_unreachable:
             kinds.append("unreachable")
         elif self.rng.random() < 0.45:
             kinds.append(str(self.rng.choice(self._allowed(part))))
             if kinds[0] != "positioning" and self.rng.random() < 0.3:
                 kinds.append("positioning")     # as in the paper: the retried part then needs aligning
-        times = 2 if kinds and kinds[0] != "positioning" and part != ALWAYS_UNREACHABLE and self.rng.random() < 0.25 else 1
+        times = 2 if kinds and kinds[0] != "positioning" and part != self.always_unreachable and self.rng.random() < 0.25 else 1
         if times == 2:
             self.draw.repeated.append(part)
         for kind in kinds:
-            rule = len(self.rules) if kind != "positioning" and part != ALWAYS_UNREACHABLE else None
+            rule = len(self.rules) if kind != "positioning" and part != self.always_unreachable else None
             getattr(self, f"_{kind}")(part, times)
             self.draw.injections.append({"part": part, "kind": kind, "rule": rule})
         if kinds:
             self.draw.faults[part] = kinds
             self._human_follows_the_robot(part)
-        chance = 0.12 if part == ALWAYS_UNREACHABLE else 0.03
+        chance = 0.12 if part == self.always_unreachable else 0.03
         if FIRST in self.parts and part not in (FIRST, "orange_top") and self.rng.random() < chance:
             self._take_away(part)
 
@@ -216,7 +226,7 @@ class ScenarioDraw:
         Across the fingers, not along the part: a part slid along its length
         still lies between the fingers, is grasped off-centre and put down
         off its target (a ``failure`` at step 8, not a ``missed``)."""
-        xy = missed_spot(part, self.rng)
+        xy = missed_spot(part, self.rng, self.scene)
         step = int(self.rng.integers(1, 3))
         self.rules.append({"when": {"object": part, "event": "step", "step": step}, "do": "move_part", "xyz": xy, "times": times})
         self._answers(part, "missed", times)
@@ -229,12 +239,12 @@ class ScenarioDraw:
 
     def _unreachable(self, part: str, times: int) -> None:
         """Moved beyond the arm's reach (still in the head camera's view) while the first leg is being placed."""
-        if part != ALWAYS_UNREACHABLE:
+        if part != self.always_unreachable:
             xy = [round(float(self.rng.uniform(0.80, 0.85)), 3), round(float(self.rng.uniform(0.05, 0.12)), 3)]
             step = int(self.rng.integers(2, 7))
             self.rules.append({"when": {"object": FIRST, "event": "step", "step": step}, "do": "move_part",
                                "part": part, "xyz": xy})
-        self._answers(part, "unreachable", MAX_ATTEMPTS if part == ALWAYS_UNREACHABLE else times + 1)
+        self._answers(part, "unreachable", MAX_ATTEMPTS if part == self.always_unreachable else times + 1)
 
     def _positioning(self, part: str, times: int) -> None:
         self.needs_human.append(part)
@@ -250,7 +260,7 @@ class ScenarioDraw:
     def _human_follows_the_robot(self, part: str) -> None:
         """Whatever the dialogue decided, the human does their share of it."""
         for resolution, action in (("robot_retry", "put_back"), ("human_finish", "place"), ("robot_finish", "hand_over")):
-            if part == ALWAYS_UNREACHABLE and action == "put_back":
+            if part == self.always_unreachable and action == "put_back":
                 continue                         # its place on the table is beyond reach: back is no help
             self.rules.append({"when": {"object": part, "event": "resolution", "resolution": resolution}, "do": action,
                                "times": MAX_ATTEMPTS})
@@ -301,9 +311,9 @@ class ScenarioDraw:
         return faults + extra
 
 
-def missed_spot(part: str, rng) -> list[float]:
+def missed_spot(part: str, rng, scene: Path = SCENE) -> list[float]:
     """Where ``part`` is slid for ``missed``: across the fingers, clear of them, away from its neighbours."""
-    start = _start_xy(part)
+    start = _start_xy(part, scene)
     across = MISSED_SIDE[part] * float(rng.uniform(*MISSED_ACROSS))
     return [round(start[0] + float(rng.uniform(-MISSED_ALONG, MISSED_ALONG)), 3), round(start[1] + across, 3)]
 
@@ -365,8 +375,8 @@ def _only(node: dict, parts: tuple[str, ...]) -> dict | None:
 
 
 @lru_cache(maxsize=None)
-def _start_xy(part: str) -> tuple[float, float]:
-    start = yaml.safe_load(SCENE.read_text())["parts"][part]["start"]
+def _start_xy(part: str, scene: Path = SCENE) -> tuple[float, float]:
+    start = yaml.safe_load(Path(scene).read_text())["parts"][part]["start"]
     return float(start["x"]), float(start["y"])
 
 

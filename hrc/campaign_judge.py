@@ -43,6 +43,8 @@ class RunRecord:
     violation_details: list[str] = field(default_factory=list)
     lost_parts: list[str] = field(default_factory=list)
     placed_twice: list[str] = field(default_factory=list)
+    #: a team: grants of a leaf another robot held (0 in a correct run)
+    double_claims: int = 0
     #: fault type -> how many times it was drawn / the robot reported it in this run
     drawn_counts: dict[str, int] = field(default_factory=dict)
     reported: dict[str, int] = field(default_factory=dict)
@@ -61,7 +63,7 @@ class RunRecord:
     @property
     def failing(self) -> bool:
         return (self.outcome not in (COMPLETED, GAVE_UP) or self.constraint_violations > 0
-                or bool(self.lost_parts) or bool(self.placed_twice))
+                or bool(self.lost_parts) or bool(self.placed_twice) or self.double_claims > 0)
 
     def to_json(self) -> dict:
         return {**self.__dict__, "failing": self.failing}
@@ -87,6 +89,7 @@ def judge(record: RunRecord, summary: dict, draw: Draw) -> None:
     record.lost_parts = sorted(p for p, xyz in positions.items() if xyz[2] < FLOOR_Z and p not in draw.taken_away)
     order = summary["order"]
     record.placed_twice = sorted({leaf for leaf in order if order.count(leaf) > 1})
+    record.double_claims = int(summary.get("double_claims") or 0)
     record.reported = dict(Counter(f["issue"] for f in summary["faults"]))
     truth = FaultTruth(draw, summary)
     record.not_as_drawn, record.owed, record.not_fired = truth.problems, dict(truth.owed), dict(truth.not_fired)

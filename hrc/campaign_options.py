@@ -17,7 +17,7 @@ WALL_BOUND_S = Bounds(1.0, 86_400.0)
 
 
 class CampaignOptions(Schema):
-    """What `hrc campaign` draws and how it plays it (`--runs`, `--seed`, `--jobs`, `--wall-bound`, `--parts`)."""
+    """What `hrc campaign` draws and how it plays it (`--runs`, `--seed`, `--jobs`, `--wall-bound`, `--parts`, `--team`)."""
 
     runs: RUNS.typed(default=10, description="how many scenarios are drawn and played (`--runs`)")
     seed: SEED.typed(default=0, description="the draw's seed: run i depends only on (seed, i) (`--seed`)")
@@ -26,3 +26,5 @@ class CampaignOptions(Schema):
         default=2000.0, description="wall-clock s a run may take before it is killed and counts as a hang (`--wall-bound`)")
     parts: list[Name] | None = Field(None, max_length=6, description="draw only these parts, the tree cut down to them "
                                      "(`--parts P,Q`; default all six)")
+    team: bool = Field(False, description="two PR2s across the table (sim/scenes/eket_team.yaml), each fault met by the robot "
+                       "on whose side its part lies (`--team`)")

@@ -35,6 +35,7 @@ from pathlib import Path
 from typing import Callable
 
 from .campaign_draw import PARTS, draw_scenario
+from .campaign_team import draw_team_scenario
 from .campaign_judge import CRASH, HANG, RunRecord, judge, new_record
 
 #: past the scenario's own max_wall_s (1800 s by default), so that a run slowed by a loaded machine stops itself
@@ -62,6 +63,8 @@ class RunPlan:
     out: str                       # the campaign's folder, absolute
     wall_bound_s: float = DEFAULT_WALL_BOUND_S
     parts: tuple[str, ...] = PARTS
+    #: two robots across the table (hrc.campaign_team) instead of one
+    team: bool = False
 
     def scenario_path(self, index: int) -> Path:
         return Path(self.out) / "scenarios" / f"run_{index:03d}.yaml"
@@ -74,7 +77,7 @@ def play_run(plan: RunPlan, index: int, started: Callable[[subprocess.Popen], No
     if not out.is_dir():                                  # a cluster node that does not share the folder
         out = Path(tempfile.mkdtemp(prefix=f"hrc-campaign-{plan.seed}-{index}-"))
     (out / "scenarios").mkdir(parents=True, exist_ok=True)
-    path, draw = draw_scenario(plan.seed, index, out / "scenarios", plan.parts)
+    path, draw = (draw_team_scenario if plan.team else draw_scenario)(plan.seed, index, out / "scenarios", plan.parts)
     record = new_record(index, str(path), draw)
     report = _fresh(out / "reports" / path.stem)
     record.report = str(report)

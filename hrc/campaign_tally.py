@@ -14,7 +14,8 @@ OUTCOME_COUNTS = {"completed": COMPLETED, "gave_up": GAVE_UP, "not_as_drawn": NO
 #: the table's columns: (key, heading)
 COLUMNS = (("runs", "runs"), ("completed", "completed"), ("gave_up", "gave up"), ("not_as_drawn", "not as drawn"),
            ("not_done", "not done"), ("dialogue_failures", "dialogue failed"),
-           ("constraint_violations", "violations"), ("lost_parts", "lost/twice"), ("hangs", "hangs"),
+           ("constraint_violations", "violations"), ("lost_parts", "lost/twice"), ("double_claims", "2 robots"),
+           ("hangs", "hangs"),
            ("crashes", "crashes"), ("drawn", "drawn"), ("owed", "owed"), ("reported", "reported"),
            ("not_fired", "not fired"))
 
@@ -25,6 +26,7 @@ def counts(rows: list[RunRecord], kind: str | None = None) -> dict:
     result.update({key: sum(r.outcome == outcome for r in rows) for key, outcome in OUTCOME_COUNTS.items()})
     result["constraint_violations"] = sum(r.constraint_violations for r in rows)
     result["lost_parts"] = sum(len(r.lost_parts) + len(r.placed_twice) for r in rows)
+    result["double_claims"] = sum(r.double_claims for r in rows)
     for key, per_run in (("drawn", "drawn_counts"), ("owed", "owed"), ("reported", "reported"), ("not_fired", "not_fired")):
         result[key] = sum((getattr(r, per_run).get(kind, 0) if kind else sum(getattr(r, per_run).values()))
                           for r in rows)

@@ -39,6 +39,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from dialogue.team import robot_peer
 from transport.bus import NoAnswer
 from kit.errors import InputError
 from transport.lockstep import ClockOwner
@@ -47,11 +48,12 @@ from transport.zenoh_bus import (JOIN_KEY, PROTOCOL_VERSION, RefusalLog, ZenohBu
 
 from .analysis import read_events
 from .finish import RunResult, drive, print_summary, start_recording, write_report
-from .parts import DialoguePart, RobotPart, TreePart
+from .parts import DialoguePart, RobotPart, TreePart, scene_parts, tree_spec
 from .progress import NodeLog, Progress
 from .recording.run_recording import RecordingOptions
 from .report import Report
-from .topics import DIALOGUE, END_TOPIC, MAY_PUBLISH, ROBOT, ROLES, TREE
+from .team import TeamDialoguePart, TeamMind, TeamTreePart, TeamWorldPart, team_robots
+from .topics import DIALOGUE, END_TOPIC, MAY_PUBLISH, ROBOT, ROLES, TREE, WORLD, team_policy
 SECRET_ENV = "HRC_RUN_SECRET"
 log = logging.getLogger(__name__)
 _KEY_WORD = re.compile(r"[A-Za-z0-9_-]+")
@@ -80,6 +82,13 @@ class NodeOptions:
     wait_s: float = JOIN_WAIT_S
     #: the tree's run.rrd (the node that writes the report records the run)
     recording: RecordingOptions = field(default_factory=RecordingOptions)
+    #: in a team run: which robot this robot node is the controller of (``hrc node robot --name B``)
+    name: str | None = None
+
+    @property
+    def bus_role(self) -> str:
+        """Who this node is on the bus: its role, or a team robot's controller (robot_<name>)."""
+        return robot_peer(self.name) if self.role == ROBOT and self.name else self.role
 
 
 def read_secret(secret_file: str | None) -> bytes:
@@ -222,16 +231,25 @@ def run_node(scenario, options: NodeOptions) -> int:
 
 def _run_tree(scenario, options: NodeOptions, session, clock: ClockOwner) -> int:
     wall0 = time.perf_counter()
-    bus = ZenohBus(session, options.run_id, TREE, options.secret, clock, may_publish=MAY_PUBLISH)
-    tree = TreePart(scenario, bus, clock, dialogue_timeout_s=options.dialogue_timeout_s)
+    robots = team_robots(scenario)
+    team = len(robots) > 1
+    bus = ZenohBus(session, options.run_id, TREE, options.secret, clock, may_publish=policy_of(robots))
+    if team:
+        tree = TeamTreePart(scenario, bus, clock, robots, dialogue_timeout_s=options.dialogue_timeout_s)
+        others = {WORLD, *map(robot_peer, robots), DIALOGUE}
+    else:
+        tree = TreePart(scenario, bus, clock, dialogue_timeout_s=options.dialogue_timeout_s)
+        others = {ROBOT, DIALOGUE}
     bus.join()
     Progress(bus, clock, enabled=not options.quiet).line(
-        f"scenario {scenario.name}: run {options.run_id}, {options.endpoints.describe()}; waiting for robot and dialogue")
+        f"scenario {scenario.name}: run {options.run_id}, {options.endpoints.describe()}; "
+        f"waiting for {' and '.join(sorted(others))}")
     try:
-        bus.spin_until(lambda: {ROBOT, DIALOGUE} <= bus.peers, options.wait_s,
-                       waiting_for=lambda: " and ".join(sorted({ROBOT, DIALOGUE} - bus.peers)) + " to join")
+        bus.spin_until(lambda: others <= bus.peers, options.wait_s,
+                       waiting_for=lambda: " and ".join(sorted(others - bus.peers)) + " to join")
     except NoAnswer as err:
-        raise InputError(f"run {options.run_id}: {err}; start them with 'hrc node robot|dialogue --connect ...'") from None
+        start = "hrc node world|robot --name N|dialogue" if team else "hrc node robot|dialogue"
+        raise InputError(f"run {options.run_id}: {err}; start them with '{start} --connect ...'") from None
     report = node_report(options)
     report.keep_media(bus)
     recording = start_recording(report, options.recording, bus, scenario) if options.recording.enabled else None
@@ -252,7 +270,7 @@ def _run_tree(scenario, options: NodeOptions, session, clock: ClockOwner) -> int
 def _run_follower(scenario, options: NodeOptions, session, found: dict) -> int:
     # the robot's snapshots go to the report on the media channel; the dialogue renders its audio into
     # a folder of its own (or the launcher's) and sends it on too
-    report = None if options.role == ROBOT else node_report(options)
+    report = None if options.role in (ROBOT, WORLD) else node_report(options)
     with _removed_if_stopped(report, options):
         return _follow(scenario, options, session, found, report)
 
@@ -269,14 +287,47 @@ def _removed_if_stopped(report: Report | None, options: NodeOptions):
         raise
 
 
-def _follow(scenario, options: NodeOptions, session, found: dict, report: Report | None) -> int:
-    bus = ZenohBus(session, options.run_id, options.role, options.secret, may_publish=MAY_PUBLISH)
+def policy_of(robots: list[str]):
+    """Who may publish what: a team's roles besides the one robot's."""
+    return team_policy(robots) if len(robots) > 1 else MAY_PUBLISH
+
+
+def check_node(scenario, role: str, name: str | None, mic: bool = False) -> None:
+    """Refuse, before any wait, a node that is no part of this scenario's run (one line, exit 2)."""
+    robots = team_robots(scenario)
+    if len(robots) < 2:
+        if name:
+            raise InputError(f"--name {name}: {scenario.path} has one robot; --name picks a robot of a team")
+        if role == WORLD:
+            raise InputError(f"hrc node world: {scenario.path} has one robot, whose node holds its world; run 'hrc node robot'")
+        return
+    if role == ROBOT and name not in robots:
+        given = f"--name {name}: no such robot" if name else "no --name"
+        raise InputError(f"{given} in {scenario.path}; a team's robot node is one of its robots: "
+                         f"{', '.join(f'--name {r}' for r in robots)}")
+    if mic:
+        raise InputError(f"{scenario.path}: a team run takes its answers from the scenario; --mic is for one robot")
+
+
+def follower_part(scenario, options: NodeOptions, bus, report: Report | None):
+    """The part a follower node runs: the robot or the dialogue; in a team the world, a robot's controller or the dialogue."""
+    robots = team_robots(scenario)
+    if len(robots) < 2:
+        if options.role == ROBOT:
+            return RobotPart(scenario, bus)
+        return DialoguePart(scenario, bus, report, mic=options.mic, device=options.device, recogniser=options.recogniser)
+    if options.role == WORLD:
+        return TeamWorldPart(scenario, bus)
     if options.role == ROBOT:
-        part = RobotPart(scenario, bus)
-    else:
-        part = DialoguePart(scenario, bus, report, mic=options.mic, device=options.device, recogniser=options.recogniser)
+        return TeamMind(bus, options.name, [leaf.name for leaf in tree_spec(scenario, scene_parts(scenario)).root.leaves()])
+    return TeamDialoguePart(scenario, bus, report, robots, recogniser=options.recogniser)
+
+
+def _follow(scenario, options: NodeOptions, session, found: dict, report: Report | None) -> int:
+    bus = ZenohBus(session, options.run_id, options.bus_role, options.secret, may_publish=policy_of(team_robots(scenario)))
+    part = follower_part(scenario, options, bus, report)
     bus.clock = part.clock  # messages carry the time this part has been told
-    NodeLog(bus, options.role, part.clock, enabled=not options.quiet).connected(options.run_id, options.endpoints.describe())
+    NodeLog(bus, options.bus_role, part.clock, enabled=not options.quiet).connected(options.run_id, options.endpoints.describe())
     bus.join()
     part.clock.advance_to(float(found.get("t", 0.0)))  # a node that joins late starts at the run's time
     ended = []
@@ -284,7 +335,7 @@ def _follow(scenario, options: NodeOptions, session, found: dict, report: Report
     try:
         bus.spin_until(lambda: bool(ended), TREE_SILENCE_S, waiting_for="the run to end", peer=TREE)
     except NoAnswer as err:
-        print(f"hrc node {options.role}: {err}", file=sys.stderr)
+        print(f"hrc node {options.bus_role}: {err}", file=sys.stderr)
         return 1
     finally:
         part.close()
@@ -315,8 +366,18 @@ def node_command(role: str, scenario_path, run_id: str, endpoint: str, report: R
     return command + (["--quiet"] if quiet else [])
 
 
+def run_nodes(scenario) -> dict[str, tuple[str, list[str]]]:
+    """The processes of a run on loopback, each its node's role and flags: tree, robot, dialogue; a team's
+    tree, world, one controller per robot (robot_<name>: ``hrc node robot --name <name>``) and dialogue."""
+    robots = team_robots(scenario)
+    if len(robots) < 2:
+        return {role: (role, []) for role in ROLES}
+    return {TREE: (TREE, []), WORLD: (WORLD, []), **{robot_peer(name): (ROBOT, ["--name", name]) for name in robots},
+            DIALOGUE: (DIALOGUE, [])}
+
+
 def run_distributed(scenario, options):
-    """``hrc run --transport zenoh``: tree, robot and dialogue as three processes on loopback."""
+    """``hrc run --transport zenoh``: tree, robot and dialogue as three processes on loopback (a team: see run_nodes)."""
     if not is_key_word(scenario.name):  # the run's id is made from it: say so here, not as a --run the user never gave
         raise InputError(f"{scenario.path}: name {scenario.name!r} (its name: field, or the file's name without one): "
                          "over Zenoh the name is part of every key of the run; give a name: of letters, digits, '-' or '_'")
@@ -331,21 +392,23 @@ def run_distributed(scenario, options):
     for flag, path in (("--faults", scenario.faults), ("--dialogues", scenario.dialogues)):
         extra += [flag, str(path)] if path else []
     extra += recording_flags(options.recording)
+    nodes = run_nodes(scenario)
     processes = {}
     try:
         endpoint = options.listen or f"tcp/127.0.0.1:{free_port()}"
-        logs = {role: report.file(f"logs/{role}.log") for role in ROLES}
+        logs = {node: report.file(f"logs/{node}.log") for node in nodes}
         logs[TREE].parent.mkdir(exist_ok=True)
-        for role in ROLES:
-            with logs[role].open("w") as log:  # each node's stderr, kept in the report
-                processes[role] = subprocess.Popen(
-                    node_command(role, scenario.path, run_id, endpoint, report, options.quiet, extra), env=env,
+        for node, (role, node_flags) in nodes.items():
+            with logs[node].open("w") as log:  # each node's stderr, kept in the report
+                processes[node] = subprocess.Popen(
+                    node_command(role, scenario.path, run_id, endpoint, report, options.quiet, [*node_flags, *extra]), env=env,
                     stdout=(None if not options.quiet else subprocess.DEVNULL) if role == TREE else log, stderr=log,
                     preexec_fn=_stop_with_parent)
         tree_rc = processes[TREE].wait()
-        for role in (ROBOT, DIALOGUE):
-            _finish(processes[role])
-        errors = {role: logs[role].read_text(errors="replace") for role in ROLES}
+        for node in nodes:
+            if node != TREE:
+                _finish(processes[node])
+        errors = {node: logs[node].read_text(errors="replace") for node in nodes}
     except BaseException as err:
         for process in processes.values():
             _stop(process)
@@ -357,7 +420,7 @@ def run_distributed(scenario, options):
     summary_file = report.file("summary.json")
     if tree_rc == 2 or not summary_file.is_file():
         report.discard()
-        reason = next((line for role in ROLES for line in errors.get(role, "").splitlines() if line.startswith("hrc")), None)
+        reason = next((line for node in nodes for line in errors.get(node, "").splitlines() if line.startswith("hrc")), None)
         raise InputError(reason.removeprefix("hrc: ") if reason else f"the tree stopped (exit {tree_rc}) without a report: "
                          f"{errors.get(TREE, '').strip().splitlines()[-1:] or ['no message']}")
     summary = json.loads(summary_file.read_text())

@@ -69,9 +69,9 @@ class ScenarioRun:
     def execute(self) -> RunResult:
         if self.options.transport == "zenoh":
             robots = team_robots(self.scenario)
-            if len(robots) > 1:
-                raise InputError(f"{self.scenario.path}: a team run ({', '.join(robots)}) runs in one process only so far "
-                                 "(its robots share one simulated world); run it without --transport zenoh")
+            if len(robots) > 1 and self.options.mic:
+                raise InputError(f"{self.scenario.path}: a team run ({', '.join(robots)}) takes its answers from the scenario; "
+                                 "--mic is for one robot")
             return run_distributed(self.scenario, self.options)
         wall0 = time.perf_counter()
         report = Report(self.options.out, self.options.runs_dir)

@@ -15,7 +15,8 @@ own (``robot/<name>/...``, :func:`architecture.remote.robot_prefix`):
 - :class:`TeamMind` (role ``robot_<name>``), one per robot: its controller.
   It bids from what its body perceives and what it knows of the claims, and
   every command of the tree to its arm, and every step report back, passes
-  through it (``robot/<name>/...`` <-> ``world/<name>/...``).  Over Zenoh
+  through it (``robot/<name>/...`` <-> ``world/<name>/...``); the tree moves
+  the clock on only once each has passed on the cycle's commands.  Over Zenoh
   each is a process of its own, so one robot can be lost (killed) while the
   world and the other robot go on.
 - :class:`TeamDialoguePart`: :class:`~dialogue.team.TeamDialogueManager` on
@@ -33,9 +34,9 @@ from architecture.remote import (BehaviorHost, RemoteBehavior, RobotLink, comman
                                  step_topic)
 from architecture.team import SharedBehavior, TeamTaskTree, startable
 from dialogue.team import ASK_TOPIC, REPLY_TOPIC, robot_peer, robot_role
-from transport.bus import LOST_TOPIC
+from transport.bus import JOINED_TOPIC, LOST_TOPIC
 from transport.clock import SimClock
-from transport.lockstep import CLOCK_TOPIC, TIME_EPSILON, ready_topic
+from transport.lockstep import CLOCK_TOPIC, ClockFollower, ready_topic
 
 from .prompt_queue import PromptQueue
 from .parts import DialoguePart, KeptAudio, RobotPart, TreePart, tree_spec
@@ -60,9 +61,9 @@ def body_prefix(name: str) -> str:
     return f"{WORLD}/{name}"
 
 
-def tick_topic(name: str) -> str:
-    """A robot's controller has passed on every command of the cycle: the world may catch up."""
-    return f"{body_prefix(name)}/tick"
+def relayed_topic(name: str) -> str:
+    """A robot's controller has passed a command of the tree on to its body (the seq it had)."""
+    return f"{robot_role(name)}/relayed"
 
 
 def spoken(name: str) -> str:
@@ -76,6 +77,10 @@ class TeamTreePart(TreePart):
         self.robots = list(robots)
         super().__init__(scenario, bus, clock, followers=(WORLD, *map(robot_role, self.robots), DIALOGUE), **kwargs)
         bus.subscribe(LOST_TOPIC, self._on_robot_lost)
+        bus.subscribe(JOINED_TOPIC, self._on_robot_joined)
+        self.relayed = {name: 0 for name in self.robots}
+        for name in self.robots:
+            bus.subscribe(relayed_topic(name), lambda message, name=name: self.relayed.__setitem__(name, message.payload["seq"]))
 
     def build_tree(self):
         nodes = [leaf.name for leaf in self.spec.root.leaves()]
@@ -89,14 +94,30 @@ class TeamTreePart(TreePart):
         return TeamTaskTree(build_tree(self.spec, behavior_of=shared), self.bus, self.robots, self.clock, self.scenario.cycle_s)
 
     def announcement(self) -> dict:
-        """Ask every robot for its bids on the leaves that may start now, and only those (a bid needs a head frame)."""
+        """Before the clock moves on: every command of the cycle has reached its robot's body (its controller
+        said so), so the world's physics for the next cycle always comes after them, whatever the network.
+        Then ask every robot for its bids on the leaves that may start now (a bid needs a head frame)."""
+        def relayed() -> bool:
+            return all(self.relayed[n] >= self.links[n].last_command for n in self.robots if n not in self.tree.lost)
+
+        self.bus.spin_until(relayed, self.timeout_s, waiting_for="the robots' controllers to pass on the cycle's commands",
+                            peer=lambda: " and ".join(robot_peer(n) for n in self.robots if n not in self.tree.lost))
         return {} if self.tree.done else {"sense": [leaf.name for leaf in startable(self.tree.root)]}
 
+    def _robot_of(self, message) -> str | None:
+        return next((n for n in self.robots if robot_peer(n) == message.payload.get("role")), None)
+
     def _on_robot_lost(self, message) -> None:
-        name = next((n for n in self.robots if robot_peer(n) == message.payload.get("role")), None)
+        name = self._robot_of(message)
         if name is not None:
             self.clock.drop(robot_role(name))
             self.tree.lose_robot(name)
+
+    def _on_robot_joined(self, message) -> None:
+        """A robot's controller that was lost is back (a link that broke and came back, or a restarted process)."""
+        name = self._robot_of(message)
+        if name is not None and self.tree.readmit_robot(name):
+            self.clock.follow(robot_role(name), caught_up=True)
 
 
 class TeamBody:
@@ -182,50 +203,6 @@ class TeamBody:
         self.bus.publish(REPLY_TOPIC, {"seq": payload["seq"], "from": self.name, "to": payload["from"], "can": can, "why": why})
 
 
-class WorldClock(SimClock):
-    """The world's view of the run's clock.  The world catches up with a cycle once every robot controller
-    still there has passed on its commands for it (its ``world/<name>/tick``, sent after them), so a
-    command always reaches the arm before the physics it belongs before; then it answers on ``world/ready``."""
-
-    def __init__(self, bus, robots: list[str], on_time: list) -> None:
-        super().__init__(0.0)
-        self.bus = bus
-        self.on_time = list(on_time)
-        self.controllers = set(robots)
-        self.ticked: dict[str, float] = {}
-        self.pending: dict | None = None
-        bus.subscribe(CLOCK_TOPIC, self._on_clock)
-        bus.subscribe(LOST_TOPIC, self._on_lost)
-        for name in robots:
-            bus.subscribe(tick_topic(name), lambda message, name=name: self._on_tick(name, message))
-
-    def _on_clock(self, message) -> None:
-        self.pending = message.payload
-        self._catch_up_when_all_ticked()
-
-    def _on_tick(self, name: str, message) -> None:
-        self.ticked[name] = float(message.payload["t"])
-        self._catch_up_when_all_ticked()
-
-    def _on_lost(self, message) -> None:
-        self.controllers -= {name for name in self.controllers if robot_peer(name) == message.payload.get("role")}
-        self._catch_up_when_all_ticked()
-
-    def _catch_up_when_all_ticked(self) -> None:
-        payload = self.pending
-        if payload is None:
-            return
-        t = float(payload["t"])
-        if any(self.ticked.get(name, -1.0) < t - TIME_EPSILON for name in self.controllers):
-            return
-        self.pending = None
-        self.advance_to(t)
-        extra: dict = {}
-        for hook in self.on_time:
-            extra.update(hook(payload) or {})
-        self.bus.publish(ready_topic(WORLD), {"t": t, **extra})
-
-
 class TeamWorldPart(RobotPart):
     """A team's one world: the PyBullet physics, every robot's body, the simulated human; follows the run's clock."""
 
@@ -237,7 +214,7 @@ class TeamWorldPart(RobotPart):
         self.speaking = next(iter(self.bodies.values()))  # whose cameras a fault's snapshot shows
         self.closest_m = math.inf
         self.contacts = 0
-        self.clock = WorldClock(bus, list(self.bodies), on_time=[self._catch_up, self._percepts])
+        self.clock = ClockFollower(bus, WORLD, on_time=[self._catch_up, self._percepts])
 
     @property
     def sensing(self):
@@ -291,13 +268,16 @@ class TeamMind:
         self.role = robot_role(name)
         self.clock = SimClock()
         self.claims = ClaimView(bus, name)
-        bus.subscribe(CLOCK_TOPIC, self._on_clock)
+        bus.subscribe(CLOCK_TOPIC, lambda message: self.clock.advance_to(float(message.payload["t"])))
         bus.subscribe(ready_topic(WORLD), self._on_world_ready)
         bus.subscribe(sense_topic(self.role), lambda message: bus.publish(sense_topic(body_prefix(name)), message.payload))
         bus.subscribe(potentials_topic(body_prefix(name)), self._on_percepts)
         for node in nodes:
             bus.subscribe(command_topic(node, self.role), self._pass_on(step_to=False))
             bus.subscribe(step_topic(node, body_prefix(name)), self._pass_on(step_to=True))
+
+    def close(self) -> None:
+        pass  # it holds nothing but subscriptions
 
     def bid(self, node: str, potential: float, reachable: bool) -> float:
         """Nearer bids higher, out of reach much lower; nothing for a leaf another robot works on."""
@@ -309,13 +289,12 @@ class TeamMind:
         def relay(message) -> None:
             payload = message.payload
             node = payload["node"]
-            self.bus.publish(step_topic(node, self.role) if step_to else command_topic(node, body_prefix(self.name)), payload)
+            if step_to:
+                self.bus.publish(step_topic(node, self.role), payload)
+                return
+            self.bus.publish(command_topic(node, body_prefix(self.name)), payload)
+            self.bus.publish(relayed_topic(self.name), {"seq": payload["seq"]})
         return relay
-
-    def _on_clock(self, message) -> None:
-        t = float(message.payload["t"])
-        self.clock.advance_to(t)
-        self.bus.publish(tick_topic(self.name), {"t": t})  # after every command of the cycle
 
     def _bids(self, percepts: dict) -> dict[str, float]:
         return {node: self.bid(node, float(potential), bool(reachable)) for node, (potential, reachable) in percepts.items()}

@@ -28,7 +28,7 @@ from typing import ClassVar
 
 from architecture.claims import claim_topic
 from architecture.messages import DIALOGUE_TOPIC, HUMAN_ACTION_TOPIC, Issue, issue_topic, resolution_topic, state_topic
-from architecture.remote import POTENTIALS_TOPIC, SENSE_TOPIC, command_topic, step_topic
+from architecture.remote import POTENTIALS_TOPIC, SENSE_TOPIC, command_topic, sense_topic, step_topic
 from dialogue.machine import Turn
 from dialogue.manager import FAILURE_TOPIC, TURN_TOPIC, WARNING_TOPIC
 from dialogue.team import ASK_TOPIC as TEAM_ASK_TOPIC, REPLY_TOPIC as TEAM_REPLY_TOPIC, robot_peer, robot_role
@@ -144,8 +144,8 @@ class ReadyPayload:
 
 
 @dataclass(frozen=True)
-class TickPayload:
-    t: float
+class RelayedPayload:
+    seq: int
 
 
 @dataclass(frozen=True)
@@ -358,7 +358,7 @@ TOPICS: tuple[Topic, ...] = (
     Topic(QUEUED_TOPIC, DIALOGUE, QueuedPayload, (RECORDER,), "a fault waits while another is being talked through"),
     # a team: the world's process, and each robot's controller (its commands and reports pass it, world/<name>/...)
     Topic(ready_topic(WORLD), WORLD, ReadyPayload, (TREE, TEAM_ROBOT), "a team's world caught up (what each robot perceives)"),
-    Topic(f"{WORLD}/*/tick", TEAM_ROBOT, TickPayload, (WORLD,), "a robot's controller passed on the cycle's commands"),
+    Topic("robot/*/relayed", TEAM_ROBOT, RelayedPayload, (TREE,), "a robot's controller passed a command on to its body"),
     # the bus itself, local to each node
     Topic(LOST_TOPIC, BUS, PeerPayload, (TREE,), "a peer's process went"),
     Topic(JOINED_TOPIC, BUS, PeerPayload, (TREE,), "a peer's process came"),
@@ -387,6 +387,7 @@ def team_policy(robots) -> RolePolicy:
     """A team run's roles: the world publishes what the one robot would and its bodies' reports; each
     robot's controller its own topics (robot/<name>/...) and its body's commands (world/<name>/...)."""
     policy = dict(MAY_PUBLISH)
+    policy[TREE] += tuple(sense_topic(robot_role(name)) for name in robots)
     policy[WORLD] = MAY_PUBLISH[ROBOT] + (ready_topic(WORLD), f"{WORLD}/*/step", f"{WORLD}/*/potentials")
     for name in robots:
         policy[robot_peer(name)] = (f"{robot_role(name)}/*", f"{WORLD}/{name}/*")

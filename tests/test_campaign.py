@@ -242,7 +242,7 @@ def test_bad_options_are_one_line_and_exit_2(tmp_path, capsys, argv, message):
     (lambda d: None, [], "no such folder"),
     (lambda d: d.mkdir(), [], "no campaign.json there"),
     (lambda d: (d.mkdir(), (d / "campaign.json").write_text("{}")), [], "is not a campaign's result"),
-    (lambda d: d.mkdir(), ["--seed", "4"], "keeps its folder, seed and parts"),
+    (lambda d: d.mkdir(), ["--seed", "4"], "keeps its folder, seed, parts and robots"),
 ])
 def test_a_bad_resume_is_one_line_and_exit_2(tmp_path, capsys, make, argv, message):
     make(tmp_path / "c")
@@ -276,7 +276,7 @@ def test_an_interrupted_campaign_keeps_what_finished_and_a_resume_plays_only_the
     assert result["interrupted"] is True and result["planned_runs"] == 3 and result["totals"]["runs"] == 1
     assert len((tmp_path / "c" / "runs.jsonl").read_text().splitlines()) == 1
     saved = json.loads((tmp_path / "c" / "campaign.json").read_text())
-    assert saved["options"] == {"runs": 3, "seed": 3, "parts": ["green_leg"], "wall_bound_s": 2.0}
+    assert saved["options"] == {"runs": 3, "seed": 3, "parts": ["green_leg"], "wall_bound_s": 2.0, "team": False}
     [first] = saved["runs"]
     resumed = Campaign(None, seed=0, out=tmp_path / "c", jobs=2, wall_bound_s=2.0, resume=True).run()
     assert resumed["interrupted"] is False and resumed["totals"]["runs"] == 3

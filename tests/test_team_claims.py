@@ -182,3 +182,34 @@ def test_startable_follows_then_and_or():
     assert [leaf.name for leaf in startable(root)] == ["b", "c"]
     b.active = True
     assert [leaf.name for leaf in startable(root)] == ["c"]
+
+
+def test_a_leaf_no_robot_sees_is_tried_after_a_wait_then_given_up_so_the_team_never_waits_for_ever():
+    """Breaks if TeamTaskTree._try_what_nobody_sees never grants a leaf every robot bids 0 for (the run would wait
+    until max_sim_s), or grants it before UNSEEN_WAIT_S (a part the human carries back would go to the wrong robot)."""
+    from architecture.team import UNSEEN_WAIT_S
+
+    unseen = shared("yellow", {"A": 0.0, "B": 0.0})
+    root = And("bars", [shared("pink", {"A": 0.9, "B": 0.0}, steps=5), unseen])
+    bus = InProcessBus()
+    tree = TeamTaskTree(root, bus, ["A", "B"])
+    for _ in range(int(UNSEEN_WAIT_S / tree.cycle_s) - 5):
+        tree.tick()
+    assert started_by(bus) == [("pink", "A")] and tree.leaves["pink"].done
+    for _ in range(20):
+        tree.tick()
+    assert started_by(bus) == [("pink", "A"), ("yellow", "A")]
+    assert next(m for m in bus.on(claim_topic("granted")) if m.payload["node"] == "yellow").payload["bid"] == 0.0
+
+
+def test_a_robot_that_comes_back_may_bid_again():
+    """Breaks if readmit_robot leaves the robot out of the leaves' bidders (a link that broke for a moment
+    would hand its robot's side of the table to a robot that cannot reach it)."""
+    root = Then("t", [shared("a", {"A": 0.9, "B": 0.3}, steps=40)])
+    bus = InProcessBus()
+    tree = TeamTaskTree(root, bus, ["A", "B"])
+    tree.lose_robot("A")
+    assert tree.leaves["a"].behavior.bids() == {"B": 0.3}
+    assert tree.readmit_robot("A") and not tree.readmit_robot("A")
+    assert tree.leaves["a"].behavior.bids() == {"A": 0.9, "B": 0.3}
+    assert tree.run(500) and started_by(bus) == [("a", "A")]

@@ -1,7 +1,8 @@
-"""A team's parts on the bus without the simulator: the world's clock, a robot's controller, a robot lost mid-step,
+"""A team's parts on the bus without the simulator: a robot's controller, a robot lost mid-step,
 and the place yaw that spares a robot facing the other way a half-turn.  Milliseconds each."""
 
 import math
+import re
 from types import SimpleNamespace
 
 import pytest
@@ -11,10 +12,10 @@ from architecture.dryrun import FakeBehavior
 from architecture.nodes import Leaf, Then
 from architecture.remote import command_topic, step_topic
 from architecture.team import SharedBehavior, TeamTaskTree
-from hrc.team import TeamMind, WorldClock, body_prefix, tick_topic
+from hrc.team import TeamMind, body_prefix, relayed_topic
 from hrc.topics import WORLD, team_policy
 from sim.pick_and_place import PickAndPlace
-from transport.bus import LOST_TOPIC, InProcessBus, NoAnswer, may_publish
+from transport.bus import InProcessBus, NoAnswer, may_publish
 from transport.lockstep import CLOCK_TOPIC, ready_topic
 
 
@@ -22,37 +23,17 @@ def world_readies(bus):
     return [m.payload["t"] for m in bus.on(ready_topic(WORLD))]
 
 
-def test_the_world_catches_up_only_once_every_live_controller_has_passed_on_its_commands():
-    """Breaks if WorldClock catches up on the clock alone (a command relayed after it would miss its cycle),
-    or waits for a controller that is lost."""
-    bus = InProcessBus()
-    caught_up = []
-    WorldClock(bus, ["A", "B"], on_time=[lambda message: caught_up.append(message["t"])])
-    bus.publish(CLOCK_TOPIC, {"t": 0.05, "cycle": 1})
-    bus.publish(tick_topic("A"), {"t": 0.05})
-    bus.spin()
-    assert caught_up == [] and world_readies(bus) == []
-    bus.publish(tick_topic("B"), {"t": 0.05})
-    bus.spin()
-    assert caught_up == [0.05] and world_readies(bus) == [0.05]
-    bus.publish(CLOCK_TOPIC, {"t": 0.1, "cycle": 2})
-    bus.publish(tick_topic("A"), {"t": 0.1})
-    bus.publish(LOST_TOPIC, {"role": "robot_B"})
-    bus.spin()
-    assert caught_up == [0.05, 0.1]
-
-
-def test_a_controller_passes_commands_on_to_its_body_and_its_reports_back_ticking_after_them():
-    """Breaks if TeamMind drops or reorders a command, or ticks before the cycle's commands."""
+def test_a_controller_passes_commands_on_to_its_body_says_so_and_passes_its_reports_back():
+    """Breaks if TeamMind drops a command, says it passed one on before it did (the tree would move the clock
+    on and the world step its physics before the command), or loses a step report."""
     bus = InProcessBus()
     TeamMind(bus, "B", ["pink_bar"])
     bus.publish(command_topic("pink_bar", "robot/B"), {"node": "pink_bar", "command": "reset", "seq": 7})
-    bus.publish(CLOCK_TOPIC, {"t": 0.05, "cycle": 1})
     bus.publish(step_topic("pink_bar", body_prefix("B")), {"node": "pink_bar", "seq": 8, "status": "running", "step_index": 2})
     bus.spin()
-    topics = [m.topic for m in bus.messages if m.role == "" and m.topic.startswith("world/B/")]
-    assert topics.index("world/B/pink_bar/command") < topics.index(tick_topic("B"))
-    assert bus.on("world/B/pink_bar/command")[0].payload["seq"] == 7
+    topics = [m.topic for m in bus.messages]
+    assert topics.index("world/B/pink_bar/command") < topics.index(relayed_topic("B"))
+    assert bus.on("world/B/pink_bar/command")[0].payload["seq"] == 7 and bus.on(relayed_topic("B"))[0].payload["seq"] == 7
     assert bus.on("robot/B/pink_bar/step")[0].payload["step_index"] == 2
 
 
@@ -124,3 +105,60 @@ def test_the_place_yaw_spares_the_wrist_a_half_turn_but_keeps_the_scenes_on_a_ti
     while the human aligns) or flips on a near tie (the one-robot run would change)."""
     behavior = SimpleNamespace(world=SimpleNamespace(tool_yaw=lambda: wrist))
     assert PickAndPlace._choose_place_yaw(behavior, place) == pytest.approx(chosen)
+
+
+@pytest.mark.parametrize("scenario, role, name, says", [
+    ("paper_team", "robot", None, "no --name in"),
+    ("paper_team", "robot", "C", "--name C: no such robot"),
+    ("paper", "robot", "B", "--name B: "),
+    ("paper", "world", None, "has one robot, whose node holds its world"),
+])
+def test_a_node_that_is_no_part_of_the_run_is_refused_before_it_waits(scenario, role, name, says):
+    """Breaks if check_node lets a robot node start without a robot of the team (it would wait, then fail obscurely)."""
+    from hrc.commands.run import resolve_scenario
+    from hrc.distributed import check_node
+    from kit.errors import InputError
+
+    with pytest.raises(InputError, match=re.escape(says)) as refused:
+        check_node(resolve_scenario(scenario), role, name)
+    assert "\n" not in str(refused.value)
+    if scenario == "paper_team" and role == "robot":
+        assert "--name A, --name B" in str(refused.value)
+
+
+def test_the_team_nodes_of_a_run_on_loopback_are_tree_world_a_controller_per_robot_and_dialogue():
+    from hrc.commands.run import resolve_scenario
+    from hrc.distributed import run_nodes
+
+    nodes = run_nodes(resolve_scenario("paper_team"))
+    assert nodes == {"tree": ("tree", []), "world": ("world", []), "robot_A": ("robot", ["--name", "A"]),
+                     "robot_B": ("robot", ["--name", "B"]), "dialogue": ("dialogue", [])}
+    assert list(run_nodes(resolve_scenario("paper"))) == ["tree", "robot", "dialogue"]
+
+
+def test_a_team_campaign_draw_depends_only_on_seed_and_index_and_strikes_both_robots(tmp_path):
+    """Breaks if the team draw is not reproducible from (seed, i), plays outside the team's scene, moves a part
+    beyond reach (no robot would be sure to meet it), or gives both robots one voice."""
+    import yaml
+
+    from hrc.campaign_team import draw_team_scenario
+
+    first = [draw_team_scenario(2026, i, tmp_path / "a") for i in range(4)]
+    again = [draw_team_scenario(2026, i, tmp_path / "b") for i in (3, 0)]
+    assert [d.to_json() for _, d in again] == [first[3][1].to_json(), first[0][1].to_json()]
+    kinds = {kind for _, d in first for kind in d.fault_types}
+    assert "unreachable" not in kinds and {"dropped", "positioning"} <= kinds
+    parts = {part for _, d in first for part in d.faults}
+    assert parts & {"yellow_bar", "purple_top"} and parts & {"green_leg", "pink_bar", "blue_leg"}  # B's side and A's
+    scenario = yaml.safe_load(first[0][0].read_text())
+    assert scenario["scene"].endswith("eket_team.yaml")
+    assert scenario["robot_voices"]["A"] == scenario["robot_voice"] != scenario["robot_voices"]["B"]
+
+
+def test_a_part_claimed_by_two_robots_fails_the_run():
+    from hrc.campaign_judge import COMPLETED, RunRecord
+
+    record = RunRecord(0, "run_000.yaml", ["none"], {}, outcome=COMPLETED)
+    assert not record.failing
+    record.double_claims = 1
+    assert record.failing

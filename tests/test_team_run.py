@@ -1,10 +1,12 @@
 """End to end: the paper's scenario with two PR2s (paper_team) in one process, the real world,
-cameras, recogniser and TTS.  One run per module (about 1.5x the one-robot run)."""
+cameras, recogniser and TTS (about 1.5x the one-robot run); and the same over Zenoh, as five processes
+(tree, world, robot A, robot B, dialogue), which must give the very same run."""
 
 import json
 
 import pytest
 
+from hrc.analysis import read_events
 from hrc.commands.run import resolve_scenario
 from hrc.run import RunOptions, run_scenario
 
@@ -15,6 +17,26 @@ pytestmark = pytest.mark.slow
 def team(tmp_path_factory):
     out = tmp_path_factory.mktemp("runs") / "paper_team"
     return run_scenario(resolve_scenario("paper_team"), RunOptions(out=str(out), quiet=True))
+
+
+@pytest.fixture(scope="module")
+def team_over_zenoh(tmp_path_factory):
+    out = tmp_path_factory.mktemp("zenoh") / "paper_team"
+    return run_scenario(resolve_scenario("paper_team"), RunOptions(out=str(out), quiet=True, transport="zenoh"))
+
+
+def test_five_processes_over_zenoh_give_exactly_the_in_process_team_run(team, team_over_zenoh):
+    """Breaks if a message between world, controllers and tree is reordered over the network (the world
+    catching up before a controller's commands, a bid from a stale claim view): the story would differ."""
+    not_compared = ("wall_s", "report", "refused", "recording")
+    ours = {k: v for k, v in team_over_zenoh.summary.items() if k not in not_compared}
+    theirs = {k: v for k, v in team.summary.items() if k not in not_compared}
+    assert ours == theirs and ours["completed"]
+    story = lambda messages: [(m.sim_t, m.topic, m.payload) for m in messages  # noqa: E731
+                              if m.topic.endswith(("/state", "/issue", "/resolution")) or m.topic.startswith("claims/")]
+    assert story(read_events(team_over_zenoh.report / "events.jsonl")) == story(read_events(team.report / "events.jsonl"))
+    for node in ("tree", "world", "robot_A", "robot_B", "dialogue"):
+        assert (team_over_zenoh.report / "logs" / f"{node}.log").is_file()
 
 
 def test_the_team_completes_the_task_without_breaking_a_constraint(team):

@@ -44,6 +44,9 @@ def register(commands) -> None:
     campaign.add_argument("--wall-bound", type=WALL_BOUND_S.argtype, default=None, metavar="S",
                           help="seconds of wall time a run may take before it is killed and counts as a hang (default 2000: "
                           "past a scenario's own max_wall_s, 1800, which stops a slow run as not done)")
+    campaign.add_argument("--team", action="store_true", help="two PR2s across the table (sim/scenes/eket_team.yaml): the "
+                          "same draw, each fault met by the robot on whose side its part lies; a part claimed by two "
+                          "robots fails the run (see hrc/campaign_team.py)")
     campaign.add_argument("--json", action="store_true", help="print only the result as JSON (progress on stderr)")
     campaign.set_defaults(func=campaign_command)
 
@@ -71,7 +74,7 @@ def campaign_command(args) -> int:
     out = _out_folder(args)
     progress = CampaignProgress(runs or 0)
     campaign = Campaign(runs, 0 if args.seed is None else args.seed, out, jobs=jobs, wall_bound_s=bound, parts=parts,
-                        ray=args.ray, progress=progress, resume=bool(args.resume))
+                        ray=args.ray, progress=progress, resume=bool(args.resume), team=args.team)
     with progress:                      # Ctrl-C / SIGTERM (hrc.stopping) end it early, keeping what finished
         result = campaign.run()
     if args.json:
@@ -90,8 +93,9 @@ def campaign_command(args) -> int:
 def _out_folder(args) -> Path:
     """The campaign's folder, absolute, from the folder the command was given in."""
     if args.resume:
-        if args.out or args.seed is not None or args.parts:
-            raise InputError("--resume: the campaign keeps its folder, seed and parts; leave out --out, --seed and --parts")
+        if args.out or args.seed is not None or args.parts or args.team:
+            raise InputError("--resume: the campaign keeps its folder, seed, parts and robots; leave out --out, --seed, "
+                             "--parts and --team")
         out = Path(args.resume).resolve()
         if not out.is_dir():
             raise InputError(f"--resume {args.resume}: no such folder; name the folder of a campaign that started")

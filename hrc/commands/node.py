@@ -25,9 +25,12 @@ def register(commands) -> None:
         "explicit, loopback unless you say otherwise.",
         epilog="e.g. on the robot's machine: hrc node tree --listen tcp/0.0.0.0:7447 --run r1 & "
         "hrc node robot --connect tcp/127.0.0.1:7447 --run r1; on the laptop: "
-        "hrc node dialogue --connect tcp/ROBOT_HOST:7447 --run r1 --mic",
+        "hrc node dialogue --connect tcp/ROBOT_HOST:7447 --run r1 --mic. A team (paper_team): hrc node tree paper_team "
+        "--run r2 & hrc node world paper_team --run r2 & hrc node robot paper_team --name A --run r2 & "
+        "hrc node robot paper_team --name B --run r2 & hrc node dialogue paper_team --run r2",
     )
-    node.add_argument("role", choices=["tree", "robot", "dialogue"], help="which part of the run this process is")
+    node.add_argument("role", choices=["tree", "robot", "world", "dialogue"],
+                      help="which part of the run this process is (a team run: tree, world, one robot per --name, dialogue)")
     node.add_argument("scenario", nargs="?", help="scenario YAML file or shipped name (default: paper); the same on every node")
     node.add_argument("--run", required=True, metavar="ID", help="the run's id: every key is under hrc/ID/")
     side = node.add_mutually_exclusive_group()
@@ -43,6 +46,8 @@ def register(commands) -> None:
                       help=f"seconds to wait for the hub / the other parts to join (default {JOIN_WAIT_S:.0f})")
     node.add_argument("--dialogue-timeout", type=options.DIALOGUE_TIMEOUT_S.argtype, default=60.0, metavar="S",
                       help="tree: simulated seconds an issue waits for a lost dialogue before it takes its fallback (default 60)")
+    node.add_argument("--name", metavar="ROBOT", help="robot, in a team run: which robot of the scene this process controls "
+                      "(its bids, claims and every command to its arm; the world node holds its body)")
     node.add_argument("--mic", action="store_true", help="dialogue: answer at the microphone")
     node.add_argument("--device", help="dialogue: sound device for --mic")
     add_recogniser_option(node)
@@ -63,9 +68,10 @@ def register(commands) -> None:
 
 def node_command(args) -> int:
     from hrc.commands.run import resolve_scenario
-    from hrc.distributed import DEFAULT_ENDPOINT, NodeOptions, check_run_id, read_secret, run_node
+    from hrc.distributed import DEFAULT_ENDPOINT, NodeOptions, check_node, check_run_id, read_secret, run_node
 
     scenario = resolve_scenario(args.scenario, args.faults, args.dialogues)
+    check_node(scenario, args.role, robot_name(args), mic=args.mic)
     if args.out:
         from hrc.report import Report
 
@@ -77,13 +83,21 @@ def node_command(args) -> int:
                           endpoints=endpoints, report_dir=args.report_dir, report_final=args.report_final, out=args.out,
                           quiet=args.quiet, mic=args.mic, device=args.device, recogniser=args.recogniser, realtime=args.realtime or args.mic,
                           dialogue_timeout_s=args.dialogue_timeout, wait_s=args.wait,
-                          recording=recording_options(args))
+                          recording=recording_options(args), name=robot_name(args))
     with live_viewer(args, sys.stdout) as viewer:
         if viewer:
             options.recording.live_url = viewer.grpc_url
         code = run_node(scenario, options)
         keep_viewing(viewer, sys.stdout)
     return code
+
+
+def robot_name(args) -> str | None:
+    from kit.errors import InputError
+
+    if args.name is not None and args.role != "robot":
+        raise InputError(f"--name {args.name}: only a robot node is one robot of a team; the {args.role} node serves them all")
+    return args.name
 
 
 def recording_options(args) -> RecordingOptions:
