@@ -148,6 +148,8 @@ class TeamBody:
                                    report=IssuePublisher(bus, leaf.name))
             behaviors[leaf.name] = PickAndPlace(self.robot, leaf.object, monitor=monitor, locate=self.locate, steps_physics=False)
         self.host = BehaviorHost(bus, behaviors, body_prefix(name), bid=self.percept_of)
+        #: is a part in the human's hands (near any robot)? told by the world, which knows every robot's human
+        self.handled_by_human = self.human.busy
         self.parked = True  # a robot starts at its neutral pose
         bus.subscribe(ASK_TOPIC, self._on_asked)
 
@@ -171,7 +173,11 @@ class TeamBody:
         return True, f"I can reach the {spoken(part)} and its place"
 
     def percept_of(self, node: str, behavior) -> list:
-        """What the controller bids from: [the leaf's PickAndPlace potential, whether its part and place are within reach]."""
+        """What the controller bids from: [the leaf's PickAndPlace potential, whether its part and place are within reach].
+        Nothing for a part in the human's hands: where it will lie is not known yet (it may end up beyond this
+        robot's reach, as a part put back on the other robot's side does)."""
+        if self.handled_by_human(behavior.object_name):
+            return [0.0, False]
         potential = behavior.potential()
         return [potential, potential > 0.0 and self.can_take(behavior.object_name)[0]]
 
@@ -211,6 +217,8 @@ class TeamWorldPart(RobotPart):
 
         rules = parse_rules(scenario.human, self.world, source=f"{scenario.path}: human")  # one human: each rule fires once
         self.bodies = {name: TeamBody(self, name, scenario, bus, rules) for name in self.world.robots}
+        for body in self.bodies.values():
+            body.handled_by_human = self.handled_by_human
         self.speaking = next(iter(self.bodies.values()))  # whose cameras a fault's snapshot shows
         self.closest_m = math.inf
         self.contacts = 0
@@ -219,6 +227,9 @@ class TeamWorldPart(RobotPart):
     @property
     def sensing(self):
         return self.speaking.sensing
+
+    def handled_by_human(self, part: str) -> bool:
+        return any(body.human.busy(part) for body in self.bodies.values())
 
     def _catch_up(self, clock_message: dict) -> None:
         if self.world.now < clock_message["t"]:

@@ -162,3 +162,16 @@ def test_a_part_claimed_by_two_robots_fails_the_run():
     assert not record.failing
     record.double_claims = 1
     assert record.failing
+
+
+def test_no_robot_bids_for_a_part_in_the_humans_hands():
+    """Breaks if TeamBody.percept_of bids for a part the human is still carrying (campaign seed 2026 run 7: robot B
+    bid for the blue leg in the human's hand over the table's middle, was granted it, and closed on the air
+    once the human had put it back on A's side)."""
+    from hrc.team import TeamBody
+
+    behavior = SimpleNamespace(object_name="blue_leg", potential=lambda: 0.6)
+    body = SimpleNamespace(handled_by_human=lambda part: part == "blue_leg", can_take=lambda part: (True, ""))
+    assert TeamBody.percept_of(body, "blue_leg", behavior) == [0.0, False]
+    body.handled_by_human = lambda part: False
+    assert TeamBody.percept_of(body, "blue_leg", behavior) == [0.6, True]
