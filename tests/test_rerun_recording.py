@@ -33,8 +33,9 @@ BIN = Path(sys.executable).parent
 RERUN = str(BIN / "rerun")
 CHROMIUM = "/usr/bin/chromium"
 RUN_TIMEOUT_S = 600
-#: after the run, how long the viewer may take to show it (about 20 s here; a loaded fresh clone took far longer)
-RENDER_TIMEOUT_S = 300
+#: after the run, how long the viewer may take to show it (about 20 s on a quiet machine; at load 12-20 on two cores
+#: the software-rendered viewer was still minutes behind after 300 s)
+RENDER_TIMEOUT_S = 600
 #: one page photograph (it took over 30 s, Playwright's default, on a loaded machine)
 SCREENSHOT_TIMEOUT_MS = 180_000
 #: words the page must show (OCR, lower case, letters and digits only) once the viewer has drawn the run's
@@ -43,6 +44,8 @@ SCREENSHOT_TIMEOUT_MS = 180_000
 WORDS = ("eketcabinet", "greenleg", "pinkbar", "robot", "headcamera")
 
 pytestmark = pytest.mark.slow
+#: the browser tests' bound: the viewed run, then up to RENDER_TIMEOUT_S for the viewer, on a loaded machine
+VIEWED = pytest.mark.timeout(RUN_TIMEOUT_S + RENDER_TIMEOUT_S + 300)
 
 
 def free_port() -> int:
@@ -96,7 +99,8 @@ def viewed_run(tmp_path_factory):
     shots = tmp_path_factory.mktemp("shots")
     web_port, grpc_port = free_port(), free_port()
     process = subprocess.Popen([str(BIN / "hrc"), "run", "paper", "--transport", "zenoh", "--view", "--web-port", str(web_port),
-                                "--grpc-port", str(grpc_port), "--out", str(out)],
+                                "--grpc-port", str(grpc_port), "--out", str(out),
+                                "--camera-hz", str(IDLE_CAMERA_HZ)],  # fewer frames for a viewer that may lag
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=ROOT)
     output = Output(process)
     result = {"out": out, "output": output, "web_port": web_port, "grpc_port": grpc_port}
@@ -131,6 +135,7 @@ def shows_the_run(page, shot: Path) -> tuple[Path, str]:
         page.wait_for_timeout(5_000)  # the viewer draws at its own pace; look again
 
 
+@VIEWED
 def test_the_run_prints_a_localhost_url_and_ends_cleanly_on_ctrl_c(viewed_run):
     url = viewed_run["output"].url
     assert url == f"http://127.0.0.1:{viewed_run['web_port']}/?url=rerun%2Bhttp://127.0.0.1:{viewed_run['grpc_port']}/proxy"
@@ -143,12 +148,14 @@ def test_the_run_prints_a_localhost_url_and_ends_cleanly_on_ctrl_c(viewed_run):
             assert probe.connect_ex(("127.0.0.1", port)) != 0, f"port {port}: a viewer is still serving"
 
 
+@VIEWED
 def test_the_browser_shows_the_runs_entities_and_words(viewed_run):
     text = normalised(viewed_run["text"])
     for word in WORDS:
         assert word in text, f"{word!r} not on the page; OCR read: {viewed_run['text'][:2000]}"
 
 
+@VIEWED
 def test_the_camera_panel_shows_an_image(viewed_run):
     from PIL import Image
 
