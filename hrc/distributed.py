@@ -324,7 +324,9 @@ def follower_part(scenario, options: NodeOptions, bus, report: Report | None):
 
 
 def _follow(scenario, options: NodeOptions, session, found: dict, report: Report | None) -> int:
-    bus = ZenohBus(session, options.run_id, options.bus_role, options.secret, may_publish=policy_of(team_robots(scenario)))
+    # a follower reads only what it handles; the tree takes all and records the run
+    bus = ZenohBus(session, options.run_id, options.bus_role, options.secret, may_publish=policy_of(team_robots(scenario)),
+                   takes_all=False)
     part = follower_part(scenario, options, bus, report)
     bus.clock = part.clock  # messages carry the time this part has been told
     NodeLog(bus, options.bus_role, part.clock, enabled=not options.quiet).connected(options.run_id, options.endpoints.describe())

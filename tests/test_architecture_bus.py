@@ -28,3 +28,18 @@ def test_a_handler_loop_is_reported_not_hung():
     bus.publish("ping", {})
     with pytest.raises(RuntimeError, match="handler loop"):
         bus.spin()
+
+
+def test_routes_keep_the_subscription_order_and_learn_of_a_late_handler():
+    """Red if Routes' per-topic list is kept after a new subscription (the late handler would never be called)
+    or loses the order handlers subscribed in, names and patterns alike."""
+    from transport.bus import Routes
+
+    routes = Routes()
+    routes.add("*/issue", "pattern first")
+    routes.add("pink_bar/issue", "by name second")
+    assert routes.handlers("pink_bar/issue") == ("pattern first", "by name second")
+    assert routes.handlers("pink_bar/step") == ()
+    routes.add("pink_bar/*", "late")
+    assert routes.handlers("pink_bar/issue") == ("pattern first", "by name second", "late")
+    assert routes.handlers("pink_bar/step") == ("late",)

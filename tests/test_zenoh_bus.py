@@ -261,3 +261,64 @@ def test_a_strangers_tokens_neither_make_a_live_part_look_lost_nor_hide_its_goin
         kept.undeclare()
     finally:
         intruder.close()
+
+
+# -- what a message costs: checked over its bytes, never read back by its sender, read only where handled (#18) ----
+
+def test_a_sealed_message_is_checked_over_its_bytes_and_a_signed_dict_still_is():
+    """Red if seal_checked believes a changed body or a changed mac, or stops accepting sign()'s envelopes."""
+    from transport.zenoh_bus import read_envelope, seal_checked, sealed, sign
+
+    envelope = {"v": 1, "run": "r1", "role": "robot", "seq": 3, "payload": {"x": [1.5, "é"]}}
+    data = sealed(KEY, envelope)
+    assert read_envelope(data) == sign(KEY, envelope)  # the same envelope as sign() makes, mac first
+    assert seal_checked(KEY, data, read_envelope(data))
+    changed = data.replace(b'"seq":3', b'"seq":4')
+    assert not seal_checked(KEY, changed, read_envelope(changed))
+    forged = data[:10] + (b"0" if data[10:11] != b"0" else b"1") + data[11:]
+    assert not seal_checked(KEY, forged, read_envelope(forged))
+    assert not seal_checked(b"guessed", data, read_envelope(data))
+    spaced = json.dumps(sign(KEY, envelope)).encode()  # a peer that writes the JSON its own way: the canonical check
+    assert seal_checked(KEY, spaced, read_envelope(spaced))
+
+
+def test_a_node_never_reads_its_own_publications_back(pair, monkeypatch):
+    """Red if the subscriber takes local samples again (allowed_origin): each own message would be parsed once more."""
+    import transport.zenoh_bus as zenoh_bus
+
+    _, tree, dialogue = pair
+    read = []
+    original = zenoh_bus.read_envelope
+    monkeypatch.setattr(zenoh_bus, "read_envelope", lambda data: read.append(data) or original(data))
+    got, clocks = [], []
+    tree.subscribe("*/resolution", lambda m: got.append(m.payload))
+    dialogue.subscribe("clock", lambda m: clocks.append(m.payload))
+    for n in range(5):
+        tree.publish("clock", {"t": n * 0.05})
+    dialogue.publish("pink_bar/resolution", {"node": "pink_bar", "resolution": "robot_retry"})
+    tree.spin_until(lambda: got, 30.0)
+    dialogue.spin_until(lambda: len(clocks) == 5, 30.0)
+    tree.spin()
+    assert len([d for d in read if b'"role":"tree"' in d]) == 5  # the dialogue read the tree's five, the tree none
+    assert len([d for d in read if b'"role":"dialogue"' in d]) == 1  # and the tree the dialogue's one
+
+
+def test_a_follower_reads_only_what_it_handles_and_the_tree_everything(pair):
+    """Red if takes_all=False stops delivering what a handler listens to, or drops nothing (the dialogue would
+    parse and record every pose and level of the run)."""
+    endpoint, tree, _ = pair
+    follower = ZenohBus(open_session(ZenohEndpoints(connect=[endpoint])), "r1", "robot", KEY, SimClock(),
+                        may_publish=MAY_PUBLISH, takes_all=False)
+    try:
+        commands = []
+        follower.subscribe("*/command", lambda m: commands.append(m.payload["command"]))
+        follower.join()
+        tree.spin_until(lambda: "robot" in tree.peers, 30.0, waiting_for="the follower")
+        tree.publish("tree/levels", {"levels": {}})
+        tree.publish("pink_bar/command", {"node": "pink_bar", "command": "stop"})
+        follower.spin_until(lambda: commands, 30.0)
+        follower.spin()
+        assert commands == ["stop"] and [m.topic for m in follower.messages if "/" in m.topic and not m.topic.startswith("peer/")] == ["pink_bar/command"]
+    finally:
+        follower.close()
+    assert {"tree/levels", "pink_bar/command"} <= {m.topic for m in tree.messages}

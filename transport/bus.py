@@ -24,6 +24,7 @@ messages: ``publish_media`` sends bytes with a small JSON header, only
 from __future__ import annotations
 
 import fnmatch
+import functools
 import time
 from collections import deque
 from dataclasses import dataclass, field
@@ -65,7 +66,12 @@ Handler = Callable[[Message], None]
 
 def may_publish(policy: RolePolicy | None, role: str, topic: str) -> bool:
     """Whether ``role`` may publish on ``topic`` under ``policy`` (no policy: anyone anything)."""
-    return policy is None or any(fnmatch.fnmatchcase(topic, pattern) for pattern in policy.get(role, ()))
+    return policy is None or _matches_any(tuple(policy.get(role, ())), topic)
+
+
+@functools.lru_cache(maxsize=4096)  # asked for every message, of a few dozen topics
+def _matches_any(patterns: tuple[str, ...], topic: str) -> bool:
+    return any(fnmatch.fnmatchcase(topic, pattern) for pattern in patterns)
 
 
 class NoAnswer(RuntimeError):
@@ -97,6 +103,33 @@ class Bus(Protocol):
     def subscribe_media(self, pattern: str, handler: Handler) -> None: ...
 
 
+class Routes:
+    """Handlers by topic pattern (fnmatch), in the order they subscribed; each topic's list is worked out once.
+
+    A run sends thousands of messages on a few dozen topics to a few dozen patterns: matching every
+    pattern against every message cost more than the bus itself.
+    """
+
+    def __init__(self) -> None:
+        self._subscribed: list[tuple[str, Handler]] = []
+        self._by_topic: dict[str, tuple[Handler, ...]] = {}
+
+    def add(self, pattern: str, handler: Handler) -> None:
+        self._subscribed.append((pattern, handler))
+        self._by_topic.clear()
+
+    def handlers(self, topic: str) -> tuple[Handler, ...]:
+        found = self._by_topic.get(topic)
+        if found is None:
+            found = self._by_topic[topic] = tuple(handler for pattern, handler in self._subscribed
+                                                  if fnmatch.fnmatchcase(topic, pattern))
+        return found
+
+    @property
+    def patterns(self) -> list[str]:
+        return [pattern for pattern, _ in self._subscribed]
+
+
 class InProcessBus:
     """Queued, recorded, in-process delivery; topic patterns use fnmatch.
 
@@ -112,10 +145,8 @@ class InProcessBus:
         self.may_publish = may_publish
         self.messages: list[Message] = []
         self._seq: dict[tuple[str, bool], int] = {}
-        self._media: list[tuple[int, str, Handler]] = []
-        self._exact: dict[str, list[tuple[int, Handler]]] = {}
-        self._patterns: list[tuple[int, str, Handler]] = []
-        self._subscribed = 0
+        self._routes = Routes()
+        self._media = Routes()
         self._pending: deque[Message] = deque()
         self._max_messages = max_messages
         self._wall0 = time.perf_counter()
@@ -142,23 +173,13 @@ class InProcessBus:
 
     def subscribe(self, pattern: str, handler: Handler) -> None:
         """Handlers run in the order they subscribed, whether by name or pattern."""
-        self._subscribed += 1
-        if any(c in pattern for c in "*?["):
-            self._patterns.append((self._subscribed, pattern, handler))
-        else:
-            self._exact.setdefault(pattern, []).append((self._subscribed, handler))
+        self._routes.add(pattern, handler)
 
     def subscribe_media(self, pattern: str, handler: Handler) -> None:
-        self._subscribed += 1
-        self._media.append((self._subscribed, pattern, handler))
+        self._media.add(pattern, handler)
 
-    def _handlers(self, message: Message) -> list[Handler]:
-        topic = message.topic
-        if message.data is not None:
-            return [handler for _, pattern, handler in self._media if fnmatch.fnmatchcase(topic, pattern)]
-        found = list(self._exact.get(topic, ()))
-        found += [(order, handler) for order, pattern, handler in self._patterns if fnmatch.fnmatchcase(topic, pattern)]
-        return [handler for _, handler in sorted(found, key=lambda pair: pair[0])]
+    def _handlers(self, message: Message) -> tuple[Handler, ...]:
+        return (self._media if message.data is not None else self._routes).handlers(message.topic)
 
     def spin(self) -> int:
         """Deliver everything pending, including what handlers publish."""

@@ -3,7 +3,9 @@
 Topics map to key expressions under the run's prefix (``pink_bar/issue``
 is ``hrc/<run_id>/pink_bar/issue``), payloads are JSON envelopes that carry
 the sender's role, a sequence number, its simulated time, and an HMAC of
-all of it keyed by the run's secret.  A message is delivered only when it
+all of it keyed by the run's secret (sent as the canonical text with the
+``mac`` first, :func:`sealed`, so a receiver checks it over the bytes it
+got instead of writing the JSON out again).  A message is delivered only when it
 is signed with this run's key and its role may publish on that topic
 (the ``may_publish`` policy the application hands the bus, e.g.
 :data:`hrc.topics.MAY_PUBLISH`); anything else is refused, logged, and recorded as a
@@ -17,7 +19,12 @@ keeps the first :data:`MAX_RECORDED_REFUSALS` in full and counts the rest.
 
 A node takes everything under its run's prefix through one Zenoh
 subscriber (one subscriber keeps the samples in the order they arrived;
-its handlers pick their topics).  Zenoh delivers on its own threads; every
+its handlers pick their topics), but not its own publications, which
+Zenoh would hand back (``allowed_origin=REMOTE``).  A node that does not
+take all (``takes_all=False``: the robot and the dialogue) drops unread
+what none of its handlers listens to, such as the tree's levels and the
+robot's poses at the dialogue; the tree takes all, records everything and
+refuses whatever is forged.  Zenoh delivers on its own threads; every
 sample goes through one queue and
 ``spin`` hands them to the handlers on the owning thread, in arrival order,
 interleaved with this node's own publications as they were made, just as
@@ -63,7 +70,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 
-from .bus import JOINED_TOPIC, LOST_TOPIC, REFUSED_TOPIC, Message, NoAnswer, RolePolicy, describe, may_publish
+from .bus import JOINED_TOPIC, LOST_TOPIC, REFUSED_TOPIC, Message, NoAnswer, RolePolicy, Routes, describe, may_publish
 from .clock import SimClock
 from kit.errors import InputError
 
@@ -116,10 +123,14 @@ def read_envelope(data: bytes) -> dict:
     return envelope
 
 
+def canonical(envelope: dict) -> bytes:
+    """The text a signature covers: everything in ``envelope`` but its ``mac``, keys sorted, no spaces."""
+    return json.dumps({k: v for k, v in envelope.items() if k != "mac"}, sort_keys=True, separators=(",", ":")).encode()
+
+
 def mac_of(secret: bytes, envelope: dict) -> str:
     """The HMAC-SHA256 of everything in ``envelope`` but its ``mac``, keyed by the run's secret."""
-    body = json.dumps({k: v for k, v in envelope.items() if k != "mac"}, sort_keys=True, separators=(",", ":"))
-    return hmac.new(secret, body.encode(), hashlib.sha256).hexdigest()
+    return hmac.new(secret, canonical(envelope), hashlib.sha256).hexdigest()
 
 
 def signed(secret: bytes, envelope: dict) -> bool:
@@ -129,6 +140,30 @@ def signed(secret: bytes, envelope: dict) -> bool:
 
 def sign(secret: bytes, envelope: dict) -> dict:
     return {**envelope, "mac": mac_of(secret, envelope)}
+
+
+_MAC_HEAD = b'{"mac":"'
+_MAC_END = len(_MAC_HEAD) + 64
+
+
+def sealed(secret: bytes, envelope: dict) -> bytes:
+    """``envelope`` signed, as the bytes a bus sends: its canonical text with the mac put first, so a receiver
+    checks the signature over the bytes it got (:func:`seal_checked`) without writing the JSON out again."""
+    body = canonical(envelope)
+    return _MAC_HEAD + hmac.new(secret, body, hashlib.sha256).hexdigest().encode() + b'",' + body[1:]
+
+
+def seal_checked(secret: bytes, data: bytes, envelope: dict) -> bool:
+    """Whether ``data`` (parsed: ``envelope``) is signed with ``secret``: over its own bytes when it is in the
+    form :func:`sealed` writes, else over the envelope written out canonically (what :func:`sign` signs)."""
+    mac = envelope.get("mac")
+    if not isinstance(mac, str):
+        return False
+    if data.startswith(_MAC_HEAD) and data[_MAC_END:_MAC_END + 2] == b'",':
+        body = b"{" + data[_MAC_END + 2:]
+        if hmac.compare_digest(data[len(_MAC_HEAD):_MAC_END], hmac.new(secret, body, hashlib.sha256).hexdigest().encode()):
+            return True
+    return signed(secret, envelope)
 
 
 class RefusalLog:
@@ -219,8 +254,11 @@ class ZenohBus:
     """One node's bus over a Zenoh session, recorded like the in-process one."""
 
     def __init__(self, session, run_id: str, role: str, secret: bytes, clock: SimClock | None = None, *,
-                 may_publish: RolePolicy) -> None:
+                 may_publish: RolePolicy, takes_all: bool = True) -> None:
         self.session = session
+        #: False: a message no handler of this node listens to is dropped unread (and not recorded here)
+        self.takes_all = takes_all
+        self._handled = re.compile("(?!)")  # matches nothing until a handler subscribes
         self.run_id = run_id
         self.role = role
         self.may_publish = may_publish
@@ -234,8 +272,8 @@ class ZenohBus:
         self.peers: set[str] = set()
         self.peer_checks = 0  # tokens that came or went, checked against their role's hello
         self._peer_lock = threading.Lock()  # checks end on Zenoh's threads
-        self._handlers: list[tuple[str, object]] = []
-        self._media_handlers: list[tuple[str, object]] = []
+        self._handlers = Routes()
+        self._media_handlers = Routes()
         self._media_subscribers: dict[str, object] = {}
         self._media_seq = 0
         self._inbox: queue.Queue = queue.Queue()
@@ -244,13 +282,15 @@ class ZenohBus:
         self._last_seq: dict[str, int] = {}
         self._wall0 = time.perf_counter()
         self._closed = False
-        self._subscriber = session.declare_subscriber(f"{PREFIX}/{run_id}/**", self._on_sample)
+        import zenoh
+
+        # a node's own publications are delivered to it when they are made (publish), never again by Zenoh
+        self._remote = zenoh.Locality.REMOTE
+        self._subscriber = session.declare_subscriber(f"{PREFIX}/{run_id}/**", self._on_sample, allowed_origin=self._remote)
         self._alive = session.liveliness().declare_subscriber(f"{PREFIX}/{run_id}/alive/*/*", self._on_liveliness,
                                                               history=True)
         self._token = None
         self._hello = None
-        import zenoh
-
         # Zenoh's default for a put is to drop it when the link is congested; lock-step time needs every message
         self._block = zenoh.CongestionControl.BLOCK
 
@@ -264,14 +304,16 @@ class ZenohBus:
     def publish(self, topic: str, payload: dict) -> None:
         self._seq += 1
         message = Message(self.clock.now, time.perf_counter() - self._wall0, topic, dict(payload), self.role, self._seq)
-        envelope = sign(self.secret, {"v": PROTOCOL_VERSION, "run": self.run_id, "role": self.role, "origin": self.origin,
-                                      "seq": self._seq, "sim_t": message.sim_t, "topic": topic, "payload": message.payload})
-        self.session.put(f"{PREFIX}/{self.run_id}/{topic}", json.dumps(envelope), congestion_control=self._block)
+        data = sealed(self.secret, {"v": PROTOCOL_VERSION, "run": self.run_id, "role": self.role, "origin": self.origin,
+                                    "seq": self._seq, "sim_t": message.sim_t, "topic": topic, "payload": message.payload})
+        self.session.put(f"{PREFIX}/{self.run_id}/{topic}", data, congestion_control=self._block)
         self.messages.append(message)
         self._inbox.put((message, True))
 
     def subscribe(self, pattern: str, handler) -> None:
-        self._handlers.append((pattern, handler))
+        self._handlers.add(pattern, handler)
+        # read on Zenoh's threads: swapped whole, never changed in place
+        self._handled = re.compile("|".join(fnmatch.translate(p) for p in self._handlers.patterns))
 
     def publish_media(self, topic: str, header: dict, data: bytes) -> None:
         """Bytes to the nodes that subscribe to them: signed like a message, never recorded."""
@@ -287,9 +329,10 @@ class ZenohBus:
 
     def subscribe_media(self, pattern: str, handler) -> None:
         """``pattern`` in Zenoh's terms as well (``*`` is one chunk of a topic)."""
-        self._media_handlers.append((pattern, handler))
+        self._media_handlers.add(pattern, handler)
         if pattern not in self._media_subscribers:
-            self._media_subscribers[pattern] = self.session.declare_subscriber(self._media_key(pattern), self._on_media)
+            self._media_subscribers[pattern] = self.session.declare_subscriber(self._media_key(pattern), self._on_media,
+                                                                               allowed_origin=self._remote)
 
     def _media_key(self, topic: str) -> str:
         return f"{PREFIX}/{self.run_id}/@{topic}"
@@ -353,27 +396,27 @@ class ZenohBus:
         elif item.topic == REFUSED_TOPIC:
             self.refused.append(item.payload)
         if item.data is not None:
-            for pattern, handler in list(self._media_handlers):
-                if fnmatch.fnmatchcase(item.topic, pattern):
-                    handler(item)
+            for handler in self._media_handlers.handlers(item.topic):
+                handler(item)
             return
         if not own:  # own publications were recorded when they were made
             self.messages.append(item)
-        for pattern, handler in list(self._handlers):
-            if fnmatch.fnmatchcase(item.topic, pattern):
-                handler(item)
+        for handler in self._handlers.handlers(item.topic):
+            handler(item)
 
     def _on_sample(self, sample) -> None:
         """On a Zenoh thread: check the sample and queue it, or refuse it (nothing may escape into Zenoh)."""
         key = str(sample.key_expr)
-        if key.startswith(f"{PREFIX}/{self.run_id}/alive/"):
-            return
+        topic = topic_of(self.run_id, key)
+        if not self.takes_all and not self._handled.match(topic):
+            return  # nothing on this node listens to it, and only a node that takes all records everything
+        data = sample.payload.to_bytes()
         try:
-            envelope = read_envelope(sample.payload.to_bytes())
+            envelope = read_envelope(data)
         except ValueError as err:
             return self._refuse(key, "?", str(err))
         try:
-            checked = self._check(key, envelope, topic_of(self.run_id, key))
+            checked = self._check(key, envelope, topic, data)
         except Exception as err:  # a bug of ours in checking: refused and said, never lost in Zenoh's thread
             return self._refuse(key, "?", f"could not be checked ({type(err).__name__}: {err})")
         if checked is not None:
@@ -389,7 +432,7 @@ class ZenohBus:
             data = raw[4 + length:]
             if self._signed(envelope) and envelope.get("sha256") != hashlib.sha256(data).hexdigest():
                 return self._refuse(key, str(envelope.get("role", "?"))[:40], "media bytes that are not the ones signed")
-            checked = self._check(key, envelope, topic_of(self.run_id, key).removeprefix("@"), MEDIA_ORIGIN)
+            checked = self._check(key, envelope, topic_of(self.run_id, key).removeprefix("@"), origin_suffix=MEDIA_ORIGIN)
         except (ValueError, struct.error) as err:
             return self._refuse(key, "?", f"not a media message ({err})")
         except Exception as err:  # as in _on_sample: nothing escapes into Zenoh's thread
@@ -398,12 +441,14 @@ class ZenohBus:
             self._inbox.put((Message(checked.sim_t, checked.wall_t, checked.topic, checked.payload, checked.role,
                                      checked.seq, data), False))
 
-    def _check(self, key: str, envelope: dict, topic: str, origin_suffix: str = "") -> Message | None:
-        """The message a signed envelope carries, or None (refused, or our own)."""
+    def _check(self, key: str, envelope: dict, topic: str, data: bytes | None = None,
+               origin_suffix: str = "") -> Message | None:
+        """The message a signed envelope (read from ``data``) carries, or None (refused, or our own)."""
         role = str(envelope.get("role", "?"))[:40]
-        if envelope.get("origin") == self.origin + origin_suffix and self._signed(envelope):
+        is_signed = seal_checked(self.secret, data, envelope) if data is not None else self._signed(envelope)
+        if envelope.get("origin") == self.origin + origin_suffix and is_signed:
             return None  # our own publication, already delivered locally
-        if not self._signed(envelope):
+        if not is_signed:
             return self._refuse(key, role, "not signed with this run's key (a foreign session)")
         if envelope.get("v") != PROTOCOL_VERSION:
             self._inbox.put(InputError(f"{key}: the {role} speaks protocol version {envelope.get('v')!r}, this node "
