@@ -62,6 +62,8 @@ def draw_topology(out: str | Path) -> Path:
         ax.text(x, y + 0.06, f"hrc node {name}", ha="center", fontsize=12, weight="bold", color=COLOURS[name])
         ax.text(x, y - 0.025, text, ha="center", va="center", fontsize=8.5)
     for (start, end), topics in flows().items():
+        if (start, end) not in PLACES:
+            continue  # a team's world and robot controllers: not in the picture of a one-robot run
         (x0, y0, _), (x1, y1, _) = BOXES[start], BOXES[end]
         x, y, per_line, bend = PLACES[(start, end)]
         ax.add_patch(FancyArrowPatch((x0, y0), (x1, y1), connectionstyle=f"arc3,rad={bend}", arrowstyle="-|>",
