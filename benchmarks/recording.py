@@ -93,10 +93,12 @@ def main(argv: list[str] | None = None) -> None:
                "goals": GOALS, "rrd_mb": max(sizes), "goal_mb": GOAL_MB, "media": media, "same_outcome": len(ends) == 1}
     if set(transports) == set(TRANSPORTS):
         figures["ratio"]["zenoh_over_inprocess"] = round(wall[("zenoh", False)] / wall[("inprocess", False)], 3)
+        figures["cpu_ratio"]["zenoh_over_inprocess"] = round(cpu[("zenoh", False)] / cpu[("inprocess", False)], 3)
     figures["load_after"] = os.getloadavg()[0]
     if not args.json:
+        print(f"  load average {figures['load_before']:.1f} before, {figures['load_after']:.1f} after")
         for name, ratio in figures["ratio"].items():
-            print(f"  {name:<21} {ratio:.3f}x wall (goal <= {GOALS[name]})")
+            print(f"  {name:<21} {ratio:.3f}x wall, {figures['cpu_ratio'][name]:.3f}x CPU (goal <= {GOALS[name]})")
         for transport, cameras in media.items():
             for camera, b in cameras.items():
                 print(f"  media, {transport:<9} {camera:<15} {b['kB_per_sim_s']:7.1f} kB per simulated s, "

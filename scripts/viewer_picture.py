@@ -11,6 +11,7 @@ from playwright.sync_api import sync_playwright
 from hrc.recording.viewer import WebViewer, recording_in
 
 SETTLE_MS = 240_000  # the software-rendered viewer reads a whole run in one to four minutes here
+SCREENSHOT_TIMEOUT_MS = 180_000  # one photograph took over Playwright's default 30 s on a loaded machine
 
 
 def main(report: str, out: str) -> None:
@@ -20,7 +21,7 @@ def main(report: str, out: str) -> None:
         page = browser.new_page(viewport={"width": 1920, "height": 1200})
         page.goto(viewer.url)
         page.wait_for_timeout(SETTLE_MS)
-        page.screenshot(path=str(Path(out)))
+        page.screenshot(path=str(Path(out)), timeout=SCREENSHOT_TIMEOUT_MS)
         browser.close()
 
 
