@@ -8,21 +8,25 @@ import pytest
 
 from hrc.analysis import read_events
 from hrc.commands.run import resolve_scenario
+from hrc.recording.run_recording import RecordingOptions
 from hrc.run import RunOptions, run_scenario
 
 pytestmark = pytest.mark.slow
+#: neither run records (tests/test_team_recording.py is about the recording): less CPU in CI
+NO_RECORDING = RecordingOptions(enabled=False)
 
 
 @pytest.fixture(scope="module")
 def team(tmp_path_factory):
     out = tmp_path_factory.mktemp("runs") / "paper_team"
-    return run_scenario(resolve_scenario("paper_team"), RunOptions(out=str(out), quiet=True))
+    return run_scenario(resolve_scenario("paper_team"), RunOptions(out=str(out), quiet=True, recording=NO_RECORDING))
 
 
 @pytest.fixture(scope="module")
 def team_over_zenoh(tmp_path_factory):
     out = tmp_path_factory.mktemp("zenoh") / "paper_team"
-    return run_scenario(resolve_scenario("paper_team"), RunOptions(out=str(out), quiet=True, transport="zenoh"))
+    return run_scenario(resolve_scenario("paper_team"), RunOptions(out=str(out), quiet=True, transport="zenoh",
+                                                                     recording=NO_RECORDING))
 
 
 def test_five_processes_over_zenoh_give_exactly_the_in_process_team_run(team, team_over_zenoh):
