@@ -16,6 +16,14 @@ from), both measured in this run on this machine.
 
 SIGTERM (or Ctrl-C) stops it: the runs that finished are tallied and the
 figures printed; ``--resume DIR`` goes on later.
+
+``--compare N`` measures throughput alone, and fairly on a shared machine:
+today's code and this code each play the campaign's first N scenarios,
+two at a time in the same way (threads, an ``hrc run`` process each, this
+code's as the campaign plays it now), one after the other in this run.
+Besides runs per hour it gives the CPU seconds the runs took (their
+processes and everything they waited for, from ``getrusage``): the share
+of a loaded machine a run gets varies, the CPU it needs much less.
 """
 
 from __future__ import annotations
@@ -28,13 +36,14 @@ import subprocess
 import sys
 import tarfile
 import tempfile
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from hrc.campaign import Campaign
 from hrc.campaign_draw import PARTS, draw_scenario
-from hrc.campaign_play import DEFAULT_WALL_BOUND_S
+from hrc.campaign_play import DEFAULT_WALL_BOUND_S, PLAY_FLAGS
 from hrc.campaign_progress import CampaignProgress
 from hrc.campaign_tally import format_table
 from hrc.scenario import REPO
@@ -56,6 +65,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--parts", default=None, help="draw only these parts (P,Q; a quick look, not the benchmark)")
     parser.add_argument("--out", default=None, help="campaign folder (default campaigns/bench-<time>)")
     parser.add_argument("--resume", metavar="DIR", help="go on with the benchmark's campaign in DIR")
+    parser.add_argument("--compare", type=int, metavar="N", help="only today's code against this code on the first N "
+                        "scenarios, two at a time each (runs/h and CPU per run); no campaign")
     parser.add_argument("--json", action="store_true", help="print only the JSON line")
     args = parser.parse_args(argv if argv is not None else [])
     out = Path(args.resume or args.out or f"campaigns/bench-{time.strftime('%Y%m%d-%H%M%S')}").resolve()
@@ -63,6 +74,9 @@ def main(argv: list[str] | None = None) -> None:
     say = (lambda line: None) if args.json else (lambda line: print(line, flush=True))
     args.parts = tuple(args.parts.split(",")) if args.parts else PARTS
     figures = {"seed": args.seed, "planned_runs": args.runs, "parts": list(args.parts), "load_before": os.getloadavg()[0]}
+    if args.compare:
+        compare(args.baseline, args.seed, args.compare, args.parts, out, say, figures)
+        return
     try:
         if args.today_runs and not args.resume:
             figures["today"] = today(args.baseline, args.seed, args.today_runs, args.parts, out / "today", say)
@@ -74,7 +88,7 @@ def main(argv: list[str] | None = None) -> None:
 
 
 def today(baseline: str, seed: int, runs: int, parts: tuple[str, ...], out: Path, say) -> dict:
-    """The baseline code plays the campaign's first ``runs`` scenarios two at a time: runs per hour."""
+    """The baseline code plays the campaign's first ``runs`` scenarios two at a time: runs per hour, CPU per run."""
     code = out / "code"
     code.mkdir(parents=True)
     archive = subprocess.run(["git", "-C", str(REPO), "archive", "--format=tar", baseline], capture_output=True, check=True)
@@ -84,23 +98,66 @@ def today(baseline: str, seed: int, runs: int, parts: tuple[str, ...], out: Path
         tarfile.open(fileobj=tar).extractall(code, filter="data")
     scenarios = [draw_scenario(seed, i, out / "scenarios", parts)[0] for i in range(runs)]
     say(f"today's code ({baseline}): {runs} runs, two at a time")
-    env = {**os.environ, "PYTHONPATH": str(code)}
+    rates = two_at_a_time(scenarios, out / "reports", {**os.environ, "PYTHONPATH": str(code)}, ("--json", "--no-record"))
+    say(f"today's code: {runs} runs in {rates['wall_s']:.0f} s wall, {rates['sim_s']:.0f} s simulated, "
+        f"{rates['cpu_s_per_run']} s CPU a run")
+    return {**rates, "baseline": baseline}
+
+
+def two_at_a_time(scenarios: list[Path], reports: Path, env: dict, flags: tuple[str, ...]) -> dict:
+    """``hrc run`` on each scenario, two at a time (threads); rates, and the CPU of the runs' processes."""
     began = time.perf_counter()
     with ThreadPoolExecutor(max_workers=2) as pool:
-        summaries = list(pool.map(lambda s: _baseline_run(s, out / "reports" / s.stem, env), scenarios))
+        played = list(pool.map(lambda s: _timed_run(s, reports / s.stem, env, flags), scenarios))
     wall = time.perf_counter() - began
+    summaries = [summary for summary, _ in played]
+    cpu = sum(seconds for _, seconds in played)
     sim = sum(s.get("sim_s", 0.0) for s in summaries)
-    say(f"today's code: {runs} runs in {wall:.0f} s wall, {sim:.0f} s simulated")
-    return _rates(runs, wall, sim, baseline=baseline)
+    runs = len(scenarios)
+    return {**_rates(runs, wall, sim), "cpu_s": round(cpu, 1), "cpu_s_per_run": round(cpu / runs, 1),
+            "cpu_s_per_sim_s": round(cpu / sim, 3) if sim else None,
+            "outcomes": [s.get("outcome", "no summary") for s in summaries]}
 
 
-def _baseline_run(scenario: Path, report: Path, env: dict) -> dict:
-    done = subprocess.run([sys.executable, "-m", "hrc.cli", "run", str(scenario), "--json", "--no-record",
-                           "--out", str(report)], capture_output=True, text=True, env=env, timeout=WALL_BOUND_S)
-    try:
-        return json.loads(done.stdout)
-    except ValueError:
-        return {}
+def _timed_run(scenario: Path, report: Path, env: dict, flags: tuple[str, ...]) -> tuple[dict, float]:
+    """``hrc run`` in a process of its own: its summary, and the CPU seconds of that process and of every
+    process it waited for (``wait4``'s account of that one child)."""
+    report.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryFile("w+") as out:
+        process = subprocess.Popen([sys.executable, "-m", "hrc.cli", "run", str(scenario), *flags, "--out", str(report)],
+                                   stdout=out, stderr=subprocess.DEVNULL, text=True, env=env)
+        bound = threading.Timer(WALL_BOUND_S, process.kill)   # a hang ends at the campaign's wall bound
+        bound.start()
+        _, _, usage = os.wait4(process.pid, 0)
+        bound.cancel()
+        process.returncode = 0                            # reaped here; Popen must not wait again
+        out.seek(0)
+        try:
+            summary = json.loads(out.read())
+        except ValueError:
+            summary = {}
+    return summary, usage.ru_utime + usage.ru_stime
+
+
+def compare(baseline: str, seed: int, runs: int, parts: tuple[str, ...], out: Path, say, figures: dict) -> None:
+    """Today's code, then this code, on the same ``runs`` scenarios, two at a time each: the throughput ratios."""
+    figures["today"] = today(baseline, seed, runs, parts, out / "today", say)
+    scenarios = sorted((out / "today" / "scenarios").glob("run_*.yaml"))
+    say(f"this code: the same {runs} runs, two at a time, as the campaign plays them")
+    now = figures["now"] = two_at_a_time(scenarios, out / "now", dict(os.environ), PLAY_FLAGS)  # the code imported here
+    say(f"this code: {runs} runs in {now['wall_s']:.0f} s wall, {now['sim_s']:.0f} s simulated, "
+        f"{now['cpu_s_per_run']} s CPU a run")
+    before = figures["today"]
+    figures["throughput_vs_today"] = ratio = {
+        **(_ratio(before, now) or {"by_runs": None, "by_sim": None}),
+        "by_cpu_per_run": round(before["cpu_s_per_run"] / now["cpu_s_per_run"], 2) if now["cpu_s_per_run"] else None,
+        "by_cpu_per_sim_s": round(before["cpu_s_per_sim_s"] / now["cpu_s_per_sim_s"], 2)
+        if before["cpu_s_per_sim_s"] and now["cpu_s_per_sim_s"] else None}
+    say(f"throughput against today's ({baseline}), same {runs} scenarios: {ratio['by_runs']}x runs/h "
+        f"({before['runs_per_hour']} -> {now['runs_per_hour']}), {ratio['by_cpu_per_run']}x less CPU a run "
+        f"({before['cpu_s_per_run']} -> {now['cpu_s_per_run']} s), {ratio['by_cpu_per_sim_s']}x less CPU a simulated s "
+        f"(load {figures['load_before']:.1f} before, {os.getloadavg()[0]:.1f} after)")
+    print(json.dumps({**figures, "goal_met": bool(ratio["by_runs"] and ratio["by_runs"] >= 4), "load_after": os.getloadavg()[0]}))
 
 
 def play(args, out: Path, say, phases: list[dict]) -> None:

@@ -42,6 +42,8 @@ from .campaign_judge import CRASH, HANG, RunRecord, judge, new_record
 #: (not done, a declared outcome) and only a run that cannot stop counts as a hang
 DEFAULT_WALL_BOUND_S = 2000.0
 PR_SET_PDEATHSIG = 1
+#: how a campaign plays each run: no recording, no timeline (drawn afterwards for a failing run)
+PLAY_FLAGS = ("--json", "--no-record", "--no-timeline")
 
 
 def _prctl():
@@ -135,7 +137,7 @@ def _note_worker(out: Path, name: str) -> int:
 
 def _play(scenario: Path, report: Path, bound_s: float, started, finished) -> tuple[int | None, str, str]:
     """``hrc run SCENARIO --json`` in its own process group; exit code None if it outlived the wall bound."""
-    command = [sys.executable, "-m", "hrc.cli", "run", str(scenario), "--json", "--no-record", "--no-timeline", "--out", str(report)]
+    command = [sys.executable, "-m", "hrc.cli", "run", str(scenario), *PLAY_FLAGS, "--out", str(report)]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                start_new_session=True, preexec_fn=_die_with_parent)
     started(process)
