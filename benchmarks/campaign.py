@@ -98,17 +98,19 @@ def today(baseline: str, seed: int, runs: int, parts: tuple[str, ...], out: Path
         tarfile.open(fileobj=tar).extractall(code, filter="data")
     scenarios = [draw_scenario(seed, i, out / "scenarios", parts)[0] for i in range(runs)]
     say(f"today's code ({baseline}): {runs} runs, two at a time")
-    rates = two_at_a_time(scenarios, out / "reports", {**os.environ, "PYTHONPATH": str(code)}, ("--json", "--no-record"))
+    rates = two_at_a_time(scenarios, out / "reports", {**os.environ, "PYTHONPATH": str(code)}, ("--json", "--no-record"),
+                          cwd=code)
     say(f"today's code: {runs} runs in {rates['wall_s']:.0f} s wall, {rates['sim_s']:.0f} s simulated, "
         f"{rates['cpu_s_per_run']} s CPU a run")
     return {**rates, "baseline": baseline}
 
 
-def two_at_a_time(scenarios: list[Path], reports: Path, env: dict, flags: tuple[str, ...]) -> dict:
-    """``hrc run`` on each scenario, two at a time (threads); rates, and the CPU of the runs' processes."""
+def two_at_a_time(scenarios: list[Path], reports: Path, env: dict, flags: tuple[str, ...], cwd: Path = REPO) -> dict:
+    """``hrc run`` on each scenario, two at a time (threads), in ``cwd`` (``python -m`` imports from there first:
+    the baseline's folder for today's code); rates, and the CPU of the runs' processes."""
     began = time.perf_counter()
     with ThreadPoolExecutor(max_workers=2) as pool:
-        played = list(pool.map(lambda s: _timed_run(s, reports / s.stem, env, flags), scenarios))
+        played = list(pool.map(lambda s: _timed_run(s, reports / s.stem, env, flags, cwd), scenarios))
     wall = time.perf_counter() - began
     summaries = [summary for summary, _ in played]
     cpu = sum(seconds for _, seconds in played)
@@ -119,13 +121,13 @@ def two_at_a_time(scenarios: list[Path], reports: Path, env: dict, flags: tuple[
             "outcomes": [s.get("outcome", "no summary") for s in summaries]}
 
 
-def _timed_run(scenario: Path, report: Path, env: dict, flags: tuple[str, ...]) -> tuple[dict, float]:
+def _timed_run(scenario: Path, report: Path, env: dict, flags: tuple[str, ...], cwd: Path) -> tuple[dict, float]:
     """``hrc run`` in a process of its own: its summary, and the CPU seconds of that process and of every
     process it waited for (``wait4``'s account of that one child)."""
     report.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryFile("w+") as out:
         process = subprocess.Popen([sys.executable, "-m", "hrc.cli", "run", str(scenario), *flags, "--out", str(report)],
-                                   stdout=out, stderr=subprocess.DEVNULL, text=True, env=env)
+                                   stdout=out, stderr=subprocess.DEVNULL, text=True, env=env, cwd=cwd)
         bound = threading.Timer(WALL_BOUND_S, process.kill)   # a hang ends at the campaign's wall bound
         bound.start()
         _, _, usage = os.wait4(process.pid, 0)
