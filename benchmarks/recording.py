@@ -64,6 +64,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv if argv is not None else [])
     transports = tuple(args.transport or TRANSPORTS)
     rounds = 1 if args.quick else args.repeats
+    load_before = os.getloadavg()[0]
     walls = {(t, r): [] for t in transports for r in (False, True)}
     cpus = {key: [] for key in walls}
     sizes, media, ends = [], {}, set()
@@ -85,7 +86,7 @@ def main(argv: list[str] | None = None) -> None:
                           f"{cpu:6.1f} s CPU{extra}", flush=True)
     wall = {key: statistics.median(v) for key, v in walls.items()}
     cpu = {key: statistics.median(v) for key, v in cpus.items()}
-    figures = {"scenario": "paper", "rounds": rounds, "camera_hz": args.camera_hz, "load_before": os.getloadavg()[0],
+    figures = {"scenario": "paper", "rounds": rounds, "camera_hz": args.camera_hz, "load_before": load_before,
                "wall_s": {f"{t}_{'on' if r else 'off'}": round(w, 1) for (t, r), w in wall.items()},
                "cpu_s": {f"{t}_{'on' if r else 'off'}": round(c, 1) for (t, r), c in cpu.items()},
                "ratio": {t: round(wall[(t, True)] / wall[(t, False)], 3) for t in transports},
