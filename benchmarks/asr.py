@@ -96,12 +96,22 @@ def corpus(quick: bool, features: Features):
     return samples, features.of(samples, "corpus"), babble_sources(rows)
 
 
-def _learn(samples, x, train, columns=slice(None)):
-    """A model learned on the train samples (those columns of their features) as calibration learns it, and its classes."""
+def _learn(samples, x, train, pools=None):
+    """A model learned on the train samples (only the columns of ``pools``, default all) as calibration learns it,
+    and its classes."""
+    from speech import pooling
     from speech.intent_calibration import fit
 
+    pools = pools or pooling.POOLS
     present = sorted({samples[i].label for i in train})
-    return fit([samples[i] for i in train], x[train][:, columns], present), present
+    return fit([samples[i] for i in train], x[train][:, _columns(pools)], present, pools=pools), present
+
+
+def _columns(pools) -> np.ndarray:
+    from speech import pooling
+
+    spans = (pooling.columns(pooling.POOLS, pool) for pool in pools)
+    return np.concatenate([np.arange(span.start, span.stop) for span in spans])
 
 
 def real_cross_validation(samples, x, splits: int, threshold: float, noisy: dict | None = None) -> dict:
@@ -187,8 +197,8 @@ def voice_sweep(samples, x, shipped, features: Features, babble, quick: bool, no
     """Held-out espeak-ng voices: fresh takes of every phrase, judged by models that never heard the voice, each
     context at the shipped model's threshold for it."""
     from speech import synthetic
-    from speech.embedding import EMBEDDING_SIZE
     from speech.intent_calibration import YES_NO_INTENTS, verdicts
+    from speech.pooling import MEAN, POOLS
     from speech.intent_corpus import SYNTHETIC, Sample, learning_phrases, render_all
     from speech.intent_model import class_name
     from speech.softmax import OTHER
@@ -211,9 +221,9 @@ def voice_sweep(samples, x, shipped, features: Features, babble, quick: bool, no
     for held in folds:
         train = [i for i, s in enumerate(samples) if not (s.source == SYNTHETIC and s.group in held)]
         test = [i for i, s in enumerate(tests) if s.group in held]
-        for pools, columns in (("order-aware", slice(None)), ("mean only", slice(0, EMBEDDING_SIZE))):
-            model, present = _learn(samples, x, train, columns)
-            p = model.probabilities(tx[test][:, columns])
+        for pools, chosen in (("order-aware", POOLS), ("mean only", (MEAN,))):
+            model, present = _learn(samples, x, train, chosen)
+            p = model.probabilities(tx[test][:, _columns(chosen)])
             for name, ctx in contexts.items():
                 decided = verdicts(present, p, ctx, shipped.threshold_for(ctx))
                 results[name][pools].append((test, decided))

@@ -113,6 +113,9 @@ class IntentsFile(Schema):
         {}, max_length=1000, description="each question's context (its intents, sorted, comma-separated): "
                                          "the threshold chosen out of fold for it")
     model: PackedSoftmaxFile = Field(description="the phrase classes' softmax")
+    words: SoftmaxFile | None = Field(None, description="the word model: yes / no / other over the mean pool, learned "
+                                                        "from real recordings; raises the phrase classes yes:yes and "
+                                                        "no:no to its belief")
 
 
 class CalibrationFile(Schema):

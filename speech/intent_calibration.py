@@ -24,16 +24,18 @@ from . import pooling
 from .asr import condition
 from .asr_params import Calibration
 from .embedding import INTENT_WINDOW_S, SpeechEmbedding
-from .intent_corpus import REAL, Sample, babble_sources, learning_phrases, real_rows, real_samples, synthetic_samples
-from .intent_model import IntentModel, context_key, decide, intent_of
+from .intent_corpus import REAL, SYNTHETIC, Sample, babble_sources, learning_phrases, real_rows, real_samples, synthetic_samples
+from .intent_model import WORDS, IntentModel, context_key, intent_of
 from .softmax import OTHER, SoftmaxModel
 
 FOLDS = 5
 #: covariance shrinkage of the discriminant analysis (0: none, 1: a diagonal); chosen on held-out voices and speakers
 SHRINKAGE = 0.1
-#: out-of-fold false accepts allowed, on real non-answers and on synthesised ones: the 0.01 goal (a 0.0075 cap was
-#: met only at the grid's top, 0.99, which rejected many single-word answers)
+#: out-of-fold false accepts allowed on real non-answers: the 0.01 goal for real speakers (a 0.0075 cap, on
+#: synthesised near-misses too, was met only at the grid's top, 0.99, which rejected many single-word answers)
 MAX_FALSE_ACCEPT = 0.01
+#: and on synthesised non-answers and near-misses: the held-out voices' goal, 97 % rejected
+SYNTHETIC_MAX_FALSE_ACCEPT = 0.03
 THRESHOLDS = np.round(np.arange(0.30, 0.991, 0.01), 2)
 YES_NO_INTENTS = (YES, NO, REPEAT, WAIT)
 
@@ -82,11 +84,33 @@ def classes_of(samples: list[Sample]) -> list[str]:
     return sorted({s.label for s in samples})
 
 
-def fit(samples: list[Sample], x: np.ndarray, classes: list[str], shrinkage: float = SHRINKAGE) -> SoftmaxModel:
-    return SoftmaxModel.fit_lda(x, [s.label for s in samples], classes, shrinkage)
+def fit(samples: list[Sample], x: np.ndarray, classes: list[str], shrinkage: float = SHRINKAGE,
+        pools: tuple[str, ...] = pooling.POOLS) -> IntentModel:
+    """The phrase softmax over all samples and the word model of their real recordings, as one model (its threshold
+    is calibration's to choose)."""
+    phrases = SoftmaxModel.fit_lda(x, [s.label for s in samples], classes, shrinkage)
+    return IntentModel(phrases, UNCHOSEN, tuple(pools), words=fit_words(samples, x, pools))
 
 
-def out_of_fold(samples: list[Sample], x: np.ndarray, classes: list[str], shrinkage: float = SHRINKAGE) -> np.ndarray:
+UNCHOSEN = 0.5
+#: the word model's L2 penalty on standardised features, as the fused recogniser's yes / no / other model's
+WORD_L2 = 10.0
+
+
+def fit_words(samples: list[Sample], x: np.ndarray, pools: tuple[str, ...] = pooling.POOLS) -> SoftmaxModel | None:
+    """Yes / no / other over the mean pool, from the real recordings only (each at its weight: a noisy copy counts
+    half); None without real recordings of both words."""
+    real = [i for i, s in enumerate(samples) if s.source == REAL]
+    labels = [samples[i].intent if samples[i].intent in WORDS else OTHER for i in real]
+    if not set(WORDS) <= set(labels):
+        return None
+    weights = np.array([samples[i].weight for i in real])
+    return SoftmaxModel.fit(x[real][:, pooling.columns(tuple(pools), pooling.MEAN)], labels, [*WORDS, OTHER], WORD_L2,
+                            weights)
+
+
+def out_of_fold(samples: list[Sample], x: np.ndarray, classes: list[str], shrinkage: float = SHRINKAGE,
+                pools: tuple[str, ...] = pooling.POOLS) -> np.ndarray:
     """Each sample's class probabilities by a model that never heard its speaker or voice."""
     folds = np.array([fold_of(s.group) for s in samples])
     p = np.zeros((len(samples), len(classes)))
@@ -95,15 +119,23 @@ def out_of_fold(samples: list[Sample], x: np.ndarray, classes: list[str], shrink
         if len(held) == 0:
             continue
         present = sorted({samples[i].label for i in train})
-        model = fit([samples[i] for i in train], x[train], present, shrinkage)
+        model = fit([samples[i] for i in train], x[train], present, shrinkage, pools)
         p[np.ix_(held, [classes.index(k) for k in present])] = model.probabilities(x[held])
     return p
 
 
 def verdicts(classes: list[str], p: np.ndarray, context: Iterable[str], threshold: float) -> list[str]:
-    """The decision for each row of probabilities, as IntentModel.decide makes it."""
-    context = list(context)
-    return [decide(classes, row, context, threshold)[0] for row in p]
+    """The decision for each row of probabilities, as IntentModel.decide makes it (all rows at once)."""
+    wanted = set(context)
+    present = list(dict.fromkeys(intent_of(c) for c in classes if intent_of(c) in wanted))
+    if not present or len(p) == 0:
+        return [OTHER] * len(p)
+    columns = [present.index(intent_of(c)) if intent_of(c) in wanted else len(present) for c in classes]
+    narrowed = np.asarray(p, dtype=np.float64) @ np.eye(len(present) + 1)[columns]
+    best = narrowed[:, :-1].argmax(axis=1)
+    chosen = narrowed[np.arange(len(p)), best]
+    heard = chosen >= np.maximum(threshold, narrowed[:, -1])
+    return [present[b] if ok else OTHER for b, ok in zip(best, heard)]
 
 
 def rates(samples: list[Sample], decided: list[str], context: Iterable[str]) -> dict:
@@ -120,11 +152,18 @@ def rates(samples: list[Sample], decided: list[str], context: Iterable[str]) -> 
     return out
 
 
+def caps(max_false_accept: float = MAX_FALSE_ACCEPT) -> dict[str, float]:
+    """Each source's false-accept cap: ``max_false_accept`` on real speakers, the voices' goal on synthesised speech."""
+    return {REAL: max_false_accept, SYNTHETIC: SYNTHETIC_MAX_FALSE_ACCEPT}
+
+
 def choose_threshold(samples: list[Sample], classes: list[str], p: np.ndarray,
-                     max_false_accept: float = MAX_FALSE_ACCEPT,
+                     max_false_accept: float | Mapping[str, float] | None = None,
                      context: Iterable[str] = YES_NO_INTENTS) -> tuple[float, dict]:
-    """The threshold with the most accuracy less false accepts in ``context`` (summed over sources), under the cap on
-    each source; the grid's top if none is under it."""
+    """The threshold with the most accuracy less false accepts in ``context`` (summed over sources), under each
+    source's cap (one number: the same for every source; default ``caps()``); the grid's top if none is under them."""
+    limit = caps() if max_false_accept is None else max_false_accept
+    cap = (lambda source: limit[source]) if isinstance(limit, Mapping) else (lambda source: limit)
     known = {intent_of(k) for k in classes}
     context = [i for i in context if i in known]
     clean = [i for i, s in enumerate(samples) if s.noise is None]
@@ -132,7 +171,7 @@ def choose_threshold(samples: list[Sample], classes: list[str], p: np.ndarray,
     best, best_gain, best_rates = float(THRESHOLDS[-1]), -np.inf, {}
     for threshold in THRESHOLDS:
         figures = rates(kept, verdicts(classes, p[clean], context, float(threshold)), context)
-        if any(f["false_accept"] > max_false_accept for f in figures.values()):
+        if any(f["false_accept"] > cap(source) for source, f in figures.items()):
             continue
         gain = sum(f["accuracy"] - f["false_accept"] for f in figures.values())
         if gain > best_gain + 1e-12:
@@ -146,17 +185,18 @@ def learn(samples: list[Sample], x: np.ndarray, pools: tuple[str, ...] = pooling
           max_false_accept: float = MAX_FALSE_ACCEPT, shrinkage: float = SHRINKAGE,
           contexts: Iterable[Iterable[str]] = ()) -> tuple[IntentModel, dict]:
     """The intent model on all samples, with the threshold its out-of-fold verdicts support in the yes / no question
-    and one for each of ``contexts`` (each question's intents) that differs from it."""
+    and one for each of ``contexts`` (each question's intents) that differs from it; ``max_false_accept`` caps real
+    speakers' false accepts (synthesised speech's: SYNTHETIC_MAX_FALSE_ACCEPT)."""
     classes = classes_of(samples)
-    p = out_of_fold(samples, x, classes, shrinkage)
-    threshold, figures = choose_threshold(samples, classes, p, max_false_accept)
+    p = out_of_fold(samples, x, classes, shrinkage, pools)
+    threshold, figures = choose_threshold(samples, classes, p, caps(max_false_accept))
     thresholds, by_context = {}, {}
     for intents in dict.fromkeys(context_key(c) for c in contexts):
         if intents == context_key(YES_NO_INTENTS) or not set(intents.split(",")) <= {intent_of(k) for k in classes}:
             continue
-        chosen, found = choose_threshold(samples, classes, p, max_false_accept, intents.split(","))
+        chosen, found = choose_threshold(samples, classes, p, caps(max_false_accept), intents.split(","))
         thresholds[intents], by_context[intents] = chosen, {"threshold": chosen, "out_of_fold": _rounded(found)}
-    model = IntentModel(fit(samples, x, classes, shrinkage), threshold, tuple(pools), thresholds)
+    model = replace(fit(samples, x, classes, shrinkage, pools), threshold=threshold, thresholds=thresholds)
     summary = {"intents": model.intents, "classes": len(classes), "samples": len(samples), "threshold": threshold,
                "out_of_fold": _rounded(figures), "contexts": by_context}
     return model, summary

@@ -13,7 +13,19 @@ classes 89 % (the same features, one fold; the benchmark has the figures).  A qu
 some intents (its :class:`~dialogue.answers.Context`): at decode time the
 probability of every intent outside the context is added to ``other``, so
 speech outside the context is ``not_understood``, as Picovoice Rhino
-returns nothing for an expression outside its context file.  The answer
+returns nothing for an expression outside its context file.
+
+The commonest answer a person gives is one word, "yes" or "no", and on
+real speakers the phrase model alone missed some that a small model of
+those two words hears (out of fold, 0.960 against 0.987): its shared
+covariance is mostly synthesised speech, and a real "yes" on a phone
+looked to it like espeak-ng's "get" or "yet".  So the model also holds a
+word model: yes / no / other over the mean pool, learned from the real
+recordings only.  Where it is surer than the phrase model that the speech
+is the word "yes" (or "no"), the phrase class ``yes:yes`` (``no:no``) is
+raised to its belief, and every class is renormalised.  It only ever
+raises the single words, so the phrases ("sure", "no thanks") and the
+near-misses keep the phrase model's verdict.  The answer
 is the likeliest intent in the context if it beats ``other`` and reaches
 the threshold calibration chose out of fold for that context (a question
 whose context calibration never saw gets the yes / no question's).
@@ -52,6 +64,7 @@ class IntentModel:
     threshold: float                 # the yes / no question's, and any context calibration never saw
     pools: tuple[str, ...] = pooling.POOLS
     thresholds: dict[str, float] = field(default_factory=dict)     # context_key -> its own threshold
+    words: SoftmaxModel | None = None    # yes / no / other over the mean pool, learned from real recordings
 
     def threshold_for(self, context: Iterable[str]) -> float:
         return self.thresholds.get(context_key(context), self.threshold)
@@ -79,7 +92,16 @@ class IntentModel:
 
     def scores(self, frames: np.ndarray) -> np.ndarray:
         """The probability of every class, for one segment's embedding frames."""
-        return self.softmax.probabilities(pooling.pooled(frames, self.pools))[0]
+        return self.probabilities(pooling.pooled(frames, self.pools))[0]
+
+    def probabilities(self, x: np.ndarray) -> np.ndarray:
+        """(n, features) pooled as ``pools`` -> each row's class probabilities, the single words raised to the word
+        model's belief in them."""
+        p = self.softmax.probabilities(x)
+        if self.words is None:
+            return p
+        return raised(self.softmax.classes, p, self.words.classes,
+                      self.words.probabilities(np.atleast_2d(x)[:, pooling.columns(self.pools, pooling.MEAN)]))
 
     def decide(self, p: np.ndarray, context: Iterable[str]) -> tuple[str, float, str]:
         """(intent, probability, likeliest phrase), or OTHER with its probability once the intents outside the
@@ -90,8 +112,11 @@ class IntentModel:
         return intent, probability, self.softmax.classes[phrase].split(":", 1)[1]
 
     def to_dict(self) -> dict:
-        return {"pools": list(self.pools), "threshold": self.threshold, "thresholds": dict(self.thresholds),
-                "model": self.softmax.to_dict(packed=True)}
+        out = {"pools": list(self.pools), "threshold": self.threshold, "thresholds": dict(self.thresholds),
+               "model": self.softmax.to_dict(packed=True)}
+        if self.words is not None:
+            out["words"] = self.words.to_dict()
+        return out
 
     @classmethod
     def from_dict(cls, data: dict) -> "IntentModel":
@@ -116,7 +141,32 @@ class IntentModel:
         for key, value in thresholds.items():
             if not _probability(value):
                 raise ValueError(f"thresholds.{key}: {value!r}: give a probability between 0 and 1")
-        return cls(softmax, float(threshold), pools, {str(k): float(v) for k, v in thresholds.items()})
+        words = None
+        if data.get("words") is not None:
+            if pooling.MEAN not in pools:
+                raise ValueError(f"words: the word model reads the {pooling.MEAN!r} pool, which pools lacks")
+            try:
+                words = SoftmaxModel.from_dict(data["words"], pooling.SIZES[pooling.MEAN])
+            except ValueError as err:
+                raise ValueError(f"words: {err}") from None
+            if not set(words.classes) <= set(WORDS) | {OTHER}:
+                raise ValueError(f"words: classes {words.classes}: give some of {', '.join(WORDS)} and {OTHER}")
+        return cls(softmax, float(threshold), pools, {str(k): float(v) for k, v in thresholds.items()}, words)
+
+
+#: the single-word answers the word model knows, each raising its own phrase class ("yes:yes")
+WORDS = ("yes", "no")
+
+
+def raised(classes: list[str], p: np.ndarray, word_classes: list[str], q: np.ndarray) -> np.ndarray:
+    """Each word's phrase class raised to the word model's probability where that is higher, rows renormalised."""
+    p = np.array(p, dtype=np.float64)
+    for k, word in enumerate(word_classes):
+        name = class_name(word, word)
+        if word in WORDS and name in classes:
+            j = classes.index(name)
+            p[:, j] = np.maximum(p[:, j], q[:, k])
+    return p / p.sum(axis=1, keepdims=True)
 
 
 def _probability(value) -> bool:

@@ -46,3 +46,11 @@ def size(pools: tuple[str, ...]) -> int:
     if unknown:
         raise ValueError(f"unknown pool {unknown[0]!r}; known: {', '.join(POOLS)}")
     return sum(SIZES[p] for p in pools)
+
+
+def columns(pools: tuple[str, ...], pool: str) -> slice:
+    """Where one pool's numbers lie in the vector ``pooled`` gives for ``pools``."""
+    if pool not in pools:
+        raise ValueError(f"pool {pool!r} is not among {', '.join(pools)}")
+    start = size(pools[: pools.index(pool)])
+    return slice(start, start + SIZES[pool])

@@ -26,7 +26,6 @@ def clip_dir(tmp_path_factory):
     return root
 
 
-@pytest.mark.xfail(reason="#15b regression: the intent model (shipped threshold set by hand, 0.8) mishears some single-word espeak-ng fixtures that the yes/no model heard", strict=False)
 def test_eval_json_has_the_figures_and_a_confusion_table(clip_dir, capsys):
     assert main(["asr", "eval", str(clip_dir), "--json"]) == 0
     out = capsys.readouterr()
@@ -58,7 +57,6 @@ def test_a_bad_clip_folder_is_one_line_and_exit_2(tmp_path, capsys, make):
 
 
 @pytest.mark.parametrize("recogniser", ["embedding", "fused", "pocketsphinx"])
-@pytest.mark.xfail(reason="#15b regression: the intent model (shipped threshold set by hand, 0.8) mishears some single-word espeak-ng fixtures that the yes/no model heard", strict=False)
 def test_each_recogniser_is_chosen_by_name_and_named_in_the_figures(clip_dir, capsys, recogniser):
     assert main(["asr", "eval", str(clip_dir), "--json", "--recogniser", recogniser]) == 0
     report = json.loads(capsys.readouterr().out)
@@ -170,7 +168,6 @@ def test_calibrate_refuses_to_adapt_on_too_few_words(clip_dir, tmp_path, capsys)
     assert not out.exists()
 
 
-@pytest.mark.xfail(reason="#15b regression: the intent model (shipped threshold set by hand, 0.8) mishears some single-word espeak-ng fixtures that the yes/no model heard", strict=False)
 def test_one_unreadable_clip_is_named_and_left_out_the_rest_is_scored(clip_dir, tmp_path, capsys):
     clips = tmp_path / "clips"
     shutil.copytree(clip_dir, clips)

@@ -22,7 +22,6 @@ def heard():
 
 
 @pytest.mark.parametrize("clip", [c for c in MANIFEST if c["says"] in ("yes", "no")], ids=lambda c: c["file"])
-@pytest.mark.xfail(reason="#15b regression: the intent model (shipped threshold set by hand, 0.8) mishears some single-word espeak-ng fixtures that the yes/no model heard", strict=False)
 def test_answers_are_heard_as_their_word(heard, clip):
     answer = heard[clip["file"]]
     assert answer.word in EXPECTED[clip["says"]], (answer.word, answer.heard, answer.timings)

@@ -14,8 +14,6 @@ from dialogue.answers import NO, NO_SPEECH, NOT_UNDERSTOOD, YES
 from speech.asr import DEFAULT_RECOGNISER, Calibration, YesNoRecognizer, loudest_frame_dbfs
 from speech.audio_source import read_wav
 
-REGRESSION_15B = pytest.mark.xfail(strict=False, reason="#15b: the intent model (phrase classes, shipped threshold 0.8 set by hand) misses some single-word espeak-ng answers and one near-miss that the yes/no model heard; see the README's speech-to-intent figures")
-
 
 FIXTURES = Path(__file__).resolve().parent.parent / "audio_fixtures"
 
@@ -116,7 +114,6 @@ def test_the_default_recogniser_is_the_embedding_model_with_no_decoder_process(d
     assert answer.confidence == pytest.approx(answer.timings["model"]["probability"], abs=1e-3)
 
 
-@REGRESSION_15B
 def test_another_word_is_rejected_by_the_other_class(default):
     answer = default.decode(read_wav(FIXTURES / "banana_gb_150.wav"))
     assert answer.word == NOT_UNDERSTOOD and answer.timings["rejected_by"] in ("other", "confidence")

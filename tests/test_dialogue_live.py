@@ -36,7 +36,6 @@ class AnswersPlayedIntoTheRoom:
                 player.wait(timeout=10)
 
 
-@pytest.mark.xfail(reason="#15 regression: the intent model mishears some single-word espeak-ng answers the yes/no model heard", strict=False)
 def test_a_live_dialogue_through_the_null_sink(null_sink, tmp_path):
     with MicrophoneListener(device=null_sink).open() as microphone:
         speaker = TtsSpeaker(rate=260, live=True, device=null_sink, mute=microphone.muted, out_dir=tmp_path)

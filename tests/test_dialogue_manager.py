@@ -43,7 +43,6 @@ def publish_issue(bus, node, issue, obj, step=1):
     bus.spin()
 
 
-@pytest.mark.xfail(reason="#15b regression: the intent model (shipped threshold set by hand, 0.8) mishears some single-word espeak-ng fixtures that the yes/no model heard", strict=False)
 def test_the_papers_scenario_over_the_bus_with_real_audio(tmp_path):
     clock = SimClock()
     bus = InProcessBus(clock)

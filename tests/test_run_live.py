@@ -46,7 +46,6 @@ class HumanSpeakingIntoTheRoom:
                 player.wait(timeout=10)
 
 
-@pytest.mark.xfail(reason="#15 regression: the intent model mishears some single-word espeak-ng answers the yes/no model heard", strict=False)
 def test_paper_scenario_answered_through_the_microphone(null_sink, tmp_path):
     humans = []
 

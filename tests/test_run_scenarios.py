@@ -86,8 +86,7 @@ def test_paper_report_folder(paper):
     assert all((report / path).is_file() for path in kept)
 
 
-@pytest.mark.parametrize("name", ["all_no", pytest.param("unrecognised", marks=pytest.mark.xfail(reason="#15 regression: the intent model mishears some single-word espeak-ng answers the yes/no model heard", strict=False)),
-                                  "purple_taken"])
+@pytest.mark.parametrize("name", ["all_no", "unrecognised", "purple_taken"])
 def test_variant_meets_its_expectations(name, tmp_path_factory):
     result = run(name, tmp_path_factory)
     s = result.summary

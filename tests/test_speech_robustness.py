@@ -19,8 +19,6 @@ from speech.asr import YesNoRecognizer
 from speech.audio_source import SAMPLE_RATE, read_wav, resample, write_wav
 from speech.listener import ReplayListener
 
-REGRESSION_15B = pytest.mark.xfail(strict=False, reason="#15b: the intent model (phrase classes, shipped threshold 0.8 set by hand) misses some single-word espeak-ng answers and one near-miss that the yes/no model heard; see the README's speech-to-intent figures")
-
 
 RATES_WPM = (130, 175, 220)
 ANSWERS = {"yes": YES, "no": NO}
@@ -64,7 +62,6 @@ def written(tmp_path: Path, name: str, pcm: np.ndarray, rate: int = SAMPLE_RATE)
     return path
 
 
-@REGRESSION_15B
 @pytest.mark.parametrize("voice", ["en-us", "en-gb-scotland", "en-gb-x-gbclan", "en-029"])
 @pytest.mark.parametrize("text", ["yes", "no"])
 def test_raw_tts_with_exact_digital_silence_is_heard(recognizer, spoken, voice, text):
@@ -94,7 +91,6 @@ def test_a_quiet_answer_at_minus_30_dbfs(recognizer, spoken, tmp_path, text):
     assert heard(recognizer, written(tmp_path, "quiet.wav", np.round(quiet))) == ANSWERS[text]
 
 
-@REGRESSION_15B
 @pytest.mark.parametrize("text", ["yes", "no"])
 def test_a_clipped_answer(recognizer, spoken, tmp_path, text):
     pcm = read_wav(spoken(text, "en-gb-x-rp")).astype(np.float64) * 12
@@ -111,7 +107,6 @@ def babble_sources(spoken):
     return [read_wav(spoken(line, voice, 160)) for line in lines for voice in voices]
 
 
-@REGRESSION_15B
 @pytest.mark.parametrize("kind", ["white", "babble"])
 @pytest.mark.parametrize("voice", ["en-us", "en-gb"])
 @pytest.mark.parametrize("text", ["yes", "no"])
@@ -152,7 +147,6 @@ def test_an_answer_inside_a_long_segment_is_classified_as_the_answer_alone(recog
     assert min(inside.confidence, alone.confidence) >= recognizer.intent_model.threshold
 
 
-@REGRESSION_15B
 def test_every_english_espeak_voice_at_three_rates(recognizer, spoken):
     """The issue's target: >= 97 % of voice x rate x answer heard right, none heard as the opposite."""
     voices = english_voices()
@@ -164,7 +158,6 @@ def test_every_english_espeak_voice_at_three_rates(recognizer, spoken):
     assert 1 - len(wrong) / len(results) >= 0.97, wrong
 
 
-@REGRESSION_15B
 @pytest.mark.parametrize("variant", ["f1", "f2", "f3", "f4", "m1", "m2", "m3", "m4"])
 def test_scenario_voice_variants_are_heard(recognizer, spoken, variant):
     """Scenarios name voices like en-us+f3 (pink bar's answer in the paper's variants)."""

@@ -26,8 +26,7 @@ answers:
   - {object: pink_bar, issue: dropped, wav: [../../audio_fixtures/no_us_150.wav, ../../audio_fixtures/yes_f3_130.wav]}
   - {object: yellow_bar, issue: dropped, wav: [../../audio_fixtures/yes_us_150.wav]}
   - {object: blue_leg, issue: missed, wav: [../../audio_fixtures/yeah_us_150.wav]}
-  # yes_m3_190, not yes_gb_175: the intent model mishears yes_gb_175 through the run's endpointer (#15 regression)
-  - {object: purple_top, issue: unreachable, wav: [../../audio_fixtures/yes_m3_190.wav]}
+  - {object: purple_top, issue: unreachable, wav: [../../audio_fixtures/yes_gb_175.wav]}
 expect:
   faults:
     - [pink_bar, dropped, human_finish]
