@@ -1,3 +1,4 @@
+import inspect
 import subprocess
 import sys
 from pathlib import Path
@@ -41,8 +42,7 @@ def shared_fixtures(item) -> list[str]:
     keys = []
     for name in getattr(item, "fixturenames", ()):
         for fixture in item._fixtureinfo.name2fixturedefs.get(name, ()):
-            home = Path(getattr(fixture.func, "__code__", None).co_filename) if hasattr(fixture.func, "__code__") else None
-            if home is None or ROOT / "tests" not in home.parents or name == "null_sink":
+            if name == "null_sink" or ROOT / "tests" not in Path(inspect.getfile(fixture.func)).parents:
                 continue
             if fixture.scope == "session":
                 keys.append(name)
